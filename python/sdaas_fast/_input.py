@@ -1,0 +1,120 @@
+"""Input checking shared by the Rust-backed, reference and vectorized selections.
+
+Rules: 1-D only; lossless dtype conversion is done, lossy is a TypeError; non-contiguous and
+non-native arrays are copied; the value checks that need a scan of the data (finite, >= 0, codes
+in range) are done by the Rust core for speed and repeated here by :func:`check_values` for the
+pure-Python implementations. Every message names the argument and the first offending index.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ._core import InputError
+
+_F64_EXACT_INT = 2**53
+
+
+def _array(name: str, x: Any) -> np.ndarray:
+    try:
+        arr = np.asarray(x)
+    except Exception as e:  # ragged lists and the like
+        raise TypeError(f"{name}: cannot be read as an array ({e})") from None
+    if arr.ndim != 1:
+        raise InputError(f"{name}: expected a 1-D array, got {arr.ndim}-D with shape {arr.shape}")
+    return arr
+
+
+def as_float64(name: str, x: Any) -> np.ndarray:
+    """A C-contiguous float64 copy or view of ``x``; converts ints and narrower floats when exact."""
+    arr = _array(name, x)
+    kind = arr.dtype.kind
+    if kind == "f":
+        if arr.dtype.itemsize > 8:
+            out = arr.astype(np.float64)
+            same = (out.astype(arr.dtype) == arr) | np.isnan(arr)
+            if not np.all(same):
+                i = int(np.argmin(same))
+                raise TypeError(f"{name}[{i}]: {arr[i]!r} cannot be converted to float64 without loss")
+            return np.ascontiguousarray(out)
+        return np.ascontiguousarray(arr, dtype=np.float64)
+    if kind in "iu":
+        big = np.abs(arr.astype(np.float64)) > _F64_EXACT_INT if arr.size else np.zeros(0, bool)
+        if np.any(big):
+            i = int(np.argmax(big))
+            raise TypeError(f"{name}[{i}]: integer {int(arr[i])} cannot be converted to float64 without loss")
+        return np.ascontiguousarray(arr, dtype=np.float64)
+    if arr.size == 0 and kind in "OU":  # an empty list
+        return np.zeros(0, dtype=np.float64)
+    raise TypeError(f"{name}: expected real numbers (float or int dtype), got dtype {arr.dtype}")
+
+
+def as_codes(name: str, x: Any, names: Sequence[str]) -> np.ndarray:
+    """Direction codes as C-contiguous int64. Accepts integer arrays, integral floats, and
+    direction names (strings), which are mapped through ``names``."""
+    arr = _array(name, x)
+    kind = arr.dtype.kind
+    if arr.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    if kind in "iu":
+        if arr.dtype == np.uint64 and np.any(arr > np.iinfo(np.int64).max):
+            i = int(np.argmax(arr > np.iinfo(np.int64).max))
+            raise InputError(f"{name}[{i}] = {int(arr[i])}: direction codes must be in 0..{len(names)}")
+        return np.ascontiguousarray(arr, dtype=np.int64)
+    if kind == "f":
+        integral = np.isfinite(arr) & (arr == np.round(arr)) & (np.abs(arr) < 2**62)
+        if not np.all(integral):
+            i = int(np.argmin(integral))
+            raise TypeError(f"{name}[{i}]: {arr[i]!r} is not an integer direction code")
+        return np.ascontiguousarray(arr, dtype=np.int64)
+    if kind in "UO":
+        lookup = {n: k for k, n in enumerate(names)}
+        out = np.empty(arr.shape[0], dtype=np.int64)
+        for i, v in enumerate(arr.tolist()):
+            if isinstance(v, str) and v in lookup:
+                out[i] = lookup[v]
+            elif isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+                out[i] = int(v)
+            else:
+                raise InputError(f"{name}[{i}] = {v!r}: not a direction name in {tuple(names)} nor a code")
+        return out
+    raise TypeError(f"{name}: expected integer direction codes or names, got dtype {arr.dtype}")
+
+
+def check_lengths(length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray) -> None:
+    n = len(length_m)
+    for name, arr in (("wind_speed", wind_speed), ("wind_dir", wind_dir)):
+        if len(arr) != n:
+            raise InputError(f"{name} has length {len(arr)} but length_m has length {n}; they must match")
+
+
+def check_values(length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, n_directions: int) -> None:
+    """The value checks the Rust core makes, for the pure-Python implementations (same messages)."""
+    check_lengths(length_m, wind_speed, wind_dir)
+    for name, arr, unit in (("length_m", length_m, "lengths must be finite and >= 0 (m)"),
+                            ("wind_speed", wind_speed, "wind speeds must be finite and >= 0 (m/s)")):
+        bad = ~(np.isfinite(arr) & (arr >= 0))
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise InputError(f"{name}[{i}] = {_rust_float(arr[i])}: {unit}")
+    bad = (wind_dir < 0) | (wind_dir >= n_directions)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise InputError(
+            f"wind_dir[{i}] = {int(wind_dir[i])}: direction codes must be in 0..{n_directions} (indices into table.directions)"
+        )
+
+
+def _rust_float(x: float) -> str:
+    """Formats a float the way Rust's Display does, so both paths give the same message."""
+    x = float(x)
+    if np.isnan(x):
+        return "NaN"
+    if np.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if x == int(x) and abs(x) < 1e16:
+        return str(int(x))
+    return repr(x)

@@ -1,0 +1,356 @@
+"""Formation tables as data: per-drone drag (N) per formation and relative wind direction at a
+reference wind speed, and an upwash/downwash power term (W) per formation or per drone.
+
+``FormationTable.paper()`` is the paper's Tables 3 and 4 (Alkouz & Bouguettaya, MobiQuitous
+2020). Users load their own tables from JSON or TOML with :meth:`FormationTable.load`.
+
+File layout (JSON shown; TOML uses the same keys)::
+
+    {
+      "formations": ["column", "vee"],
+      "directions": ["front", "right", "left"],
+      "reference_wind_speed_mps": 9.35,
+      "drone_speed_mps": 15.6,
+      "drag_newton": {"column": {"front": [..n values..], "right": [...], "left": [...]},
+                      "vee": {...}},
+      "upwash_watt": {"column": 363.2, "vee": [..n values, per drone..]}
+    }
+
+``drag_newton`` and ``upwash_watt`` may also wrap that mapping in ``{"values": {...}}`` (the
+layout of the paper's file). ``swarm_size`` is optional and checked against the drag rows.
+A missing ``upwash_watt`` means no upwash term (0 W).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .wind import wind_factor
+
+MAX_DRONES = 64
+
+__all__ = ["FormationTable", "MAX_DRONES"]
+
+
+def _names(field_name: str, value: Any) -> tuple[str, ...]:
+    if isinstance(value, str) or not isinstance(value, Sequence) or len(value) == 0:
+        raise ValueError(f"{field_name}: expected a non-empty list of names, got {value!r}")
+    out = []
+    seen: set[str] = set()
+    for i, v in enumerate(value):
+        if not isinstance(v, str) or not v:
+            raise ValueError(f"{field_name}[{i}]: expected a non-empty string, got {v!r}")
+        if v in seen:
+            raise ValueError(f"{field_name}: duplicate name {v!r} at index {i}")
+        seen.add(v)
+        out.append(v)
+    if len(out) > 127:
+        raise ValueError(f"{field_name}: at most 127 names are supported, got {len(out)}")
+    return tuple(out)
+
+
+def _positive(field_name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{field_name}: expected a number, got {value!r}")
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{field_name}: must be finite and > 0, got {value!r}")
+    return v
+
+
+def _unwrap(block: Any, field_name: str) -> Mapping[str, Any]:
+    if not isinstance(block, Mapping):
+        raise ValueError(f"{field_name}: expected a mapping of formation -> values, got {type(block).__name__}")
+    if "values" in block and isinstance(block["values"], Mapping):
+        return block["values"]
+    return {k: v for k, v in block.items() if k != "doc"}
+
+
+def _row(field_name: str, value: Any, n: int | None) -> list[float]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+        raise ValueError(f"{field_name}: expected a list of numbers, got {value!r}")
+    if n is not None and len(value) != n:
+        raise ValueError(f"{field_name}: expected {n} values (one per drone), got {len(value)}")
+    out = []
+    for i, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            raise ValueError(f"{field_name}[{i}]: expected a finite number, got {v!r}")
+        out.append(float(v))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class FormationTable:
+    """Drag per formation, direction and drone at a reference wind, plus the upwash term.
+
+    Attributes:
+        formations: formation names, in code order (``result.formation`` indexes this).
+        directions: relative wind direction names, in code order (``wind_dir`` indexes this).
+        drag_n: array (formations, directions, drones), drag force (N) at the reference wind.
+        upwash_w: array (formations, drones), upwash/downwash power term (W), negative = saving.
+        reference_wind_speed_mps: wind speed the drag was measured at (m/s).
+        drone_speed_mps: drone air speed the drag was measured at (m/s); power = drag x speed.
+        source: where the table came from.
+        printed_power_w: optional (formations, directions) average power as printed (the paper's
+            Table 4), for comparison only.
+    """
+
+    formations: tuple[str, ...]
+    directions: tuple[str, ...]
+    drag_n: np.ndarray
+    upwash_w: np.ndarray
+    reference_wind_speed_mps: float = 9.35
+    drone_speed_mps: float = 15.6
+    source: str = ""
+    printed_power_w: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        formations = _names("formations", self.formations)
+        directions = _names("directions", self.directions)
+        object.__setattr__(self, "formations", formations)
+        object.__setattr__(self, "directions", directions)
+        ref_w = _positive("reference_wind_speed_mps", self.reference_wind_speed_mps)
+        v = _positive("drone_speed_mps", self.drone_speed_mps)
+        object.__setattr__(self, "reference_wind_speed_mps", ref_w)
+        object.__setattr__(self, "drone_speed_mps", v)
+        drag = np.array(self.drag_n, dtype=np.float64)
+        if drag.ndim != 3 or drag.shape[:2] != (len(formations), len(directions)):
+            raise ValueError(
+                f"drag_n: expected shape (formations={len(formations)}, directions={len(directions)}, drones), got {drag.shape}"
+            )
+        n = drag.shape[2]
+        if not 1 <= n <= MAX_DRONES:
+            raise ValueError(f"drag_n: swarm size must be 1 to {MAX_DRONES} drones, got {n}")
+        up = np.array(self.upwash_w, dtype=np.float64)
+        if up.ndim == 1 and up.shape == (len(formations),):
+            up = np.repeat(up[:, None], n, axis=1)
+        if up.shape != (len(formations), n):
+            raise ValueError(f"upwash_w: expected shape (formations={len(formations)},) or ({len(formations)}, {n}), got {up.shape}")
+        for name, arr in (("drag_n", drag), ("upwash_w", up)):
+            bad = np.argwhere(~np.isfinite(arr))
+            if len(bad):
+                raise ValueError(f"{self._where(name, bad[0])}: must be finite, got {arr[tuple(bad[0])]}")
+        bad = np.argwhere(drag < 0)
+        if len(bad):
+            raise ValueError(f"{self._where('drag_n', bad[0], formations, directions)}: drag must be >= 0 N, got {drag[tuple(bad[0])]}")
+        aero = drag * v + up[:, None, :]
+        bad = np.argwhere(aero < 0)
+        if len(bad):
+            f, d, i = bad[0]
+            raise ValueError(
+                f"upwash_w[{formations[f]!r}]: drone {i} in wind {directions[d]!r} has aerodynamic power "
+                f"drag x speed + upwash = {aero[f, d, i]:.6g} W < 0; the model scales this term with wind "
+                "speed, so it must be >= 0"
+            )
+        drag.setflags(write=False)
+        up.setflags(write=False)
+        object.__setattr__(self, "drag_n", drag)
+        object.__setattr__(self, "upwash_w", up)
+        if self.printed_power_w is not None:
+            p = np.array(self.printed_power_w, dtype=np.float64)
+            if p.shape != (len(formations), len(directions)):
+                raise ValueError(f"printed_power_w: expected shape {(len(formations), len(directions))}, got {p.shape}")
+            p.setflags(write=False)
+            object.__setattr__(self, "printed_power_w", p)
+
+    def _where(self, name: str, idx: Any, formations: Sequence[str] | None = None, directions: Sequence[str] | None = None) -> str:
+        formations = formations or self.formations
+        directions = directions or self.directions
+        idx = [int(i) for i in idx]
+        if name == "drag_n":
+            return f"drag_n[{formations[idx[0]]!r}][{directions[idx[1]]!r}][{idx[2]}]"
+        return f"upwash_w[{formations[idx[0]]!r}][{idx[1]}]"
+
+    # ------------------------------------------------------------------ loading
+    @classmethod
+    def paper(cls) -> FormationTable:
+        """The paper's Tables 3 and 4 (5 drones, 9.35 m/s wind, 15.6 m/s drone speed), with the
+        upwash terms derived from Table 4 (MODEL.md section 2)."""
+        text = resources.files("sdaas_fast").joinpath("data/alkouz2020.json").read_text(encoding="utf-8")
+        return cls.from_dict(json.loads(text), source="alkouz2020 (package data)")
+
+    @classmethod
+    def load(cls, path: str | Path) -> FormationTable:
+        """Loads a table from a ``.json`` or ``.toml`` file."""
+        p = Path(path)
+        if not p.is_file():
+            raise FileNotFoundError(f"formation table not found: {p}")
+        suffix = p.suffix.lower()
+        if suffix == ".json":
+            data = json.loads(p.read_text(encoding="utf-8"))
+        elif suffix == ".toml":
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        else:
+            raise ValueError(f"path: expected a .json or .toml file, got {p.name!r}")
+        return cls.from_dict(data, source=str(p))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, source: str = "") -> FormationTable:
+        """Builds a table from the file layout described in the module docstring."""
+        if not isinstance(data, Mapping):
+            raise ValueError(f"table: expected a mapping, got {type(data).__name__}")
+        for key in ("formations", "directions", "drag_newton"):
+            if key not in data:
+                raise ValueError(f"{key}: missing (required field)")
+        formations = _names("formations", data["formations"])
+        directions = _names("directions", data["directions"])
+        size = data.get("swarm_size")
+        if size is not None and (isinstance(size, bool) or not isinstance(size, int) or not 1 <= size <= MAX_DRONES):
+            raise ValueError(f"swarm_size: expected an integer 1 to {MAX_DRONES}, got {size!r}")
+        drag_block = _unwrap(data["drag_newton"], "drag_newton")
+        for k in drag_block:
+            if k not in formations:
+                raise ValueError(f"drag_newton: unknown formation {k!r} (not in formations)")
+        n: int | None = size
+        drag = []
+        for f in formations:
+            if f not in drag_block:
+                raise ValueError(f"drag_newton: missing formation {f!r}")
+            per_dir = drag_block[f]
+            if not isinstance(per_dir, Mapping):
+                raise ValueError(f"drag_newton.{f}: expected a mapping of direction -> drag list")
+            for k in per_dir:
+                if k not in directions:
+                    raise ValueError(f"drag_newton.{f}: unknown direction {k!r} (not in directions)")
+            rows = []
+            for d in directions:
+                if d not in per_dir:
+                    raise ValueError(f"drag_newton.{f}: missing direction {d!r}")
+                row = _row(f"drag_newton.{f}.{d}", per_dir[d], n)
+                n = len(row)
+                for i, x in enumerate(row):
+                    if x < 0:
+                        raise ValueError(f"drag_newton.{f}.{d}[{i}]: drag must be >= 0 N, got {x}")
+                rows.append(row)
+            drag.append(rows)
+        assert n is not None
+        if not 1 <= n <= MAX_DRONES:
+            raise ValueError(f"drag_newton: swarm size must be 1 to {MAX_DRONES} drones, got {n}")
+        up_block = _unwrap(data.get("upwash_watt", {}), "upwash_watt")
+        upwash = []
+        for k in up_block:
+            if k not in formations:
+                raise ValueError(f"upwash_watt: unknown formation {k!r} (not in formations)")
+        for f in formations:
+            u = up_block.get(f, 0.0)
+            if isinstance(u, (int, float)) and not isinstance(u, bool):
+                if not math.isfinite(float(u)):
+                    raise ValueError(f"upwash_watt.{f}: expected a finite number, got {u!r}")
+                upwash.append([float(u)] * n)
+            else:
+                upwash.append(_row(f"upwash_watt.{f}", u, n))
+        printed = None
+        pp = data.get("avg_power_watt_drag_and_upwash")
+        if isinstance(pp, Mapping):
+            vals = _unwrap(pp, "avg_power_watt_drag_and_upwash")
+            if all(f in vals for f in formations):
+                printed = [_row(f"avg_power_watt_drag_and_upwash.{f}", vals[f], len(directions)) for f in formations]
+        return cls(
+            formations=formations,
+            directions=directions,
+            drag_n=np.array(drag),
+            upwash_w=np.array(upwash),
+            reference_wind_speed_mps=data.get("reference_wind_speed_mps", 9.35),
+            drone_speed_mps=data.get("drone_speed_mps", 15.6),
+            source=source or str(data.get("source", "")),
+            printed_power_w=None if printed is None else np.array(printed),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The table in the file layout (round-trips through :meth:`from_dict`)."""
+        return {
+            "formations": list(self.formations),
+            "directions": list(self.directions),
+            "swarm_size": self.n_drones,
+            "reference_wind_speed_mps": self.reference_wind_speed_mps,
+            "drone_speed_mps": self.drone_speed_mps,
+            "drag_newton": {
+                f: {d: self.drag_n[i, j].tolist() for j, d in enumerate(self.directions)}
+                for i, f in enumerate(self.formations)
+            },
+            "upwash_watt": {f: self.upwash_w[i].tolist() for i, f in enumerate(self.formations)},
+        }
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def n_drones(self) -> int:
+        """Swarm size the table describes."""
+        return int(self.drag_n.shape[2])
+
+    def formation_index(self, formation: str | int) -> int:
+        """Code of a formation given by name or code."""
+        return self._index("formation", formation, self.formations)
+
+    def direction_index(self, direction: str | int) -> int:
+        """Code of a relative wind direction given by name or code."""
+        return self._index("direction", direction, self.directions)
+
+    @staticmethod
+    def _index(arg: str, key: str | int, names: tuple[str, ...]) -> int:
+        if isinstance(key, str):
+            if key not in names:
+                raise ValueError(f"{arg}: unknown name {key!r}; expected one of {names}")
+            return names.index(key)
+        if isinstance(key, (int, np.integer)) and not isinstance(key, bool) and 0 <= int(key) < len(names):
+            return int(key)
+        raise ValueError(f"{arg}: expected a name in {names} or a code 0..{len(names) - 1}, got {key!r}")
+
+    @property
+    def aero_power_w(self) -> np.ndarray:
+        """Per-drone aerodynamic power at the reference wind, ``drag x drone speed + upwash`` (W),
+        shape (formations, directions, drones)."""
+        return self.drag_n * self.drone_speed_mps + self.upwash_w[:, None, :]
+
+    def drone_power(
+        self, formation: str | int, direction: str | int, wind_speed_mps: float | None = None, *, scaling: str = "paper"
+    ) -> np.ndarray:
+        """Per-drone aerodynamic power (W) in a formation and relative wind direction, at a wind
+        speed (m/s; default: the reference speed). Excludes the base flight power."""
+        f = self.formation_index(formation)
+        d = self.direction_index(direction)
+        w = self.reference_wind_speed_mps if wind_speed_mps is None else float(wind_speed_mps)
+        if not (math.isfinite(w) and w >= 0):
+            raise ValueError(f"wind_speed_mps: must be finite and >= 0, got {wind_speed_mps!r}")
+        s = wind_factor(w, scaling=scaling, reference_wind_speed_mps=self.reference_wind_speed_mps)
+        return s * self.aero_power_w[f, d]
+
+    def swarm_power(
+        self, formation: str | int, direction: str | int, wind_speed_mps: float | None = None, *, scaling: str = "paper"
+    ) -> float:
+        """Average per-drone aerodynamic power (W), drag and upwash/downwash: Table 4's quantity.
+        At 9.35 m/s on the paper's table this gives Table 4."""
+        return float(np.mean(self.drone_power(formation, direction, wind_speed_mps, scaling=scaling)))
+
+    def power_table(self, wind_speed_mps: float | None = None, *, scaling: str = "paper") -> np.ndarray:
+        """Average per-drone aerodynamic power (W) for every formation (rows) and direction."""
+        return np.array([[self.swarm_power(f, d, wind_speed_mps, scaling=scaling) for d in self.directions] for f in self.formations])
+
+    def best_formation(self, direction: str | int, *, objective: str = "energy") -> str:
+        """Best formation for a relative wind direction with the default swarm (full equal
+        batteries, equal payloads): least mean power (``"energy"``) or least worst-drone power
+        (``"reserve"``). Ties go to the first formation."""
+        d = self.direction_index(direction)
+        p = self.aero_power_w[:, d, :]
+        if objective == "energy":
+            score = p.mean(axis=1)
+        elif objective == "reserve":
+            score = p.max(axis=1)
+        else:
+            raise ValueError(f"objective: expected 'energy' or 'reserve', got {objective!r}")
+        return self.formations[int(np.argmin(score))]
+
+    def __repr__(self) -> str:
+        return (
+            f"FormationTable(formations={self.formations}, directions={self.directions}, drones={self.n_drones}, "
+            f"reference_wind_speed_mps={self.reference_wind_speed_mps}, drone_speed_mps={self.drone_speed_mps}, "
+            f"source={self.source!r})"
+        )

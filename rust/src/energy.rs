@@ -1,0 +1,287 @@
+//! The energy model (MODEL.md sections 2 to 4): per-drone power, battery, feasibility.
+//!
+//! Per drone `i` on a directed service of length `L` (m) at swarm speed `v` (m/s), in formation
+//! `f` with wind of speed `w` from relative direction `d`:
+//!
+//! ```text
+//! t     = L / v                                       travel time (s)
+//! P_fr  = P0 * ((m + p_i) / m)^1.5                     base flight power with payload (W)
+//! P_a   = D_{f,d,i} * v_ref + U_{f,i}                  aerodynamic power at the reference wind (W)
+//! E_i   = t * (P_fr_i + s(w) * P_a_{f,d,i})            energy (J)
+//! E     = t * (sum_i P_fr_i + s(w) * sum_i P_a_{f,d,i}) swarm energy (J)
+//! feasible  <=>  E_i <= (b_i - r_i) * C  for every drone, C = mAh * 3.6 * V (J)
+//! ```
+
+use nalgebra::DVector;
+
+use crate::error::{bad_param, CoreError};
+use crate::formation::FormationTable;
+use crate::wind::{self, Scaling};
+
+/// The swarm: one drone type, per-drone payload, battery level and reserve.
+#[derive(Debug, Clone)]
+pub struct Swarm {
+    /// Air speed of the swarm (m/s); sets the travel time.
+    pub speed_mps: f64,
+    /// Battery capacity of one drone (mAh).
+    pub battery_mah: f64,
+    /// Battery voltage (V).
+    pub voltage_v: f64,
+    /// Mass of one drone with battery, without payload (kg).
+    pub drone_mass_kg: f64,
+    /// Base flight power of one drone without payload, in still air (W).
+    pub base_power_w: f64,
+    /// Payload per drone (kg).
+    pub payload_kg: DVector<f64>,
+    /// Battery level per drone, as a fraction of capacity (0, 1].
+    pub battery_level: DVector<f64>,
+    /// Reserve per drone that must stay in the battery, fraction of capacity [0, level).
+    pub reserve: DVector<f64>,
+}
+
+impl Swarm {
+    /// Battery capacity of one drone in J: `mAh * 3.6 * V`.
+    pub fn capacity_j(&self) -> f64 {
+        self.battery_mah * 3.6 * self.voltage_v
+    }
+
+    pub fn validate(&self, n_drones: usize) -> Result<(), CoreError> {
+        let pos = |name: &str, v: f64| -> Result<(), CoreError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(bad_param(
+                    format!("swarm.{name}"),
+                    format!("must be finite and > 0, got {v}"),
+                ))
+            }
+        };
+        pos("speed_mps", self.speed_mps)?;
+        pos("battery_mah", self.battery_mah)?;
+        pos("voltage_v", self.voltage_v)?;
+        pos("drone_mass_kg", self.drone_mass_kg)?;
+        if !(self.base_power_w.is_finite() && self.base_power_w >= 0.0) {
+            return Err(bad_param(
+                "swarm.base_power_w",
+                format!("must be finite and >= 0, got {}", self.base_power_w),
+            ));
+        }
+        for (name, v) in [
+            ("payload_kg", &self.payload_kg),
+            ("battery_level", &self.battery_level),
+            ("reserve", &self.reserve),
+        ] {
+            if v.len() != n_drones {
+                return Err(bad_param(
+                    format!("swarm.{name}"),
+                    format!("has {} values but the table has {n_drones} drones", v.len()),
+                ));
+            }
+        }
+        for i in 0..n_drones {
+            let p = self.payload_kg[i];
+            if !(p.is_finite() && p >= 0.0) {
+                return Err(bad_param(
+                    format!("swarm.payload_kg[{i}]"),
+                    format!("must be finite and >= 0, got {p}"),
+                ));
+            }
+            let b = self.battery_level[i];
+            if !(b.is_finite() && b > 0.0 && b <= 1.0) {
+                return Err(bad_param(
+                    format!("swarm.battery_level[{i}]"),
+                    format!("must be in (0, 1], got {b}"),
+                ));
+            }
+            let r = self.reserve[i];
+            if !(r.is_finite() && r >= 0.0 && r < b) {
+                return Err(bad_param(
+                    format!("swarm.reserve[{i}]"),
+                    format!("must be in [0, battery_level[{i}]) = [0, {b}), got {r}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Everything the selection loops need, precomputed once per (table, swarm, scaling).
+#[derive(Debug, Clone)]
+pub struct EnergyModel {
+    pub n_formations: usize,
+    pub n_directions: usize,
+    pub n_drones: usize,
+    /// `P_a` per `[formation][direction][drone]` (W).
+    pub aero_w: Vec<f64>,
+    /// `sum_i P_a` per `[formation][direction]` (W), summed in drone order.
+    pub aero_sum_w: Vec<f64>,
+    /// `P_fr` per drone (W).
+    pub base_w: Vec<f64>,
+    /// `sum_i P_fr` (W), summed in drone order.
+    pub base_sum_w: f64,
+    /// Energy each drone may spend: `(b_i - r_i) * C` (J).
+    pub available_j: Vec<f64>,
+    pub capacity_j: f64,
+    pub speed_mps: f64,
+    pub scaling: Scaling,
+    pub ref_wind_mps: f64,
+    pub ref_beaufort: i32,
+}
+
+/// Left-to-right sum from 0.0, the same order as the Python reference's loop (not `math.fsum`,
+/// and not Python 3.12's compensated `sum()`).
+fn ordered_sum(xs: impl Iterator<Item = f64>) -> f64 {
+    xs.fold(0.0, |acc, x| acc + x)
+}
+
+impl EnergyModel {
+    pub fn new(table: &FormationTable, swarm: &Swarm, scaling: Scaling) -> Result<Self, CoreError> {
+        let (nf, nd, n) = (table.n_formations(), table.n_directions(), table.n_drones());
+        swarm.validate(n)?;
+        let mut aero_w = Vec::with_capacity(nf * nd * n);
+        let mut aero_sum_w = Vec::with_capacity(nf * nd);
+        for f in 0..nf {
+            for d in 0..nd {
+                let p: DVector<f64> = table.aero_power(f, d);
+                aero_sum_w.push(ordered_sum(p.iter().copied()));
+                aero_w.extend(p.iter().copied());
+            }
+        }
+        let m = swarm.drone_mass_kg;
+        let base: DVector<f64> = swarm
+            .payload_kg
+            .map(|p| swarm.base_power_w * ((m + p) / m).powf(1.5));
+        let capacity_j = swarm.capacity_j();
+        let available: DVector<f64> = (&swarm.battery_level - &swarm.reserve) * capacity_j;
+        Ok(EnergyModel {
+            n_formations: nf,
+            n_directions: nd,
+            n_drones: n,
+            aero_w,
+            aero_sum_w,
+            base_sum_w: ordered_sum(base.iter().copied()),
+            base_w: base.iter().copied().collect(),
+            available_j: available.iter().copied().collect(),
+            capacity_j,
+            speed_mps: swarm.speed_mps,
+            scaling,
+            ref_wind_mps: table.ref_wind_mps,
+            ref_beaufort: table.ref_beaufort(),
+        })
+    }
+
+    /// The wind factor `s(w)`.
+    #[inline]
+    pub fn wind_factor(&self, wind_mps: f64) -> f64 {
+        wind::factor(self.scaling, wind_mps, self.ref_wind_mps, self.ref_beaufort)
+    }
+
+    #[inline]
+    fn aero(&self, f: usize, d: usize) -> &[f64] {
+        let k = (f * self.n_directions + d) * self.n_drones;
+        &self.aero_w[k..k + self.n_drones]
+    }
+
+    /// Swarm energy (J) for travel time `t` (s) and wind factor `s`.
+    #[inline]
+    pub fn swarm_energy(&self, f: usize, d: usize, t: f64, s: f64) -> f64 {
+        t * (self.base_sum_w + s * self.aero_sum_w[f * self.n_directions + d])
+    }
+
+    /// Energy (J) of drone `i`.
+    #[inline]
+    pub fn drone_energy(&self, f: usize, d: usize, i: usize, t: f64, s: f64) -> f64 {
+        t * (self.base_w[i] + s * self.aero(f, d)[i])
+    }
+
+    /// The worst drone's reserve after the flight: `min_i (available_i - E_i)` (J).
+    #[inline]
+    pub fn min_reserve(&self, f: usize, d: usize, t: f64, s: f64) -> f64 {
+        let a = self.aero(f, d);
+        let mut worst = f64::INFINITY;
+        for i in 0..self.n_drones {
+            let r = self.available_j[i] - t * (self.base_w[i] + s * a[i]);
+            if r < worst {
+                worst = r;
+            }
+        }
+        worst
+    }
+
+    /// Feasibility of formation `f`: `(all drones fit, max_i E_i / available_i, min_i (available_i - E_i))`.
+    /// When `drone_out` is given, the per-drone energies (J) are written to it.
+    #[inline]
+    pub fn check(
+        &self,
+        f: usize,
+        d: usize,
+        t: f64,
+        s: f64,
+        mut drone_out: Option<&mut [f64]>,
+    ) -> (bool, f64, f64) {
+        let a = self.aero(f, d);
+        let mut ok = true;
+        let mut worst_frac = f64::NEG_INFINITY;
+        let mut min_res = f64::INFINITY;
+        for i in 0..self.n_drones {
+            let e = t * (self.base_w[i] + s * a[i]);
+            if let Some(out) = drone_out.as_deref_mut() {
+                out[i] = e;
+            }
+            let avail = self.available_j[i];
+            ok &= e <= avail;
+            let frac = e / avail;
+            if frac > worst_frac {
+                worst_frac = frac;
+            }
+            let r = avail - e;
+            if r < min_res {
+                min_res = r;
+            }
+        }
+        (ok, worst_frac, min_res)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::formation::tests::paper_table;
+
+    pub fn phantom3() -> Swarm {
+        Swarm {
+            speed_mps: 15.6,
+            battery_mah: 4480.0,
+            voltage_v: 15.2,
+            drone_mass_kg: 1.28,
+            base_power_w: 245_145.6 / 1380.0,
+            payload_kg: DVector::zeros(5),
+            battery_level: DVector::from_element(5, 1.0),
+            reserve: DVector::zeros(5),
+        }
+    }
+
+    #[test]
+    fn capacity_is_mah_times_volt() {
+        assert!((phantom3().capacity_j() - 245_145.6).abs() < 1e-6);
+    }
+
+    #[test]
+    fn energy_grows_with_payload_and_length() {
+        let t = paper_table();
+        let mut s = phantom3();
+        let m0 = EnergyModel::new(&t, &s, Scaling::Paper).unwrap();
+        s.payload_kg = DVector::from_element(5, 0.5);
+        let m1 = EnergyModel::new(&t, &s, Scaling::Paper).unwrap();
+        assert!(m1.swarm_energy(3, 0, 10.0, 1.0) > m0.swarm_energy(3, 0, 10.0, 1.0));
+        assert!(m0.swarm_energy(3, 0, 20.0, 1.0) > m0.swarm_energy(3, 0, 10.0, 1.0));
+    }
+
+    #[test]
+    fn rejects_reserve_above_level() {
+        let mut s = phantom3();
+        s.reserve[2] = 1.0;
+        let e = EnergyModel::new(&paper_table(), &s, Scaling::Paper).unwrap_err();
+        assert!(e.to_string().contains("swarm.reserve[2]"), "{e}");
+    }
+}

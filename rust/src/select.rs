@@ -1,0 +1,518 @@
+//! The paper's selection algorithms over arrays of directed services.
+//!
+//! * **Fixed** (Algorithm 1): one formation for all services, chosen at the averaged wind (mean
+//!   speed, modal direction) of the services with safe wind; every service is then evaluated at
+//!   its own wind in that formation.
+//! * **Adaptive** (Algorithm 2): per service, the best formation for its own wind; the service is
+//!   kept when every drone is feasible in that formation.
+//!
+//! Objectives: `Energy` (least swarm energy, the paper's) or `Reserve` (largest worst-drone
+//! reserve `min_i (available_i - E_i)`). Ties go to the lowest formation index.
+
+use rayon::prelude::*;
+
+use crate::energy::EnergyModel;
+use crate::error::CoreError;
+use crate::wind::UNSAFE_WIND_MPS;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Fixed,
+    Adaptive,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Objective {
+    Energy,
+    Reserve,
+}
+
+/// Why a service was or was not selected.
+pub const REASON_OK: u8 = 0;
+pub const REASON_BATTERY: u8 = 1;
+pub const REASON_UNSAFE_WIND: u8 = 2;
+
+/// Default number of services from which the loops run in parallel.
+pub const DEFAULT_PARALLEL_THRESHOLD: usize = 65_536;
+
+/// The per-service input arrays.
+#[derive(Debug, Clone, Copy)]
+pub struct Services<'a> {
+    pub length_m: &'a [f64],
+    pub wind_mps: &'a [f64],
+    pub wind_dir: &'a [i64],
+}
+
+/// What Fixed chose, from the averaged wind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedChoice {
+    /// Formation index, or -1 when no service has safe wind.
+    pub formation: i64,
+    /// Mean wind speed over the services with safe wind (m/s); NaN when there are none.
+    pub wind_mps: f64,
+    /// Modal direction code over those services (ties: lowest code); -1 when none.
+    pub wind_dir: i64,
+    /// Mean length (m) of those services; the "average service" for the reserve objective.
+    pub length_m: f64,
+}
+
+/// Struct of arrays, one entry per service.
+#[derive(Debug, Clone, Default)]
+pub struct Selection {
+    pub selected: Vec<bool>,
+    /// Formation index; -1 for unsafe wind.
+    pub formation: Vec<i8>,
+    /// Swarm energy (J); NaN for unsafe wind.
+    pub energy_j: Vec<f64>,
+    pub reason: Vec<u8>,
+    /// `max_i E_i / available_i`; the service is feasible iff this is <= 1. NaN for unsafe wind.
+    pub worst_fraction: Vec<f64>,
+    /// `min_i (available_i - E_i)` (J). NaN for unsafe wind.
+    pub min_reserve_j: Vec<f64>,
+    /// Row-major services x drones (J), when asked for.
+    pub drone_energy_j: Option<Vec<f64>>,
+    pub fixed: Option<FixedChoice>,
+}
+
+/// Options of one selection run.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    pub mode: Mode,
+    pub objective: Objective,
+    pub drone_energy: bool,
+    /// Run in parallel from this many services on.
+    pub parallel_threshold: usize,
+}
+
+fn validate(model: &EnergyModel, s: &Services, parallel: bool) -> Result<(), CoreError> {
+    let n = s.length_m.len();
+    if s.wind_mps.len() != n {
+        return Err(CoreError::LengthMismatch {
+            arg: "wind_speed",
+            len: s.wind_mps.len(),
+            expected: n,
+            other: "length_m",
+        });
+    }
+    if s.wind_dir.len() != n {
+        return Err(CoreError::LengthMismatch {
+            arg: "wind_dir",
+            len: s.wind_dir.len(),
+            expected: n,
+            other: "length_m",
+        });
+    }
+    let bad_f64 = |x: &f64| !(x.is_finite() && *x >= 0.0);
+    let nd = model.n_directions as i64;
+    let bad_dir = |c: &i64| *c < 0 || *c >= nd;
+    let (l, w, d) = if parallel {
+        (
+            s.length_m.par_iter().position_first(bad_f64),
+            s.wind_mps.par_iter().position_first(bad_f64),
+            s.wind_dir.par_iter().position_first(bad_dir),
+        )
+    } else {
+        (
+            s.length_m.iter().position(bad_f64),
+            s.wind_mps.iter().position(bad_f64),
+            s.wind_dir.iter().position(bad_dir),
+        )
+    };
+    if let Some(i) = l {
+        return Err(CoreError::BadValue {
+            arg: "length_m",
+            index: i,
+            value: s.length_m[i],
+            rule: "lengths must be finite and >= 0 (m)",
+        });
+    }
+    if let Some(i) = w {
+        return Err(CoreError::BadValue {
+            arg: "wind_speed",
+            index: i,
+            value: s.wind_mps[i],
+            rule: "wind speeds must be finite and >= 0 (m/s)",
+        });
+    }
+    if let Some(i) = d {
+        return Err(CoreError::BadCode {
+            arg: "wind_dir",
+            index: i,
+            code: s.wind_dir[i],
+            n: model.n_directions,
+        });
+    }
+    Ok(())
+}
+
+/// The best formation for one wind condition under `objective`: first argmin of swarm energy, or
+/// first argmax of the worst drone's reserve.
+#[inline]
+pub fn best_formation(
+    model: &EnergyModel,
+    objective: Objective,
+    d: usize,
+    t: f64,
+    s: f64,
+) -> usize {
+    let mut best = 0;
+    match objective {
+        Objective::Energy => {
+            let mut best_e = model.swarm_energy(0, d, t, s);
+            for f in 1..model.n_formations {
+                let e = model.swarm_energy(f, d, t, s);
+                if e < best_e {
+                    best_e = e;
+                    best = f;
+                }
+            }
+        }
+        Objective::Reserve => {
+            let mut best_r = model.min_reserve(0, d, t, s);
+            for f in 1..model.n_formations {
+                let r = model.min_reserve(f, d, t, s);
+                if r > best_r {
+                    best_r = r;
+                    best = f;
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Algorithm 1's first loop and `SelectFormation(AvgWindS, MaxWindDir)`, in service order.
+/// Sequential on purpose: the floating-point sums then do not depend on the thread count.
+pub fn fixed_choice(model: &EnergyModel, s: &Services, objective: Objective) -> FixedChoice {
+    let mut total_w = 0.0;
+    let mut total_l = 0.0;
+    let mut count = 0usize;
+    let mut per_dir = vec![0usize; model.n_directions];
+    for k in 0..s.length_m.len() {
+        let w = s.wind_mps[k];
+        if w < UNSAFE_WIND_MPS {
+            total_w += w;
+            total_l += s.length_m[k];
+            count += 1;
+            per_dir[s.wind_dir[k] as usize] += 1;
+        }
+    }
+    if count == 0 {
+        return FixedChoice {
+            formation: -1,
+            wind_mps: f64::NAN,
+            wind_dir: -1,
+            length_m: f64::NAN,
+        };
+    }
+    let avg_w = total_w / count as f64;
+    let avg_l = total_l / count as f64;
+    let mut modal = 0;
+    for d in 1..model.n_directions {
+        if per_dir[d] > per_dir[modal] {
+            modal = d;
+        }
+    }
+    let t = avg_l / model.speed_mps;
+    let f = best_formation(model, objective, modal, t, model.wind_factor(avg_w));
+    FixedChoice {
+        formation: f as i64,
+        wind_mps: avg_w,
+        wind_dir: modal as i64,
+        length_m: avg_l,
+    }
+}
+
+/// Output slices for one contiguous run of services.
+struct Out<'a> {
+    selected: &'a mut [bool],
+    formation: &'a mut [i8],
+    energy_j: &'a mut [f64],
+    reason: &'a mut [u8],
+    worst_fraction: &'a mut [f64],
+    min_reserve_j: &'a mut [f64],
+    drone_energy_j: Option<&'a mut [f64]>,
+}
+
+fn run_chunk(
+    model: &EnergyModel,
+    s: &Services,
+    start: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+    out: Out,
+) {
+    let n_drones = model.n_drones;
+    let mut drone = out.drone_energy_j;
+    for j in 0..out.selected.len() {
+        let k = start + j;
+        let w = s.wind_mps[k];
+        let row = drone
+            .as_deref_mut()
+            .map(|d| &mut d[j * n_drones..(j + 1) * n_drones]);
+        if w >= UNSAFE_WIND_MPS {
+            out.selected[j] = false;
+            out.formation[j] = -1;
+            out.energy_j[j] = f64::NAN;
+            out.reason[j] = REASON_UNSAFE_WIND;
+            out.worst_fraction[j] = f64::NAN;
+            out.min_reserve_j[j] = f64::NAN;
+            if let Some(r) = row {
+                r.fill(f64::NAN);
+            }
+            continue;
+        }
+        let d = s.wind_dir[k] as usize;
+        let t = s.length_m[k] / model.speed_mps;
+        let sf = model.wind_factor(w);
+        let f = match fixed {
+            Some(f) => f,
+            None => best_formation(model, objective, d, t, sf),
+        };
+        let (ok, worst, res) = model.check(f, d, t, sf, row);
+        out.selected[j] = ok;
+        out.formation[j] = f as i8;
+        out.energy_j[j] = model.swarm_energy(f, d, t, sf);
+        out.reason[j] = if ok { REASON_OK } else { REASON_BATTERY };
+        out.worst_fraction[j] = worst;
+        out.min_reserve_j[j] = res;
+    }
+}
+
+/// Runs Fixed or Adaptive selection. The result does not depend on the number of threads.
+pub fn select(model: &EnergyModel, s: &Services, opts: &Options) -> Result<Selection, CoreError> {
+    let n = s.length_m.len();
+    let parallel = n > 0 && n >= opts.parallel_threshold;
+    // Any chunking gives the same result (services are independent); this one keeps chunks
+    // large enough to amortise scheduling and small enough to balance two to many cores.
+    let chunk = (n / 64).clamp(256, 16_384);
+    validate(model, s, parallel)?;
+    let fixed = match opts.mode {
+        Mode::Fixed => Some(fixed_choice(model, s, opts.objective)),
+        Mode::Adaptive => None,
+    };
+    let fixed_f = fixed.and_then(|c| (c.formation >= 0).then_some(c.formation as usize));
+    let mut sel = Selection {
+        selected: vec![false; n],
+        formation: vec![-1; n],
+        energy_j: vec![0.0; n],
+        reason: vec![0; n],
+        worst_fraction: vec![0.0; n],
+        min_reserve_j: vec![0.0; n],
+        drone_energy_j: opts.drone_energy.then(|| vec![0.0; n * model.n_drones]),
+        fixed,
+    };
+    // With Fixed and no safe service, every service is unsafe and run_chunk never reads `fixed`.
+    let fixed_arg = match opts.mode {
+        Mode::Fixed => Some(fixed_f.unwrap_or(0)),
+        Mode::Adaptive => None,
+    };
+    let nd = model.n_drones;
+    if parallel {
+        let drone_chunks: Vec<Option<&mut [f64]>> = match sel.drone_energy_j.as_mut() {
+            Some(v) => v.chunks_mut(chunk * nd).map(Some).collect(),
+            None => (0..n.div_ceil(chunk)).map(|_| None).collect(),
+        };
+        (
+            sel.selected.par_chunks_mut(chunk),
+            sel.formation.par_chunks_mut(chunk),
+            sel.energy_j.par_chunks_mut(chunk),
+            sel.reason.par_chunks_mut(chunk),
+            sel.worst_fraction.par_chunks_mut(chunk),
+            sel.min_reserve_j.par_chunks_mut(chunk),
+            drone_chunks.into_par_iter(),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(c, (a, b, e, r, w, m, de))| {
+                let out = Out {
+                    selected: a,
+                    formation: b,
+                    energy_j: e,
+                    reason: r,
+                    worst_fraction: w,
+                    min_reserve_j: m,
+                    drone_energy_j: de,
+                };
+                run_chunk(model, s, c * chunk, fixed_arg, opts.objective, out);
+            });
+    } else {
+        let out = Out {
+            selected: &mut sel.selected,
+            formation: &mut sel.formation,
+            energy_j: &mut sel.energy_j,
+            reason: &mut sel.reason,
+            worst_fraction: &mut sel.worst_fraction,
+            min_reserve_j: &mut sel.min_reserve_j,
+            drone_energy_j: sel.drone_energy_j.as_deref_mut(),
+        };
+        run_chunk(model, s, 0, fixed_arg, opts.objective, out);
+    }
+    Ok(sel)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::energy::tests::phantom3;
+    use crate::formation::tests::paper_table;
+    use crate::wind::Scaling;
+
+    fn model() -> EnergyModel {
+        EnergyModel::new(&paper_table(), &phantom3(), Scaling::Paper).unwrap()
+    }
+
+    fn opts(mode: Mode, objective: Objective) -> Options {
+        Options {
+            mode,
+            objective,
+            drone_energy: true,
+            parallel_threshold: usize::MAX,
+        }
+    }
+
+    #[test]
+    fn best_formation_per_direction_matches_model_md() {
+        let m = model();
+        // minimum energy: front -> vee (3), right -> diamond (4), left -> diamond (4)
+        let e: Vec<usize> = (0..3)
+            .map(|d| best_formation(&m, Objective::Energy, d, 10.0, 1.0))
+            .collect();
+        assert_eq!(e, vec![3, 4, 4]);
+        // largest reserve: front -> vee, right -> echelon (2), left -> echelon
+        let r: Vec<usize> = (0..3)
+            .map(|d| best_formation(&m, Objective::Reserve, d, 10.0, 1.0))
+            .collect();
+        assert_eq!(r, vec![3, 2, 2]);
+    }
+
+    #[test]
+    fn unsafe_wind_is_never_selected() {
+        let m = model();
+        let (l, w, d) = ([10.0, 10.0], [13.8, 13.79], [0i64, 0]);
+        let s = Services {
+            length_m: &l,
+            wind_mps: &w,
+            wind_dir: &d,
+        };
+        let r = select(&m, &s, &opts(Mode::Adaptive, Objective::Energy)).unwrap();
+        assert_eq!(r.selected, vec![false, true]);
+        assert_eq!(r.reason, vec![REASON_UNSAFE_WIND, REASON_OK]);
+        assert_eq!(r.formation[0], -1);
+    }
+
+    #[test]
+    fn long_service_fails_on_battery() {
+        let m = model();
+        let (l, w, d) = ([50_000.0], [9.35], [0i64]);
+        let s = Services {
+            length_m: &l,
+            wind_mps: &w,
+            wind_dir: &d,
+        };
+        let r = select(&m, &s, &opts(Mode::Adaptive, Objective::Energy)).unwrap();
+        assert_eq!(r.reason, vec![REASON_BATTERY]);
+        assert!(r.worst_fraction[0] > 1.0);
+    }
+
+    #[test]
+    fn parallel_equals_sequential() {
+        let m = model();
+        let n = 50_000;
+        let l: Vec<f64> = (0..n).map(|k| (k % 997) as f64 * 3.1).collect();
+        let w: Vec<f64> = (0..n).map(|k| (k % 139) as f64 * 0.1).collect();
+        let d: Vec<i64> = (0..n).map(|k| (k % 3) as i64).collect();
+        let s = Services {
+            length_m: &l,
+            wind_mps: &w,
+            wind_dir: &d,
+        };
+        for mode in [Mode::Fixed, Mode::Adaptive] {
+            for obj in [Objective::Energy, Objective::Reserve] {
+                let a = select(&m, &s, &opts(mode, obj)).unwrap();
+                let b = select(
+                    &m,
+                    &s,
+                    &Options {
+                        parallel_threshold: 0,
+                        ..opts(mode, obj)
+                    },
+                )
+                .unwrap();
+                assert_eq!(a.selected, b.selected);
+                assert_eq!(a.formation, b.formation);
+                assert_eq!(
+                    a.energy_j.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    b.energy_j.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+                );
+                assert_eq!(
+                    a.drone_energy_j.as_ref().map(|v| v.len()),
+                    b.drone_energy_j.as_ref().map(|v| v.len())
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn errors_name_argument_and_index() {
+        let m = model();
+        let (l, w, d) = ([1.0, f64::NAN], [1.0, 1.0], [0i64, 0]);
+        let e = select(
+            &m,
+            &Services {
+                length_m: &l,
+                wind_mps: &w,
+                wind_dir: &d,
+            },
+            &opts(Mode::Fixed, Objective::Energy),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "length_m[1] = NaN: lengths must be finite and >= 0 (m)"
+        );
+        let (l, w, d) = ([1.0, 1.0], [1.0, 1.0], [0i64, 3]);
+        let e = select(
+            &m,
+            &Services {
+                length_m: &l,
+                wind_mps: &w,
+                wind_dir: &d,
+            },
+            &opts(Mode::Fixed, Objective::Energy),
+        )
+        .unwrap_err();
+        assert!(e.to_string().starts_with("wind_dir[1] = 3"));
+        let (l, w, d) = ([1.0], [1.0, 1.0], [0i64]);
+        let e = select(
+            &m,
+            &Services {
+                length_m: &l,
+                wind_mps: &w,
+                wind_dir: &d,
+            },
+            &opts(Mode::Fixed, Objective::Energy),
+        )
+        .unwrap_err();
+        assert!(matches!(
+            e,
+            CoreError::LengthMismatch {
+                arg: "wind_speed",
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn empty_input_gives_empty_result() {
+        let m = model();
+        let s = Services {
+            length_m: &[],
+            wind_mps: &[],
+            wind_dir: &[],
+        };
+        let r = select(&m, &s, &opts(Mode::Fixed, Objective::Energy)).unwrap();
+        assert!(r.selected.is_empty());
+        assert_eq!(r.fixed.unwrap().formation, -1);
+    }
+}
