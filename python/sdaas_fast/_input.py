@@ -38,14 +38,14 @@ def as_float64(name: str, x: Any) -> np.ndarray:
             same = (out.astype(arr.dtype) == arr) | np.isnan(arr)
             if not np.all(same):
                 i = int(np.argmin(same))
-                raise TypeError(f"{name}[{i}]: {arr[i]!r} cannot be converted to float64 without loss")
+                raise TypeError(f"{name}[{i}]: {arr[i].item()!r} cannot be converted to float64 without loss")
             return np.ascontiguousarray(out)
         return np.ascontiguousarray(arr, dtype=np.float64)
     if kind in "iu":
-        big = np.abs(arr.astype(np.float64)) > _F64_EXACT_INT if arr.size else np.zeros(0, bool)
-        if np.any(big):
-            i = int(np.argmax(big))
-            raise TypeError(f"{name}[{i}]: integer {int(arr[i])} cannot be converted to float64 without loss")
+        big = np.flatnonzero((arr > _F64_EXACT_INT) | (arr < -_F64_EXACT_INT))
+        for i in big.tolist():  # only the few beyond 2**53 need an exact check
+            if int(float(arr[i])) != int(arr[i]):
+                raise TypeError(f"{name}[{i}]: integer {int(arr[i])} cannot be converted to float64 without loss")
         return np.ascontiguousarray(arr, dtype=np.float64)
     if arr.size == 0 and kind in "OU":  # an empty list
         return np.zeros(0, dtype=np.float64)
@@ -68,7 +68,7 @@ def as_codes(name: str, x: Any, names: Sequence[str]) -> np.ndarray:
         integral = np.isfinite(arr) & (arr == np.round(arr)) & (np.abs(arr) < 2**62)
         if not np.all(integral):
             i = int(np.argmin(integral))
-            raise TypeError(f"{name}[{i}]: {arr[i]!r} is not an integer direction code")
+            raise TypeError(f"{name}[{i}]: {arr[i].item()!r} is not an integer direction code")
         return np.ascontiguousarray(arr, dtype=np.int64)
     if kind in "UO":
         lookup = {n: k for k, n in enumerate(names)}

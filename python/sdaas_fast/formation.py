@@ -75,11 +75,11 @@ def _unwrap(block: Any, field_name: str) -> Mapping[str, Any]:
     return {k: v for k, v in block.items() if k != "doc"}
 
 
-def _row(field_name: str, value: Any, n: int | None) -> list[float]:
+def _row(field_name: str, value: Any, n: int | None, n_from: str = "swarm_size") -> list[float]:
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
         raise ValueError(f"{field_name}: expected a list of numbers, got {value!r}")
     if n is not None and len(value) != n:
-        raise ValueError(f"{field_name}: expected {n} values (one per drone), got {len(value)}")
+        raise ValueError(f"{field_name}: expected {n} values (one per drone, as {n_from}), got {len(value)}")
     out = []
     for i, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
@@ -211,6 +211,7 @@ class FormationTable:
             if k not in formations:
                 raise ValueError(f"drag_newton: unknown formation {k!r} (not in formations)")
         n: int | None = size
+        n_from = "swarm_size"
         drag = []
         for f in formations:
             if f not in drag_block:
@@ -225,8 +226,9 @@ class FormationTable:
             for d in directions:
                 if d not in per_dir:
                     raise ValueError(f"drag_newton.{f}: missing direction {d!r}")
-                row = _row(f"drag_newton.{f}.{d}", per_dir[d], n)
-                n = len(row)
+                row = _row(f"drag_newton.{f}.{d}", per_dir[d], n, n_from)
+                if n is None:
+                    n, n_from = len(row), f"drag_newton.{f}.{d}"
                 for i, x in enumerate(row):
                     if x < 0:
                         raise ValueError(f"drag_newton.{f}.{d}[{i}]: drag must be >= 0 N, got {x}")
@@ -247,7 +249,7 @@ class FormationTable:
                     raise ValueError(f"upwash_watt.{f}: expected a finite number, got {u!r}")
                 upwash.append([float(u)] * n)
             else:
-                upwash.append(_row(f"upwash_watt.{f}", u, n))
+                upwash.append(_row(f"upwash_watt.{f}", u, n, n_from))
         printed = None
         pp = data.get("avg_power_watt_drag_and_upwash")
         if isinstance(pp, Mapping):
