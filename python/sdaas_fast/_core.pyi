@@ -5,6 +5,8 @@ from typing import Any, Final, final
 import numpy as np
 import numpy.typing as npt
 
+__all__ = ["beaufort", "EnergyModel", "InputError", "UNSAFE_WIND_MPS", "BEAUFORT_LOWER_MPS", "DEFAULT_PARALLEL_THRESHOLD"]
+
 UNSAFE_WIND_MPS: Final[float]
 BEAUFORT_LOWER_MPS: Final[list[float]]
 DEFAULT_PARALLEL_THRESHOLD: Final[int]
@@ -54,7 +56,7 @@ class EnergyModel:
         mode: str,
         objective: str,
         drone_energy: bool = False,
-        parallel_threshold: int = 65536,
+        parallel_threshold: int = ...,
         threads: int | None = None,
     ) -> dict[str, Any]:
         """Runs Fixed or Adaptive selection; returns a dict of numpy arrays."""

@@ -310,7 +310,8 @@ class FormationTable:
     def aero_power_w(self) -> np.ndarray:
         """Per-drone aerodynamic power at the reference wind, ``drag x drone speed + upwash`` (W),
         shape (formations, directions, drones)."""
-        return self.drag_n * self.drone_speed_mps + self.upwash_w[:, None, :]
+        out: np.ndarray = self.drag_n * self.drone_speed_mps + self.upwash_w[:, None, :]
+        return out
 
     def drone_power(
         self, formation: str | int, direction: str | int, wind_speed_mps: float | None = None, *, scaling: str = "paper"
@@ -323,7 +324,8 @@ class FormationTable:
         if not (math.isfinite(w) and w >= 0):
             raise ValueError(f"wind_speed_mps: must be finite and >= 0, got {wind_speed_mps!r}")
         s = wind_factor(w, scaling=scaling, reference_wind_speed_mps=self.reference_wind_speed_mps)
-        return s * self.aero_power_w[f, d]
+        out: np.ndarray = s * self.aero_power_w[f, d]
+        return out
 
     def swarm_power(
         self, formation: str | int, direction: str | int, wind_speed_mps: float | None = None, *, scaling: str = "paper"

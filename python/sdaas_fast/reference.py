@@ -72,7 +72,7 @@ class _Model:
         return t * (self.base_sum + s * self.aero_sum[f][d])
 
     def min_reserve(self, f: int, d: int, t: float, s: float) -> float:
-        return min(a - e for a, e in zip(self.available, self.drone_energies(f, d, t, s)))
+        return float(min(a - e for a, e in zip(self.available, self.drone_energies(f, d, t, s))))
 
     def select_formation(self, objective: str, d: int, t: float, s: float) -> int:
         """SelectFormation(WindS, WindDir): the best formation; ties go to the first."""

@@ -93,7 +93,8 @@ class SelectionResult:
     @property
     def reason_labels(self) -> np.ndarray:
         """Reason per service as text: 'ok', 'battery' or 'unsafe wind'."""
-        return np.array(REASON_LABELS, dtype=object)[self.reason]
+        out: np.ndarray = np.array(REASON_LABELS, dtype=object)[self.reason]
+        return out
 
     @property
     def fixed_formation_name(self) -> str | None:

@@ -108,7 +108,8 @@ class Swarm:
     @property
     def available_j(self) -> np.ndarray:
         """Energy each drone may spend before its reserve (J): ``(level - reserve) * capacity``."""
-        return (np.asarray(self.battery_level) - np.asarray(self.reserve)) * self.capacity_j
+        out: np.ndarray = (np.asarray(self.battery_level) - np.asarray(self.reserve)) * self.capacity_j
+        return out
 
     @property
     def base_flight_power_w(self) -> np.ndarray:

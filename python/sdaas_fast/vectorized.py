@@ -63,10 +63,12 @@ def select(
     def best(t: np.ndarray, s: np.ndarray, d: np.ndarray) -> np.ndarray:
         if objective == "energy":
             e = t[:, None] * (base_sum + s[:, None] * aero_sum[:, d].T)  # (k, F)
-            return np.argmin(e, axis=1)
+            best_e: np.ndarray = np.argmin(e, axis=1)
+            return best_e
         per = t[:, None, None] * (base[None, None, :] + s[:, None, None] * aero[:, d, :].transpose(1, 0, 2))  # (k, F, nd)
         r = (available[None, None, :] - per).min(axis=2)
-        return np.argmax(r, axis=1)
+        best_r: np.ndarray = np.argmax(r, axis=1)
+        return best_r
 
     fixed: dict[str, Any] = {}
     fixed_f = -1
