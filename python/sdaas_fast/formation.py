@@ -23,6 +23,7 @@ A missing ``upwash_watt`` means no upwash term (0 W).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import tomllib
@@ -174,9 +175,8 @@ class FormationTable:
     @classmethod
     def paper(cls) -> FormationTable:
         """The paper's Tables 3 and 4 (5 drones, 9.35 m/s wind, 15.6 m/s drone speed), with the
-        upwash terms derived from Table 4 (MODEL.md section 2)."""
-        text = resources.files("sdaas_fast").joinpath("data/alkouz2020.json").read_text(encoding="utf-8")
-        return cls.from_dict(json.loads(text), source="alkouz2020 (package data)")
+        upwash terms derived from Table 4 (MODEL.md section 2). Loaded once; tables are immutable."""
+        return _paper_table()
 
     @classmethod
     def load(cls, path: str | Path) -> FormationTable:
@@ -358,3 +358,9 @@ class FormationTable:
             f"reference_wind_speed_mps={self.reference_wind_speed_mps}, drone_speed_mps={self.drone_speed_mps}, "
             f"source={self.source!r})"
         )
+
+
+@functools.cache
+def _paper_table() -> FormationTable:
+    text = resources.files("sdaas_fast").joinpath("data/alkouz2020.json").read_text(encoding="utf-8")
+    return FormationTable.from_dict(json.loads(text), source="alkouz2020 (package data)")

@@ -149,7 +149,8 @@ def select(
             reason.append(Reason.UNSAFE_WIND.value)
             worst.append(math.nan)
             reserve.append(math.nan)
-            drones.append([math.nan] * model.n)
+            if return_drone_energy:
+                drones.append([math.nan] * model.n)
             continue
         t = length / model.v
         s = model.s(w)
@@ -162,7 +163,8 @@ def select(
         reason.append(Reason.OK.value if ok else Reason.BATTERY.value)
         worst.append(max(e / a for e, a in zip(e_c, model.available)))
         reserve.append(min(a - e for e, a in zip(e_c, model.available)))
-        drones.append(e_c)
+        if return_drone_energy:
+            drones.append(e_c)
 
     return SelectionResult(
         selected=np.array(sel, dtype=bool),
