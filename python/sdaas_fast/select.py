@@ -4,6 +4,7 @@ Rust core. See :mod:`sdaas_fast.reference` for the literal pure-Python transcrip
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -124,12 +125,17 @@ def _check_choice(arg: str, value: Any, choices: tuple[str, ...]) -> str:
     return str(value)
 
 
+@functools.cache
+def _default_swarm(n_drones: int) -> Swarm:
+    return Swarm(n_drones=n_drones)
+
+
 def resolve(swarm: Swarm | None, table: FormationTable | None) -> tuple[Swarm, FormationTable]:
     """Defaults (the paper's swarm and table) and the swarm-size check."""
     table = FormationTable.paper() if table is None else table
     if not isinstance(table, FormationTable):
         raise TypeError(f"table: expected a FormationTable, got {type(table).__name__}")
-    swarm = Swarm(n_drones=table.n_drones) if swarm is None else swarm
+    swarm = _default_swarm(table.n_drones) if swarm is None else swarm
     if not isinstance(swarm, Swarm):
         raise TypeError(f"swarm: expected a Swarm, got {type(swarm).__name__}")
     if swarm.n_drones != table.n_drones:
@@ -175,6 +181,13 @@ def energy_model(swarm: Swarm | None = None, table: FormationTable | None = None
     )
 
 
+@functools.lru_cache(maxsize=32)
+def _model(swarm: Swarm, table: FormationTable, wind_scaling: str) -> _core.EnergyModel:
+    # Swarm and FormationTable are frozen with read-only arrays and hash by identity, so a
+    # cached model can never go stale; the cache holds at most 32 of them.
+    return energy_model(swarm, table, wind_scaling=wind_scaling)
+
+
 def select(
     length_m: Any,
     wind_speed: Any,
@@ -215,7 +228,7 @@ def select(
         raise ValueError(f"parallel_threshold: expected an integer >= 0, got {parallel_threshold!r}")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
         raise ValueError(f"threads: expected an integer >= 1 or None, got {threads!r}")
-    model = energy_model(swarm, table, wind_scaling=wind_scaling)
+    model = _model(swarm, table, wind_scaling)
     out = model.select(length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold), threads)
     return SelectionResult(
         selected=out["selected"],

@@ -24,7 +24,7 @@ _PHANTOM3_ENDURANCE_S = 23 * 60
 
 
 def _per_drone(name: str, value: float | Sequence[float] | np.ndarray, n: int, lo: float, hi: float, lo_open: bool) -> np.ndarray:
-    arr = np.asarray(value, dtype=np.float64)
+    arr = np.array(value, dtype=np.float64)  # a copy: the caller's array is never frozen
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):

@@ -126,6 +126,19 @@ pub struct EnergyModel {
     pub scaling: Scaling,
     pub ref_wind_mps: f64,
     pub ref_beaufort: i32,
+    /// `s` per Beaufort number 0..=6 under the paper's scaling.
+    pub paper_factor: [f64; 7],
+    /// `1 / available_i`, for the worst drone's fraction.
+    pub inv_available: Vec<f64>,
+}
+
+/// The lowest wind speed of Beaufort class `b`.
+fn lower_bound(b: usize) -> f64 {
+    if b == 0 {
+        0.0
+    } else {
+        wind::BEAUFORT_LOWER_MPS[b - 1]
+    }
 }
 
 /// Left-to-right sum from 0.0, the same order as the Python reference's loop (not `math.fsum`,
@@ -167,13 +180,31 @@ impl EnergyModel {
             scaling,
             ref_wind_mps: table.ref_wind_mps,
             ref_beaufort: table.ref_beaufort(),
+            paper_factor: std::array::from_fn(|b| {
+                wind::factor(
+                    Scaling::Paper,
+                    lower_bound(b),
+                    table.ref_wind_mps,
+                    table.ref_beaufort(),
+                )
+            }),
+            inv_available: available.iter().map(|a| 1.0 / a).collect(),
         })
     }
 
     /// The wind factor `s(w)`.
     #[inline]
     pub fn wind_factor(&self, wind_mps: f64) -> f64 {
-        wind::factor(self.scaling, wind_mps, self.ref_wind_mps, self.ref_beaufort)
+        match self.scaling {
+            // the same values as wind::factor, looked up instead of computed
+            Scaling::Paper => self.paper_factor[wind::beaufort(wind_mps) as usize],
+            Scaling::Quadratic => wind::factor(
+                Scaling::Quadratic,
+                wind_mps,
+                self.ref_wind_mps,
+                self.ref_beaufort,
+            ),
+        }
     }
 
     #[inline]
@@ -201,9 +232,7 @@ impl EnergyModel {
         let mut worst = f64::INFINITY;
         for i in 0..self.n_drones {
             let r = self.available_j[i] - t * (self.base_w[i] + s * a[i]);
-            if r < worst {
-                worst = r;
-            }
+            worst = if r < worst { r } else { worst };
         }
         worst
     }
@@ -230,14 +259,10 @@ impl EnergyModel {
             }
             let avail = self.available_j[i];
             ok &= e <= avail;
-            let frac = e / avail;
-            if frac > worst_frac {
-                worst_frac = frac;
-            }
+            let frac = e * self.inv_available[i];
+            worst_frac = if frac > worst_frac { frac } else { worst_frac };
             let r = avail - e;
-            if r < min_res {
-                min_res = r;
-            }
+            min_res = if r < min_res { r } else { min_res };
         }
         (ok, worst_frac, min_res)
     }

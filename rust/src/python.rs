@@ -1,6 +1,9 @@
 //! Thin pyo3 bindings: `sdaas_fast._core`. All checks and numbers live in the pure modules; this
 //! file converts arrays, releases the GIL around the parallel loops, and maps errors.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
 use nalgebra::DVector;
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
@@ -27,6 +30,25 @@ fn to_py(e: CoreError) -> PyErr {
 fn slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
     a.as_slice()
         .map_err(|_| InputError::new_err(format!("{name}: array must be C-contiguous")))
+}
+
+/// A rayon pool of `k` threads, built once per `k` and kept for the life of the process.
+fn thread_pool(k: usize) -> PyResult<Arc<rayon::ThreadPool>> {
+    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+    let mut pools = POOLS
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
+    if let Some(p) = pools.get(&k) {
+        return Ok(Arc::clone(p));
+    }
+    let p = rayon::ThreadPoolBuilder::new()
+        .num_threads(k)
+        .build()
+        .map_err(|e| PyValueError::new_err(format!("threads: cannot start {k} threads: {e}")))?;
+    let p = Arc::new(p);
+    pools.insert(k, Arc::clone(&p));
+    Ok(p)
 }
 
 /// The energy model for one formation table, swarm and wind scaling, checked once.
@@ -165,15 +187,9 @@ impl PyEnergyModel {
         };
         let pool = match threads {
             Some(0) => return Err(InputError::new_err("threads: must be >= 1 or None")),
-            Some(k) => Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(k)
-                    .build()
-                    .map_err(|e| {
-                        PyValueError::new_err(format!("threads: cannot start {k} threads: {e}"))
-                    })?,
-            ),
-            None => None,
+            // Below the threshold the run is sequential and needs no pool.
+            Some(k) if services.length_m.len() >= parallel_threshold => Some(thread_pool(k)?),
+            _ => None,
         };
         let model = &self.inner;
         let result = py.detach(|| match &pool {

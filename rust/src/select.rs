@@ -155,26 +155,26 @@ pub fn best_formation(
     t: f64,
     s: f64,
 ) -> usize {
+    // Branch-free running argmin/argmax: which formation wins depends on the service's wind, so
+    // a branch here would be mispredicted on real data.
     let mut best = 0;
     match objective {
         Objective::Energy => {
             let mut best_e = model.swarm_energy(0, d, t, s);
             for f in 1..model.n_formations {
                 let e = model.swarm_energy(f, d, t, s);
-                if e < best_e {
-                    best_e = e;
-                    best = f;
-                }
+                let better = e < best_e;
+                best = if better { f } else { best };
+                best_e = if better { e } else { best_e };
             }
         }
         Objective::Reserve => {
             let mut best_r = model.min_reserve(0, d, t, s);
             for f in 1..model.n_formations {
                 let r = model.min_reserve(f, d, t, s);
-                if r > best_r {
-                    best_r = r;
-                    best = f;
-                }
+                let better = r > best_r;
+                best = if better { f } else { best };
+                best_r = if better { r } else { best_r };
             }
         }
     }
@@ -279,6 +279,14 @@ fn run_chunk(
     }
 }
 
+/// A zeroed output buffer: calloc'd, so its pages are first touched by the kernel loop that
+/// writes them (in parallel, on the thread that owns the chunk). Madvising transparent huge pages
+/// was measured and dropped: with `defrag=madvise` the faults compact memory and got slower and
+/// erratic on the 2-core VM.
+fn buffer<T: Copy + Default>(n: usize) -> Vec<T> {
+    vec![T::default(); n]
+}
+
 /// Runs Fixed or Adaptive selection. The result does not depend on the number of threads.
 pub fn select(model: &EnergyModel, s: &Services, opts: &Options) -> Result<Selection, CoreError> {
     let n = s.length_m.len();
@@ -292,14 +300,15 @@ pub fn select(model: &EnergyModel, s: &Services, opts: &Options) -> Result<Selec
         Mode::Adaptive => None,
     };
     let fixed_f = fixed.and_then(|c| (c.formation >= 0).then_some(c.formation as usize));
+    // Every entry is written below; zeroed buffers come from calloc without being touched.
     let mut sel = Selection {
-        selected: vec![false; n],
-        formation: vec![-1; n],
-        energy_j: vec![0.0; n],
-        reason: vec![0; n],
-        worst_fraction: vec![0.0; n],
-        min_reserve_j: vec![0.0; n],
-        drone_energy_j: opts.drone_energy.then(|| vec![0.0; n * model.n_drones]),
+        selected: buffer(n),
+        formation: buffer(n),
+        energy_j: buffer(n),
+        reason: buffer(n),
+        worst_fraction: buffer(n),
+        min_reserve_j: buffer(n),
+        drone_energy_j: opts.drone_energy.then(|| buffer(n * model.n_drones)),
         fixed,
     };
     // With Fixed and no safe service, every service is unsafe and run_chunk never reads `fixed`.
@@ -514,5 +523,64 @@ mod tests {
         let r = select(&m, &s, &opts(Mode::Fixed, Objective::Energy)).unwrap();
         assert!(r.selected.is_empty());
         assert_eq!(r.fixed.unwrap().formation, -1);
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use crate::energy::tests::phantom3;
+    use crate::formation::tests::paper_table;
+    use crate::wind::Scaling;
+
+    #[test]
+    #[ignore]
+    fn time_kernel() {
+        let m = EnergyModel::new(&paper_table(), &phantom3(), Scaling::Paper).unwrap();
+        let n = 1_000_000;
+        let l: Vec<f64> = (0..n).map(|k| (k % 997) as f64 * 0.31).collect();
+        let w: Vec<f64> = (0..n).map(|k| (k % 139) as f64 * 0.1).collect();
+        let d: Vec<i64> = (0..n).map(|k| (k % 3) as i64).collect();
+        let s = Services {
+            length_m: &l,
+            wind_mps: &w,
+            wind_dir: &d,
+        };
+        for mode in [Mode::Fixed, Mode::Adaptive] {
+            let o = Options {
+                mode,
+                objective: Objective::Energy,
+                drone_energy: false,
+                parallel_threshold: usize::MAX,
+            };
+            let _ = select(&m, &s, &o).unwrap();
+            let t = std::time::Instant::now();
+            for _ in 0..5 {
+                let _ = select(&m, &s, &o).unwrap();
+            }
+            println!(
+                "{mode:?}: {:.1} ns/service",
+                t.elapsed().as_nanos() as f64 / 5.0 / n as f64
+            );
+            let mut sel = select(&m, &s, &o).unwrap();
+            let t = std::time::Instant::now();
+            for _ in 0..5 {
+                let out = Out {
+                    selected: &mut sel.selected,
+                    formation: &mut sel.formation,
+                    energy_j: &mut sel.energy_j,
+                    reason: &mut sel.reason,
+                    worst_fraction: &mut sel.worst_fraction,
+                    min_reserve_j: &mut sel.min_reserve_j,
+                    drone_energy_j: None,
+                };
+                let fixed = (mode == Mode::Fixed).then_some(3);
+                run_chunk(&m, &s, 0, fixed, Objective::Energy, out);
+            }
+            println!(
+                "{mode:?} compute only: {:.1} ns/service",
+                t.elapsed().as_nanos() as f64 / 5.0 / n as f64
+            );
+        }
     }
 }

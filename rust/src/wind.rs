@@ -33,14 +33,12 @@ impl Scaling {
 
 /// Beaufort number (0..=6) of a wind speed in m/s. Speeds at or above 10.8 m/s are class 6 here;
 /// whether they are safe is a separate test against [`UNSAFE_WIND_MPS`].
+#[inline]
 pub fn beaufort(wind_mps: f64) -> i32 {
-    let mut b = 0;
-    for lo in BEAUFORT_LOWER_MPS {
-        if wind_mps >= lo {
-            b += 1;
-        }
-    }
-    b
+    BEAUFORT_LOWER_MPS
+        .iter()
+        .map(|lo| (wind_mps >= *lo) as i32)
+        .sum()
 }
 
 /// The factor `s(w)` for wind speed `wind_mps`, given the table's reference wind speed and its
