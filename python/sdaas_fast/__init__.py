@@ -17,12 +17,14 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
-from . import reference, vectorized
+from . import datasets, reference, vectorized
 from ._core import InputError
 from .formation import MAX_DRONES, FormationTable
 from .select import DEFAULT_PARALLEL_THRESHOLD, Reason, SelectionResult, energy_model, select
 from .swarm import PHANTOM3, Swarm
+from .skyway import Skyway, SkywayWarning
 from .wind import BEAUFORT_LOWER_MPS, UNSAFE_WIND_MPS, beaufort, wind_factor
+from .wind_synth import ServiceWind, WindField, field_wind, measured_wind, paper_wind
 
 try:
     __version__ = version("sdaas-fast")
@@ -38,10 +40,18 @@ __all__ = [
     "PHANTOM3",
     "Reason",
     "SelectionResult",
+    "ServiceWind",
+    "Skyway",
+    "SkywayWarning",
     "Swarm",
     "UNSAFE_WIND_MPS",
+    "WindField",
     "beaufort",
+    "datasets",
     "energy_model",
+    "field_wind",
+    "measured_wind",
+    "paper_wind",
     "reference",
     "select",
     "vectorized",

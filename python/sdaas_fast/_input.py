@@ -9,6 +9,7 @@ pure-Python implementations. Every message names the argument and the first offe
 from __future__ import annotations
 
 from collections.abc import Sequence
+from decimal import Decimal
 from typing import Any
 
 import numpy as np
@@ -115,6 +116,6 @@ def _rust_float(x: float) -> str:
         return "NaN"
     if np.isinf(x):
         return "inf" if x > 0 else "-inf"
-    if x == int(x) and abs(x) < 1e16:
-        return str(int(x))
-    return repr(x)
+    # Rust prints the shortest round-trip digits in positional notation, without a trailing ".0"
+    s = format(Decimal(repr(x)), "f")
+    return s.rstrip("0").rstrip(".") if "." in s else s

@@ -190,8 +190,8 @@ def _model(swarm: Swarm, table: FormationTable, wind_scaling: str) -> _core.Ener
 
 def select(
     length_m: Any,
-    wind_speed: Any,
-    wind_dir: Any,
+    wind_speed: Any = None,
+    wind_dir: Any = None,
     *,
     mode: Mode = "adaptive",
     objective: Objective = "energy",
@@ -205,7 +205,8 @@ def select(
     """Selects the directed services the swarm can fly, and the formation for each.
 
     Args:
-        length_m: service (segment) lengths (m), 1-D.
+        length_m: service (segment) lengths (m), 1-D; or a :class:`~sdaas_fast.Skyway`, whose
+            services and wind are then used (``select(skyway, mode=...)``).
         wind_speed: wind speed per service (m/s), 1-D; >= 13.8 m/s is unsafe, never selected.
         wind_dir: relative wind direction per service: integer codes into ``table.directions``
             (or the names themselves).
@@ -223,6 +224,15 @@ def select(
     Returns:
         A :class:`SelectionResult`.
     """
+    from .skyway import Skyway  # skyway imports this module, so not at the top
+
+    if isinstance(length_m, Skyway):
+        if wind_speed is not None or wind_dir is not None:
+            raise TypeError("select(skyway, ...): the wind comes from skyway.wind; use skyway.select(wind=...) to override it")
+        return length_m.select(mode=mode, objective=objective, swarm=swarm, table=table, wind_scaling=wind_scaling,
+                               return_drone_energy=return_drone_energy, parallel_threshold=parallel_threshold, threads=threads)
+    if wind_speed is None or wind_dir is None:
+        raise TypeError("select: wind_speed and wind_dir are required when length_m is an array of lengths")
     length, speed, codes, swarm, table = prepare(length_m, wind_speed, wind_dir, mode, objective, wind_scaling, swarm, table)
     if isinstance(parallel_threshold, bool) or not isinstance(parallel_threshold, (int, np.integer)) or parallel_threshold < 0:
         raise ValueError(f"parallel_threshold: expected an integer >= 0, got {parallel_threshold!r}")
