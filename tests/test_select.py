@@ -149,3 +149,17 @@ def test_gil_is_released_during_selection() -> None:
         t.join()
     for r in out:
         np.testing.assert_array_equal(r.energy_j, solo.energy_j)
+
+
+def test_select_accepts_a_skyway() -> None:
+    sky = sf.datasets.copenhagen("2732").paper_wind(seed=3)
+    r = sf.select(sky, mode="fixed")
+    assert len(r) == sky.n_services == 7488
+    w = sky.wind
+    assert w is not None
+    direct = sf.select(sky.length_m, w.select_speed_mps, w.codes_for(FormationTable.paper()), mode="fixed")
+    np.testing.assert_array_equal(r.energy_j, direct.energy_j)
+    with pytest.raises(TypeError, match="the wind comes from skyway.wind"):
+        sf.select(sky, [1.0], [0])
+    with pytest.raises(TypeError, match="wind_speed and wind_dir are required"):
+        sf.select([1.0])
