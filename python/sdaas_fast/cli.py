@@ -573,7 +573,48 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("datasets", help="list the shipped networks", description="List the shipped networks and their attribution.")
     p.set_defaults(func=_cmd_datasets)
+
+    p = sub.add_parser("reproduce", help="regenerate the paper's evaluation: figures, CSVs and report.md",
+                       description="Regenerate the paper's Section 5 on the shipped 2,732-node Copenhagen network: Tables "
+                                   "3 and 4 beside the printed values, drag across Beaufort numbers, energy of Fixed vs "
+                                   "Adaptive by distance and by wind speed, execution time against network size (up to "
+                                   "10,000,000 services, and Porto when ../shared has it), and a map. Seeded and "
+                                   "deterministic except for the timings. Needs matplotlib (the 'plot' extra).")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder to write the figures, CSVs and report.md into")
+    p.add_argument("--seed", type=int, default=2020, help="seed of the synthesized wind (default 2020)")
+    p.add_argument("--quick", action="store_true", help="small sizes only (seconds, for testing)")
+    p.add_argument("--porto", metavar="EDGES_CSV",
+                   help="the Porto edges file (default: ../shared/data/networks/porto_drive_edges.csv.gz when found; "
+                        "'none' to leave it out)")
+    p.add_argument("--max-services", type=int, default=10_000_000, metavar="N",
+                   help="largest synthetic service array to time (default 10,000,000)")
+    p.add_argument("--no-progress", action="store_true", help="never show the progress bar")
+    p.set_defaults(func=_cmd_reproduce)
     return parser
+
+
+def _cmd_reproduce(a: argparse.Namespace) -> int:
+    from .reproduce import Settings, find_porto, reproduce
+
+    if a.porto is None:
+        porto = find_porto()
+    elif a.porto.lower() == "none":
+        porto = None
+    else:
+        porto = Path(a.porto)
+        if not porto.is_file():
+            raise UserError(f"--porto: {porto}: no such file")
+    if a.max_services < 1:
+        raise UserError("--max-services must be >= 1")
+    base = Settings.quick() if a.quick else Settings()
+    sizes = tuple(n for n in base.synthetic_sizes if n <= a.max_services)
+    st = Settings(**{**base.__dict__, "seed": a.seed, "porto": None if a.quick else porto,
+                     "synthetic_sizes": sizes, "progress": _progress_enabled(a)})
+    report = reproduce(a.out, st)
+    files = sorted(p.name for p in report.parent.iterdir() if p.suffix in (".png", ".csv", ".md"))
+    print(f"wrote {len(files)} files to {report.parent}: {', '.join(files)}")
+    print(f"report: {report}")
+    return 0
 
 
 def _one_line(e: BaseException) -> str:
