@@ -480,16 +480,20 @@ the literal reference. The paper: "Adaptive takes more execution time":
 **{_verdict(ratio_net)} in the Rust kernel**, where both are dominated by memory traffic. At {int(big or 0):,} services the Rust Adaptive selection is {speedup:.1f}x
 faster than numpy and takes {copy_ratio:.1f}x the time numpy needs to copy its input arrays once.
 """)
-    return {"rows": rows}
+    rust = sorted((r[3], r[6]) for r in rows if r[0] == "synthetic" and r[4] == "rust" and r[5] == "adaptive" and r[3] >= 100_000)
+    slope = float(np.polyfit(np.log([n for n, _ in rust]), np.log([s for _, s in rust]), 1)[0]) if len(rust) >= 2 else math.nan
+    return {"rows": rows, "slope": slope, "speedup_numpy": speedup,
+            "speedup_reference": t("network", largest_net, "reference", "adaptive") / t("network", largest_net, "rust", "adaptive"),
+            "largest_net": largest_net}
 
 
 def _verdict(ratio: float) -> str:
     """Whether a measured Adaptive/Fixed time ratio supports "Adaptive takes more time"."""
     if not math.isfinite(ratio):
         return "not measured"
-    if ratio > 1.05:
+    if ratio > 1.10:  # timing noise on shared machines is several per cent
         return f"agrees ({ratio:.2f}x)"
-    if ratio >= 0.95:
+    if ratio >= 0.90:
         return f"no measurable difference ({ratio:.2f}x)"
     return f"disagrees ({ratio:.2f}x)"
 
@@ -591,7 +595,7 @@ def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
         piece.paper_wind(seed=st.seed)
         with prog.step("energy"):
             summary = _energy(outdir, piece, rep)
-        _scaling(outdir, st, full, piece, prog, rep)
+        timing = _scaling(outdir, st, full, piece, prog, rep)
         with prog.step("map"):
             _map(outdir, piece, rep)
     finally:
@@ -606,8 +610,10 @@ Copenhagen from OpenStreetMap ({datasets.ATTRIBUTION}). The model and every deci
 paper is silent: `docs/model.md` in the repository.
 
 In short: the tables reproduce to rounding; Adaptive saves {100 * e['saving']:.1f} % of the drag
-and upwash energy of Fixed on this run, an amount that depends on the modal wind direction; and
-the selection scales linearly, with the Rust core far ahead of the literal algorithm.
+and upwash energy of Fixed on this run (Fixed flew {e['fixed_formation']}), an amount that depends on
+the modal wind direction (section 3); the Rust selection's time grows as services^{timing['slope']:.2f}
+from 100,000 services up (fitted), and on {timing['largest_net']} it is
+{timing['speedup_reference']:.0f}x faster than the literal algorithm.
 """
     report = outdir / "report.md"
     report.write_text(head + "\n" + "\n".join(rep.sections), encoding="utf-8")
