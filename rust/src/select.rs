@@ -102,22 +102,13 @@ fn validate(model: &EnergyModel, s: &Services, parallel: bool) -> Result<(), Cor
             other: "length_m",
         });
     }
-    let bad_f64 = |x: &f64| !(x.is_finite() && *x >= 0.0);
+    // finite and >= 0, written with `&` so that it vectorises (NaN fails both comparisons)
+    let bad_f64 = |x: &f64| !((*x >= 0.0) & (*x < f64::INFINITY));
     let nd = model.n_directions as i64;
-    let bad_dir = |c: &i64| *c < 0 || *c >= nd;
-    let (l, w, d) = if parallel {
-        (
-            s.length_m.par_iter().position_first(bad_f64),
-            s.wind_mps.par_iter().position_first(bad_f64),
-            s.wind_dir.par_iter().position_first(bad_dir),
-        )
-    } else {
-        (
-            s.length_m.iter().position(bad_f64),
-            s.wind_mps.iter().position(bad_f64),
-            s.wind_dir.iter().position(bad_dir),
-        )
-    };
+    let bad_dir = |c: &i64| (*c < 0) | (*c >= nd);
+    let l = first_bad(s.length_m, bad_f64, parallel);
+    let w = first_bad(s.wind_mps, bad_f64, parallel);
+    let d = first_bad(s.wind_dir, bad_dir, parallel);
     if let Some(i) = l {
         return Err(CoreError::BadValue {
             arg: "length_m",
@@ -143,6 +134,49 @@ fn validate(model: &EnergyModel, s: &Services, parallel: bool) -> Result<(), Cor
         });
     }
     Ok(())
+}
+
+/// Whether any element of `xs` is bad: a branch-free fold the compiler vectorises.
+#[inline(always)]
+fn any_bad_generic<T>(xs: &[T], bad: &impl Fn(&T) -> bool) -> bool {
+    xs.iter().fold(false, |acc, x| acc | bad(x))
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn any_bad_avx2<T>(xs: &[T], bad: &impl Fn(&T) -> bool) -> bool {
+    any_bad_generic(xs, bad)
+}
+
+/// [`any_bad_generic`], compiled for AVX2 too and chosen at run time: the baseline x86-64 (SSE2)
+/// code of this scan was measured 3.5x slower than the AVX2 one.
+#[inline]
+fn any_bad<T>(xs: &[T], bad: &impl Fn(&T) -> bool) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { any_bad_avx2(xs, bad) };
+    }
+    any_bad_generic(xs, bad)
+}
+
+/// Index of the first element for which `bad` holds. Each block is first tested branch-free and
+/// only a block with a bad element is searched; blocks run in parallel when `parallel`.
+/// (rayon's per-item `position_first` was measured 30x slower.)
+fn first_bad<T: Sync>(xs: &[T], bad: impl Fn(&T) -> bool + Sync, parallel: bool) -> Option<usize> {
+    const BLOCK: usize = 4096;
+    let in_block = |(b, block): (usize, &[T])| {
+        if any_bad(block, &bad) {
+            block.iter().position(&bad).map(|i| b * BLOCK + i)
+        } else {
+            None
+        }
+    };
+    if parallel {
+        xs.par_chunks(BLOCK).enumerate().filter_map(in_block).min()
+    } else {
+        xs.chunks(BLOCK).enumerate().find_map(in_block)
+    }
 }
 
 /// The best formation for one wind condition under `objective`: first argmin of swarm energy, or
@@ -234,7 +268,8 @@ struct Out<'a> {
     drone_energy_j: Option<&'a mut [f64]>,
 }
 
-fn run_chunk(
+#[inline(always)]
+fn run_chunk_generic(
     model: &EnergyModel,
     s: &Services,
     start: usize,
@@ -277,6 +312,37 @@ fn run_chunk(
         out.worst_fraction[j] = worst;
         out.min_reserve_j[j] = res;
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_chunk_avx2(
+    model: &EnergyModel,
+    s: &Services,
+    start: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+    out: Out,
+) {
+    run_chunk_generic(model, s, start, fixed, objective, out)
+}
+
+/// The per-service loop, compiled for AVX2 too and chosen at run time. No FMA is enabled, so
+/// every result is bit for bit the baseline one (and the Python reference's).
+fn run_chunk(
+    model: &EnergyModel,
+    s: &Services,
+    start: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+    out: Out,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { run_chunk_avx2(model, s, start, fixed, objective, out) };
+    }
+    run_chunk_generic(model, s, start, fixed, objective, out)
 }
 
 /// A zeroed output buffer: calloc'd, so its pages are first touched by the kernel loop that
@@ -537,7 +603,14 @@ mod timing {
     #[ignore]
     fn time_kernel() {
         let m = EnergyModel::new(&paper_table(), &phantom3(), Scaling::Paper).unwrap();
-        let n = 1_000_000;
+        let n: usize = std::env::var("SDAAS_TIME_N")
+            .ok()
+            .and_then(|x| x.parse().ok())
+            .unwrap_or(1_000_000);
+        let par: usize = std::env::var("SDAAS_TIME_PAR")
+            .ok()
+            .and_then(|x| x.parse().ok())
+            .unwrap_or(usize::MAX);
         let l: Vec<f64> = (0..n).map(|k| (k % 997) as f64 * 0.31).collect();
         let w: Vec<f64> = (0..n).map(|k| (k % 139) as f64 * 0.1).collect();
         let d: Vec<i64> = (0..n).map(|k| (k % 3) as i64).collect();
@@ -551,7 +624,7 @@ mod timing {
                 mode,
                 objective: Objective::Energy,
                 drone_energy: false,
-                parallel_threshold: usize::MAX,
+                parallel_threshold: par,
             };
             let _ = select(&m, &s, &o).unwrap();
             let t = std::time::Instant::now();
@@ -560,6 +633,31 @@ mod timing {
             }
             println!(
                 "{mode:?}: {:.1} ns/service",
+                t.elapsed().as_nanos() as f64 / 5.0 / n as f64
+            );
+            let t = std::time::Instant::now();
+            for _ in 0..5 {
+                validate(&m, &s, par == 0).unwrap();
+            }
+            println!(
+                "validate only: {:.1} ns/service",
+                t.elapsed().as_nanos() as f64 / 5.0 / n as f64
+            );
+            let t = std::time::Instant::now();
+            for _ in 0..5 {
+                let v: Vec<f64> = buffer(n);
+                let mut v2: Vec<f64> = buffer(n);
+                v2.par_chunks_mut(16384)
+                    .zip(v.par_chunks(16384))
+                    .for_each(|(a, b)| {
+                        for (x, y) in a.iter_mut().zip(b) {
+                            *x = *y + 1.0;
+                        }
+                    });
+                std::hint::black_box(&v2);
+            }
+            println!(
+                "alloc+touch 2 f64 arrays par: {:.1} ns/service",
                 t.elapsed().as_nanos() as f64 / 5.0 / n as f64
             );
             let mut sel = select(&m, &s, &o).unwrap();
