@@ -19,6 +19,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from . import datasets, reference, vectorized
 from ._core import InputError
+from .compose import Route, compose, compose_many
 from .formation import MAX_DRONES, FormationTable
 from .select import DEFAULT_PARALLEL_THRESHOLD, Reason, SelectionResult, energy_model, select
 from .swarm import PHANTOM3, Swarm
@@ -40,6 +41,7 @@ __all__ = [
     "PHANTOM3",
     "Reason",
     "SelectionResult",
+    "Route",
     "ServiceWind",
     "Skyway",
     "SkywayWarning",
@@ -47,6 +49,8 @@ __all__ = [
     "UNSAFE_WIND_MPS",
     "WindField",
     "beaufort",
+    "compose",
+    "compose_many",
     "datasets",
     "energy_model",
     "field_wind",

@@ -574,6 +574,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("datasets", help="list the shipped networks", description="List the shipped networks and their attribution.")
     p.set_defaults(func=_cmd_datasets)
 
+    from . import cli_route
+
+    cli_route.add_parser(sub)
+
     p = sub.add_parser("reproduce", help="regenerate the paper's evaluation: figures, CSVs and report.md",
                        description="Regenerate the paper's Section 5 on the shipped 2,732-node Copenhagen network: Tables "
                                    "3 and 4 beside the printed values, drag across Beaufort numbers, energy of Fixed vs "

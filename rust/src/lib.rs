@@ -4,6 +4,7 @@
 //! The modules here know nothing of Python; `python` (feature `python`) holds the thin pyo3
 //! bindings that maturin builds into `sdaas_fast._core`.
 
+pub mod compose;
 pub mod energy;
 pub mod error;
 pub mod formation;
@@ -12,6 +13,8 @@ pub mod wind;
 
 #[cfg(feature = "python")]
 mod python;
+#[cfg(feature = "python")]
+mod python_compose;
 
 pub use energy::{EnergyModel, Swarm};
 pub use error::CoreError;

@@ -235,6 +235,10 @@ mod _core {
     use super::beaufort;
     #[pymodule_export]
     use super::PyEnergyModel;
+    #[pymodule_export]
+    use crate::python_compose::charge_schedule;
+    #[pymodule_export]
+    use crate::python_compose::PyComposer;
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {

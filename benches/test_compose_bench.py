@@ -1,0 +1,82 @@
+"""Composition benchmarks: one query and a 10,000-request batch on Copenhagen (shipped, 2,732
+nodes) and Porto (62,764 nodes, from ../shared), beside the two Dijkstra baselines and networkx's
+shortest paths (travel time only, battery ignored). Paper wind (seed 0), 10 % of nodes stations
+with 2 pads of 100 W.
+
+    pytest benches/test_compose_bench.py --benchmark-only
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+import pytest
+
+from sdaas_fast.baselines import load_network, random_requests
+from sdaas_fast.compose import Planner, Stations
+
+N_BATCH = 10_000
+
+
+@cache
+def setup(network: str) -> tuple[Planner, np.ndarray]:
+    try:
+        sky = load_network(network)
+    except FileNotFoundError as e:
+        pytest.skip(str(e))
+    if sky.n_components > 1:
+        sky = sky.largest_component()
+    sky.paper_wind(seed=0)
+    # Porto: long requests need several 40-minute charges and the exact search can hit its label
+    # cap (see docs/compose.md, unfinished); cap it so the benchmark finishes
+    p = Planner(sky, stations=Stations.random(sky, seed=0), max_labels=4_000_000 if network == "copenhagen" else 100_000)
+    return p, random_requests(sky.n_nodes, N_BATCH, seed=0)
+
+
+NETWORKS = ["copenhagen", "porto"]
+METHODS = ["exact", "dijkstra_check", "dijkstra_node_time"]
+
+
+@pytest.mark.parametrize("network", NETWORKS)
+@pytest.mark.parametrize("method", METHODS)
+def test_one_query(benchmark, network: str, method: str) -> None:  # type: ignore[no-untyped-def]
+    p, pairs = setup(network)
+    s, t = (int(x) for x in pairs[0])
+    r = benchmark(p._core.route, s, t, "time", method)
+    assert r["status"] in (0, 1, 2)
+
+
+@pytest.mark.parametrize("network", NETWORKS)
+@pytest.mark.parametrize("method", METHODS)
+def test_batch(benchmark, network: str, method: str) -> None:  # type: ignore[no-untyped-def]
+    p, pairs = setup(network)
+    n = N_BATCH if network == "copenhagen" else 200
+    b = benchmark.pedantic(p.route_many, args=(pairs[:n],), kwargs={"by_index": True, "full": False, "method": method},
+                           rounds=1, iterations=1)
+    benchmark.extra_info["share_served"] = float(b.feasible.mean())
+
+
+@pytest.mark.parametrize("network", NETWORKS)
+def test_networkx_shortest_paths(benchmark, network: str) -> None:  # type: ignore[no-untyped-def]
+    nx = pytest.importorskip("networkx")
+    p, pairs = setup(network)
+    sky = p.skyway
+    svc = p.services()
+    G = nx.DiGraph()
+    ok = svc["safe"]
+    G.add_weighted_edges_from(zip(sky.u[ok].tolist(), sky.v[ok].tolist(), svc["travel_s"][ok].tolist(), strict=True))
+    sub = pairs[:200]
+
+    def run() -> int:
+        k = 0
+        for s, t in sub.tolist():
+            try:
+                nx.dijkstra_path_length(G, s, t)
+                k += 1
+            except (nx.NetworkXNoPath, nx.NodeNotFound):
+                pass
+        return k
+
+    benchmark.pedantic(run, rounds=1, iterations=1)
+    benchmark.extra_info["requests"] = len(sub)

@@ -1,0 +1,174 @@
+"""The composition API: hand-made routes with known answers, errors, batch, baselines, CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import sdaas_fast as sf
+from sdaas_fast import cli_route
+from sdaas_fast.baselines import compare, format_comparison, random_requests
+from sdaas_fast.compose import Planner, Stations, charge_schedule
+from sdaas_fast.wind_synth import ServiceWind
+
+
+def line_skyway(n: int = 4, length: float = 800.0, wind: float = 9.35, pads: dict[int, int] | None = None,
+                power: float = 100.0) -> sf.Skyway:
+    u = np.arange(n - 1)
+    p = np.zeros(n, dtype=np.int64)
+    for k, v in (pads or {}).items():
+        p[k] = v
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sky = sf.Skyway.from_arrays(u, u + 1, np.full(n - 1, length), node_ids=np.arange(n), pads=p,
+                                    charge_power_w=np.where(p > 0, power, np.nan))
+    ns = sky.n_services
+    sp = np.full(ns, wind)
+    sky.wind = ServiceWind(sp, np.zeros(ns, dtype=np.int8), sp.copy(), np.zeros(ns), "measured")
+    return sky
+
+
+def test_direct_route_in_calm_air() -> None:
+    sky = line_skyway(wind=0.0)
+    sky.wind = None  # calm by default
+    r = sf.compose(sky, 0, 3)
+    assert r.feasible and r.status == "ok" and r.nodes == [0, 1, 2, 3]
+    assert math.isclose(r.total_time_s, 3 * 800 / 15.6)
+    assert r.stops == ()
+    assert r.battery_j.shape == (3, 5)
+    assert np.all(np.diff(r.battery_level[:, 0]) < 0)
+
+
+def test_charging_stop_with_two_pads() -> None:
+    sky = line_skyway(pads={2: 2})
+    r = sf.compose(sky, 0, 3)
+    assert r.feasible, r
+    assert len(r.stops) == 1 and r.stops[0].node == 2 and r.stops[0].position == 2
+    s = r.stops[0]
+    span = charge_schedule(s.job_s, 2)[0]
+    assert math.isclose(s.node_time_s, span)
+    assert math.isclose(s.charge_s, float(np.max(s.job_s)))
+    assert s.wait_s > 0  # 5 drones on 2 pads wait
+    assert math.isclose(r.total_time_s, r.travel_time_s + span)
+    assert r.charge_s[2] == s.charge_s and r.wait_s[2] == s.wait_s
+    # more pads: less waiting, never more time
+    r5 = sf.compose(sky, 0, 3, stations={2: (5, 100.0)})
+    assert r5.stops[0].wait_s == 0.0
+    assert r5.total_time_s < r.total_time_s
+    # energy objective: the same path, the same stop (charging is the only way)
+    re = sf.compose(sky, 0, 3, objective="energy")
+    assert re.nodes == r.nodes and math.isclose(re.total_energy_j, r.total_energy_j)
+
+
+def test_infeasible_reasons() -> None:
+    sky = line_skyway()
+    r = sf.compose(sky, 0, 3)
+    assert not r.feasible and r.status == "battery" and "battery" in r.reason
+    assert math.isnan(r.total_time_s) and r.nodes == []
+    assert "no route" in r.table()
+    sky = line_skyway(wind=13.9)
+    r = sf.compose(sky, 0, 1)
+    assert r.status == "unreachable" and "unreachable" in r.reason
+    assert not r
+
+
+def test_unknown_node_is_a_key_error_naming_it() -> None:
+    sky = line_skyway()
+    with pytest.raises(KeyError, match="source: node 42"):
+        sf.compose(sky, 42, 1)
+    with pytest.raises(KeyError, match="target: node 'x'"):
+        sf.compose(sky, 0, "x")
+    with pytest.raises(KeyError, match=r"pairs\[1\] target"):
+        sf.compose_many(sky, [(0, 1), (0, 9)])
+
+
+def test_bad_options_name_the_argument() -> None:
+    sky = line_skyway()
+    for kw, msg in (({"objective": "speed"}, "objective"), ({"mode": "x"}, "mode"), ({"method": "astar"}, "method"),
+                    ({"formation_objective": "x"}, "formation_objective"), ({"formation": "vee"}, "formation"),
+                    ({"max_labels": 0}, "max_labels")):
+        with pytest.raises(ValueError, match=msg):
+            sf.compose(sky, 0, 1, **kw)
+    with pytest.raises(TypeError, match="stations"):
+        sf.compose(sky, 0, 1, stations=[1, 2])
+    with pytest.raises(ValueError, match=r"stations.charge_power_w\[1\]"):
+        Stations(np.array([0, 2, 0, 0]), np.array([np.nan, np.nan, 1.0, 1.0]))
+    with pytest.raises(TypeError, match="skyway"):
+        sf.compose("net", 0, 1)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="threads"):
+        Planner(sky).route_many([(0, 1)], threads=0)
+
+
+def test_fixed_mode_uses_one_formation() -> None:
+    sky = sf.datasets.copenhagen()
+    sky.paper_wind(seed=1)
+    p = Planner(sky, mode="fixed", stations=Stations.random(sky, seed=1))
+    assert p.fixed_formation in sky.select(mode="fixed").formations
+    assert p.fixed_formation == sky.select(mode="fixed").fixed_formation_name
+    r = p.route(sky.node_ids[0], sky.node_ids[900])
+    assert r.feasible and set(r.formation) == {p.fixed_formation}
+    r = sf.compose(sky, sky.node_ids[0], sky.node_ids[900], mode="fixed", formation="column")
+    assert set(r.formation) <= {"column"}
+
+
+def test_batch_matches_single_and_threads() -> None:
+    sky = sf.datasets.copenhagen()
+    sky.paper_wind(seed=0)
+    st = Stations.random(sky, seed=0)
+    p = Planner(sky, stations=st)
+    pairs = random_requests(sky.n_nodes, 60, seed=3)
+    ids = [(sky.node_ids[a].item(), sky.node_ids[b].item()) for a, b in pairs]
+    many = sf.compose_many(sky, ids, stations=st)
+    b1 = p.route_many(pairs, by_index=True, full=False, threads=1)
+    b2 = p.route_many(pairs, by_index=True, full=False, threads=2)
+    np.testing.assert_array_equal(b1.total_time_s, b2.total_time_s)
+    np.testing.assert_array_equal(b1.status, b2.status)
+    for k in (0, 17, 59):
+        one = p.route(*ids[k])
+        assert one.nodes == many[k].nodes
+        assert one.total_time_s == many[k].total_time_s == b1.total_time_s[k]
+
+
+def test_geojson_and_rows() -> None:
+    sky = sf.datasets.copenhagen()
+    sky.paper_wind(seed=0)
+    r = sf.compose(sky, 2189, 2311, stations=Stations.random(sky, seed=0))
+    assert r.feasible and len(r.stops) >= 1
+    g = r.geojson()
+    assert g["type"] == "FeatureCollection"
+    line = g["features"][0]
+    assert line["geometry"]["type"] == "LineString" and len(line["geometry"]["coordinates"]) == len(r.nodes)
+    assert sum(f["geometry"]["type"] == "Point" for f in g["features"]) == len(r.stops)
+    json.dumps(g)
+    rows = r.rows()
+    assert math.isclose(rows[-1]["depart_s"], r.total_time_s, rel_tol=1e-12)
+
+
+def test_baselines_never_beat_exact_and_serve_less() -> None:
+    sky = sf.datasets.copenhagen()
+    sky.paper_wind(seed=0)
+    res = compare(sky, n_requests=300, seed=1, stations=Stations.random(sky, seed=1))
+    ms = res["methods"]
+    assert ms["exact"]["served"] >= ms["dijkstra_check"]["served"]
+    assert ms["exact"]["served"] >= ms["dijkstra_node_time"]["served"]
+    assert ms["dijkstra_check"]["time_vs_exact_mean"] >= 1.0 - 1e-12
+    assert ms["dijkstra_node_time"]["time_vs_exact_mean"] >= 1.0 - 1e-12
+    assert "exact label setting" in format_comparison(res)
+
+
+def test_cli_route(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "r.geojson"
+    rc = cli_route.main(["2189", "2311", "-o", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "total:" in text and "charge_s" in text
+    g = json.loads(out.read_text())
+    assert g["features"][0]["geometry"]["type"] == "LineString"
+    assert cli_route.main(["55.68,12.57", "55.70,12.52", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["feasible"] is True
+    assert cli_route.main(["0", "999999"]) == 2
+    assert "target: node '999999'" in capsys.readouterr().err
