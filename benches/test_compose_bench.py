@@ -44,7 +44,9 @@ def test_one_query(benchmark, network: str, method: str) -> None:  # type: ignor
     p, pairs = setup(network)
     s, t = (int(x) for x in pairs[0])
     r = benchmark(p._core.route, s, t, "time", method)
-    assert r["status"] in (0, 1, 2)
+    # 0 ok, 1 unreachable, 2 battery, 3 label limit (Porto's long requests; docs/compose.md)
+    assert r["status"] in (0, 1, 2, 3)
+    benchmark.extra_info["status"] = int(r["status"])
 
 
 @pytest.mark.parametrize("network", NETWORKS)

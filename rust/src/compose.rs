@@ -927,14 +927,25 @@ impl Composer {
             if (0..n).any(|i| bat[i] + eps(i) < sj[i]) || !h.g_t[x].is_finite() {
                 return None;
             }
+            // (1) the first charge: each job at least J_i (see above)
             let mut jmax = 0.0f64;
             let mut jsum = 0.0;
+            // (2) all charges together: drone i must take in at least its deficit
+            //     d_i = target_j - battery_i over the stops, at most P_max per pad, so the node
+            //     times sum to at least max(max_i d_i, sum_i d_i / k_max) / P_max (each stop's
+            //     makespan is >= its largest job and >= the sum of its jobs / its pads)
+            let mut dmax = 0.0f64;
+            let mut dsum = 0.0;
             for i in 0..n {
                 let j = ((self.full_j[i] - bat[i] + sj[i] - eps(i)).max(0.0)) / self.max_power_w;
                 jmax = jmax.max(j);
                 jsum += j;
+                let d = ((tj[i] - bat[i] - eps(i)).max(0.0)) / self.max_power_w;
+                dmax = dmax.max(d);
+                dsum += d;
             }
-            let ct = jmax.max(jsum / self.max_pads as f64);
+            let k = self.max_pads as f64;
+            let ct = jmax.max(jsum / k).max(dmax.max(dsum / k));
             let ge = if h.g_e.is_empty() { 0.0 } else { h.g_e[x] };
             (h.g_t[x] + ct, ge)
         } else {
