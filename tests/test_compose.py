@@ -172,3 +172,24 @@ def test_cli_route(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     assert json.loads(capsys.readouterr().out)["feasible"] is True
     assert cli_route.main(["0", "999999"]) == 2
     assert "target: node '999999'" in capsys.readouterr().err
+
+
+def test_optimality_flag_and_incumbent_at_the_label_cap() -> None:
+    """The exact search proves its routes optimal; at the label cap it returns the better
+    baseline route, flagged not proven optimal, rather than nothing."""
+    sky = sf.datasets.copenhagen("2732").paper_wind(seed=0)
+    st = Stations.random(sky, seed=0)
+    exact = sf.compose(sky, 0, 1500, stations=st)
+    assert exact.feasible and exact.optimal
+    for method in ("dijkstra_check", "dijkstra_node_time"):
+        b = sf.compose(sky, 0, 1500, stations=st, method=method)
+        assert b.feasible and not b.optimal
+        assert b.total_time_s >= exact.total_time_s * (1 - 1e-12)
+    capped = sf.compose(sky, 0, 2000, stations=st, max_labels=1)
+    assert capped.status == "ok" and capped.feasible and not capped.optimal
+    best = min(sf.compose(sky, 0, 2000, stations=st, method=m).total_time_s for m in ("dijkstra_check", "dijkstra_node_time"))
+    assert capped.total_time_s == best
+    full = sf.compose(sky, 0, 2000, stations=st)
+    assert full.optimal and full.total_time_s <= capped.total_time_s
+    batch = Planner(sky, stations=st, max_labels=1).route_many([(0, 2000), (5, 1700)])
+    assert batch.optimal.dtype == bool and not batch.optimal.any() and batch.feasible.all()

@@ -32,6 +32,7 @@ import numpy as np
 
 from .compose import (
     DEFAULT_CHARGE_POWER_W,
+    DEFAULT_MAX_LABELS,
     DEFAULT_PADS,
     DEFAULT_STATION_SHARE,
     STATUS,
@@ -170,6 +171,7 @@ def compare(
             "share_served_by_bin": served_bin,
             "mean_stops": float(np.mean(b.n_stops[ok])) if ok.any() else math.nan,
             "max_labels": int(b.labels.max()) if n_requests else 0,
+            "proven_optimal": int(np.count_nonzero(b.optimal & ok)),
         }
     if "exact" in runs and common.any():
         ex = runs["exact"]["batch"].total_time_s
@@ -193,12 +195,13 @@ def format_comparison(res: dict[str, Any]) -> str:
         f"{res['network']}: {res['nodes']} nodes, {res['services']} services, {res['stations']} stations; "
         f"{res['requests']} seeded random requests (seed {res['seed']}), objective {res['objective']}, mode {res['mode']}",
         "",
-        "| method | served | share | unreachable | battery | label limit | mean stops | run time (s) | ms/request |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| method | served | share | proven optimal | unreachable | battery | label limit | mean stops | run time (s) | ms/request |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for m in ms.values():
         s = m["status"]
-        lines.append(f"| {m['name']} | {m['served']} | {100 * m['share_served']:.1f}% | {s['unreachable']} | {s['battery']} | "
+        lines.append(f"| {m['name']} | {m['served']} | {100 * m['share_served']:.1f}% | {m['proven_optimal']} | "
+                     f"{s['unreachable']} | {s['battery']} | "
                      f"{s['label limit']} | {m['mean_stops']:.2f} | {m['run_s']:.2f} | {m['ms_per_request']:.3f} |")
     lines += ["", f"Mean delivery time (s) by straight-line distance, over the {res['served_by_all']} requests every method served:", "",
               "| method | " + " | ".join(labels) + " | all |", "|---|" + "---:|" * (len(labels) + 1)]
@@ -231,6 +234,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--objective", choices=("time", "energy"), default="time")
     ap.add_argument("--mode", choices=("adaptive", "fixed"), default="adaptive")
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--max-labels", type=int, default=DEFAULT_MAX_LABELS,
+                    help=f"label cap of the exact search per request (default {DEFAULT_MAX_LABELS:,}); at the cap it "
+                         "returns the better baseline route, not proven optimal")
     ap.add_argument("--json", type=Path, default=None, help="also write the numbers as JSON")
     a = ap.parse_args(argv)
     sky = load_network(a.network)
@@ -240,7 +246,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sky.paper_wind(seed=a.wind_seed)
     st = Stations.random(sky, share=a.station_share, pads=a.pads, charge_power_w=a.charge_power, seed=a.seed)
     res = compare(sky, n_requests=a.requests, seed=a.seed, stations=st, objective=a.objective, mode=a.mode,
-                  threads=a.threads)
+                  threads=a.threads, max_labels=a.max_labels)
     res["wind"] = "calm" if a.calm else f"paper synthesis, seed {a.wind_seed}"
     res["charge_power_w"] = a.charge_power
     res["pads"] = a.pads

@@ -248,6 +248,9 @@ class Route:
         total_time_s: delivery time = travel + charging + waiting (s).
         total_energy_j: flight energy of the whole swarm (J).
         labels: labels the search created (its work).
+        optimal: the exact search proved the route optimal. False for the baselines, and for
+            the exact search when it reached ``max_labels`` and returned the best route it knew
+            (the better baseline's); ``status`` is then 'ok'.
     """
 
     feasible: bool
@@ -273,6 +276,7 @@ class Route:
     travel_time_s: float
     node_time_s: float
     labels: int
+    optimal: bool
     length_m: np.ndarray = field(repr=False)
     lat: np.ndarray = field(repr=False)
     lon: np.ndarray = field(repr=False)
@@ -401,6 +405,7 @@ class RouteBatch:
     n_stops: np.ndarray
     n_hops: np.ndarray
     labels: np.ndarray
+    optimal: np.ndarray
     routes: list[Route] | None = None
 
     @property
@@ -505,7 +510,7 @@ class Planner:
             energy_j=d["energy_j"], travel_s=d["travel_s"], battery_j=d["battery_j"], start_battery_j=d["start_battery_j"],
             capacity_j=self.capacity_j, stops=stops, total_time_s=float(d["total_time_s"]),
             total_energy_j=float(d["total_energy_j"]), travel_time_s=float(d["travel_time_s"]),
-            node_time_s=float(d["node_time_s"]), labels=int(d["labels"]), length_m=np.asarray(sky.length_m)[svc],
+            node_time_s=float(d["node_time_s"]), labels=int(d["labels"]), optimal=bool(d["optimal"]), length_m=np.asarray(sky.length_m)[svc],
             lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx],
         )
 
@@ -551,7 +556,7 @@ class Planner:
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
-                          labels=out["labels"], routes=routes)
+                          labels=out["labels"], optimal=out["optimal"], routes=routes)
 
 
 def compose(

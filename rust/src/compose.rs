@@ -182,6 +182,9 @@ pub struct Route {
     pub node_time_s: f64,
     /// Labels created by the search (a measure of its work).
     pub labels: usize,
+    /// The exact search proved this route optimal. False for the baselines, and for the exact
+    /// search when it reached its label cap and returned the best route it knew (a baseline's).
+    pub optimal: bool,
 }
 
 impl Route {
@@ -201,6 +204,7 @@ impl Route {
             travel_time_s: f64::NAN,
             node_time_s: f64::NAN,
             labels,
+            optimal: false,
         }
     }
 }
@@ -709,11 +713,23 @@ impl Composer {
     ) -> Result<Route, CoreError> {
         self.check_node("source", source)?;
         self.check_node("target", target)?;
-        Ok(match method {
-            Method::Exact => self.exact(source, target, objective),
+        Ok(self.run(source, target, objective, method))
+    }
+
+    fn run(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        method: Method,
+    ) -> Route {
+        let mut r = match method {
+            Method::Exact => return self.exact(source, target, objective),
             Method::DijkstraThenCheck => self.dijkstra_then_check(source, target),
             Method::DijkstraNodeTime => self.dijkstra_node_time(source, target),
-        })
+        };
+        r.optimal = false;
+        r
     }
 
     /// Many queries in parallel (rayon); each result is independent of the thread count.
@@ -734,11 +750,7 @@ impl Composer {
         Ok(pairs
             .par_iter()
             .with_min_len(1)
-            .map(|&(s, t)| match method {
-                Method::Exact => self.exact(s, t, objective),
-                Method::DijkstraThenCheck => self.dijkstra_then_check(s, t),
-                Method::DijkstraNodeTime => self.dijkstra_node_time(s, t),
-            })
+            .map(|&(s, t)| self.run(s, t, objective, method))
             .collect())
     }
 
@@ -751,6 +763,25 @@ impl Composer {
         if !h_t[source].is_finite() {
             return self.failure(source, target, 0);
         }
+        // An incumbent: the better feasible baseline route bounds the optimum from above, so a
+        // label whose lower bound exceeds it is pruned (sound), the search ends as soon as every
+        // remaining key exceeds it (the incumbent is then optimal), and at the label cap the
+        // incumbent is returned, marked not proven optimal.
+        let primary = |r: &Route| match objective {
+            RouteObjective::Time => r.total_time_s,
+            RouteObjective::Energy => r.total_energy_j,
+        };
+        let mut incumbent = [
+            self.dijkstra_then_check(source, target),
+            self.dijkstra_node_time(source, target),
+        ]
+        .into_iter()
+        .filter(|r| r.status == Status::Ok)
+        .min_by(|a, b| primary(a).total_cmp(&primary(b)));
+        // loose enough that a summation-order difference never prunes a route as good
+        let ub = incumbent
+            .as_ref()
+            .map_or(f64::INFINITY, |r| primary(r) * (1.0 + 1e-9) + 1e-9);
         let h = Bounds {
             g_t: self.reverse_multi(&self.station_init(&h_t), |s| self.time_s[s]),
             h_e: match objective {
@@ -810,6 +841,12 @@ impl Composer {
                 if k0 > bound {
                     return self.reconstruct(&ar, f);
                 }
+            } else if k0 > ub {
+                if let Some(mut r) = incumbent.take() {
+                    r.optimal = true; // every other completion costs more
+                    r.labels = ar.labels.len();
+                    return r;
+                }
             }
             let lab = ar.labels[l as usize];
             if !lab.alive {
@@ -837,7 +874,15 @@ impl Composer {
                 continue;
             }
             if ar.labels.len() > self.max_labels {
-                return Route::failed(Status::LabelLimit, ar.labels.len());
+                let labels = ar.labels.len();
+                return match incumbent.take() {
+                    Some(mut r) => {
+                        r.optimal = false;
+                        r.labels = labels;
+                        r
+                    }
+                    None => Route::failed(Status::LabelLimit, labels),
+                };
             }
             // charge to full at a station (never twice in a row)
             if self.is_station(node) && lab.via != CHARGE {
@@ -847,7 +892,7 @@ impl Composer {
                     let full = self.full_j.clone();
                     if self
                         .lower_bound(&h, objective, node, lab.t + ct, lab.e, &full)
-                        .is_some()
+                        .is_some_and(|(a, _)| a <= ub)
                     {
                         if let Some(c) = self.insert(
                             &mut ar,
@@ -883,7 +928,10 @@ impl Composer {
                 }
                 let t = lab.t + self.time_s[su];
                 let en = lab.e + self.energy_j[su];
-                if self.lower_bound(&h, objective, y, t, en, &nb).is_none() {
+                if !self
+                    .lower_bound(&h, objective, y, t, en, &nb)
+                    .is_some_and(|(a, _)| a <= ub)
+                {
                     continue;
                 }
                 if let Some(c) = self.insert(&mut ar, &mut lists, objective, y, l, s, t, en, &nb) {
@@ -1030,6 +1078,7 @@ impl Composer {
             travel_time_s: 0.0,
             node_time_s: 0.0,
             labels: ar.labels.len(),
+            optimal: true,
         };
         let mut buf = Vec::with_capacity(n);
         for w in chain.windows(2) {

@@ -73,6 +73,7 @@ fn method(s: &str) -> PyResult<Method> {
 fn route_dict<'py>(py: Python<'py>, r: Route, n_drones: usize) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("status", r.status as u8)?;
+    d.set_item("optimal", r.optimal)?;
     let hops = r.services.len();
     d.set_item(
         "nodes",
@@ -386,6 +387,13 @@ impl PyComposer {
             "labels",
             res.iter()
                 .map(|r| r.labels as i64)
+                .collect::<Vec<_>>()
+                .into_pyarray(py),
+        )?;
+        out.set_item(
+            "optimal",
+            res.iter()
+                .map(|r| r.optimal)
                 .collect::<Vec<_>>()
                 .into_pyarray(py),
         )?;
