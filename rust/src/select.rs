@@ -599,6 +599,8 @@ mod timing {
     use crate::formation::tests::paper_table;
     use crate::wind::Scaling;
 
+    /// A timing probe, not a test: `SDAAS_TIME_N=10000000 SDAAS_TIME_PAR=0 cargo test --release
+    /// time_kernel -- --ignored --nocapture` (PAR is the parallel threshold; default sequential).
     #[test]
     #[ignore]
     fn time_kernel() {
@@ -641,23 +643,6 @@ mod timing {
             }
             println!(
                 "validate only: {:.1} ns/service",
-                t.elapsed().as_nanos() as f64 / 5.0 / n as f64
-            );
-            let t = std::time::Instant::now();
-            for _ in 0..5 {
-                let v: Vec<f64> = buffer(n);
-                let mut v2: Vec<f64> = buffer(n);
-                v2.par_chunks_mut(16384)
-                    .zip(v.par_chunks(16384))
-                    .for_each(|(a, b)| {
-                        for (x, y) in a.iter_mut().zip(b) {
-                            *x = *y + 1.0;
-                        }
-                    });
-                std::hint::black_box(&v2);
-            }
-            println!(
-                "alloc+touch 2 f64 arrays par: {:.1} ns/service",
                 t.elapsed().as_nanos() as f64 / 5.0 / n as f64
             );
             let mut sel = select(&m, &s, &o).unwrap();
