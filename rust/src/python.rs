@@ -23,17 +23,17 @@ pyo3::create_exception!(
     "Bad input to sdaas_fast: the message names the argument and the first offending index."
 );
 
-fn to_py(e: CoreError) -> PyErr {
+pub(crate) fn to_py(e: CoreError) -> PyErr {
     InputError::new_err(e.to_string())
 }
 
-fn slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
+pub(crate) fn slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
     a.as_slice()
         .map_err(|_| InputError::new_err(format!("{name}: array must be C-contiguous")))
 }
 
 /// A rayon pool of `k` threads, built once per `k` and kept for the life of the process.
-fn thread_pool(k: usize) -> PyResult<Arc<rayon::ThreadPool>> {
+pub(crate) fn thread_pool(k: usize) -> PyResult<Arc<rayon::ThreadPool>> {
     static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
     let mut pools = POOLS
         .get_or_init(Default::default)
@@ -49,6 +49,51 @@ fn thread_pool(k: usize) -> PyResult<Arc<rayon::ThreadPool>> {
     let p = Arc::new(p);
     pools.insert(k, Arc::clone(&p));
     Ok(p)
+}
+
+/// Checks and builds the formation table, the swarm and the energy model from the arrays and
+/// numbers the Python layer passes (shared by `EnergyModel` and `Composer`).
+#[allow(clippy::type_complexity)]
+pub(crate) fn build_model(
+    drag: &PyReadonlyArray1<'_, f64>,
+    upwash: &PyReadonlyArray1<'_, f64>,
+    (n_formations, n_directions, n_drones): (usize, usize, usize),
+    (ref_wind_mps, ref_drone_speed_mps): (f64, f64),
+    (speed_mps, battery_mah, voltage_v, drone_mass_kg, base_power_w): (f64, f64, f64, f64, f64),
+    (payload_kg, battery_level, reserve): (
+        &PyReadonlyArray1<'_, f64>,
+        &PyReadonlyArray1<'_, f64>,
+        &PyReadonlyArray1<'_, f64>,
+    ),
+    scaling: &str,
+) -> PyResult<(EnergyModel, Swarm)> {
+    let scaling = Scaling::parse(scaling).ok_or_else(|| {
+        InputError::new_err(format!(
+            "wind_scaling: expected 'paper' or 'quadratic', got {scaling:?}"
+        ))
+    })?;
+    let table = FormationTable::from_flat(
+        n_formations,
+        n_directions,
+        n_drones,
+        slice("table.drag", drag)?,
+        slice("table.upwash", upwash)?,
+        ref_wind_mps,
+        ref_drone_speed_mps,
+    )
+    .map_err(to_py)?;
+    let swarm = Swarm {
+        speed_mps,
+        battery_mah,
+        voltage_v,
+        drone_mass_kg,
+        base_power_w,
+        payload_kg: DVector::from_column_slice(slice("swarm.payload_kg", payload_kg)?),
+        battery_level: DVector::from_column_slice(slice("swarm.battery_level", battery_level)?),
+        reserve: DVector::from_column_slice(slice("swarm.reserve", reserve)?),
+    };
+    let model = EnergyModel::new(&table, &swarm, scaling).map_err(to_py)?;
+    Ok((model, swarm))
 }
 
 /// The energy model for one formation table, swarm and wind scaling, checked once.
@@ -82,35 +127,21 @@ impl PyEnergyModel {
         reserve: PyReadonlyArray1<'_, f64>,
         scaling: &str,
     ) -> PyResult<Self> {
-        let scaling = Scaling::parse(scaling).ok_or_else(|| {
-            InputError::new_err(format!(
-                "wind_scaling: expected 'paper' or 'quadratic', got {scaling:?}"
-            ))
-        })?;
-        let table = FormationTable::from_flat(
-            n_formations,
-            n_directions,
-            n_drones,
-            slice("table.drag", &drag)?,
-            slice("table.upwash", &upwash)?,
-            ref_wind_mps,
-            ref_drone_speed_mps,
-        )
-        .map_err(to_py)?;
-        let swarm = Swarm {
-            speed_mps,
-            battery_mah,
-            voltage_v,
-            drone_mass_kg,
-            base_power_w,
-            payload_kg: DVector::from_column_slice(slice("swarm.payload_kg", &payload_kg)?),
-            battery_level: DVector::from_column_slice(slice(
-                "swarm.battery_level",
-                &battery_level,
-            )?),
-            reserve: DVector::from_column_slice(slice("swarm.reserve", &reserve)?),
-        };
-        let inner = EnergyModel::new(&table, &swarm, scaling).map_err(to_py)?;
+        let (inner, _) = build_model(
+            &drag,
+            &upwash,
+            (n_formations, n_directions, n_drones),
+            (ref_wind_mps, ref_drone_speed_mps),
+            (
+                speed_mps,
+                battery_mah,
+                voltage_v,
+                drone_mass_kg,
+                base_power_w,
+            ),
+            (&payload_kg, &battery_level, &reserve),
+            scaling,
+        )?;
         Ok(PyEnergyModel { inner })
     }
 

@@ -2,59 +2,23 @@
 //! checks and numbers live in `compose.rs`; this file converts arrays, releases the GIL around the
 //! searches and maps errors to `InputError` (a `ValueError`).
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
-
-use nalgebra::DVector;
 use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray1};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::compose::{
     self, Composer, FormationRule, Method, Network, Route, RouteObjective, Stations,
 };
-use crate::energy::{EnergyModel, Swarm};
-use crate::error::CoreError;
-use crate::formation::FormationTable;
-use crate::python::InputError;
+use crate::python::{build_model, slice as f64s, thread_pool, to_py, InputError};
 use crate::select::{Mode, Objective};
-use crate::wind::Scaling;
 
 fn input_error(msg: String) -> PyErr {
     InputError::new_err(msg)
 }
 
-fn to_py(e: CoreError) -> PyErr {
-    input_error(e.to_string())
-}
-
-fn f64s<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
-    a.as_slice()
-        .map_err(|_| input_error(format!("{name}: array must be C-contiguous")))
-}
-
 fn i64s<'a>(name: &str, a: &'a PyReadonlyArray1<'_, i64>) -> PyResult<&'a [i64]> {
     a.as_slice()
         .map_err(|_| input_error(format!("{name}: array must be C-contiguous")))
-}
-
-fn thread_pool(k: usize) -> PyResult<Arc<rayon::ThreadPool>> {
-    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
-    let mut pools = POOLS
-        .get_or_init(Default::default)
-        .lock()
-        .unwrap_or_else(|e| e.into_inner());
-    if let Some(p) = pools.get(&k) {
-        return Ok(Arc::clone(p));
-    }
-    let p = rayon::ThreadPoolBuilder::new()
-        .num_threads(k)
-        .build()
-        .map_err(|e| PyValueError::new_err(format!("threads: cannot start {k} threads: {e}")))?;
-    let p = Arc::new(p);
-    pools.insert(k, Arc::clone(&p));
-    Ok(p)
 }
 
 fn objective(s: &str) -> PyResult<RouteObjective> {
@@ -166,11 +130,6 @@ impl PyComposer {
         fixed_formation: Option<usize>,
         max_labels: usize,
     ) -> PyResult<Self> {
-        let scaling = Scaling::parse(scaling).ok_or_else(|| {
-            input_error(format!(
-                "wind_scaling: expected 'paper' or 'quadratic', got {scaling:?}"
-            ))
-        })?;
         let mode = match mode {
             "fixed" => Mode::Fixed,
             "adaptive" => Mode::Adaptive,
@@ -189,27 +148,21 @@ impl PyComposer {
                 )))
             }
         };
-        let table = FormationTable::from_flat(
-            n_formations,
-            n_directions,
-            n_drones,
-            f64s("table.drag", &drag)?,
-            f64s("table.upwash", &upwash)?,
-            ref_wind_mps,
-            ref_drone_speed_mps,
-        )
-        .map_err(to_py)?;
-        let swarm = Swarm {
-            speed_mps,
-            battery_mah,
-            voltage_v,
-            drone_mass_kg,
-            base_power_w,
-            payload_kg: DVector::from_column_slice(f64s("swarm.payload_kg", &payload_kg)?),
-            battery_level: DVector::from_column_slice(f64s("swarm.battery_level", &battery_level)?),
-            reserve: DVector::from_column_slice(f64s("swarm.reserve", &reserve)?),
-        };
-        let model = EnergyModel::new(&table, &swarm, scaling).map_err(to_py)?;
+        let (model, swarm) = build_model(
+            &drag,
+            &upwash,
+            (n_formations, n_directions, n_drones),
+            (ref_wind_mps, ref_drone_speed_mps),
+            (
+                speed_mps,
+                battery_mah,
+                voltage_v,
+                drone_mass_kg,
+                base_power_w,
+            ),
+            (&payload_kg, &battery_level, &reserve),
+            scaling,
+        )?;
         let net = Network {
             n_nodes,
             u: i64s("u", &u)?,
