@@ -223,6 +223,13 @@ impl PyComposer {
         Ok(d)
     }
 
+    /// Builds (on first use; later calls are free) the station graph of lower-bound legs that
+    /// the exact search's bounds use, and returns its number of station-to-station legs.
+    fn station_graph_legs(&self, py: Python<'_>) -> usize {
+        let c = &self.inner;
+        py.detach(|| c.station_graph_legs())
+    }
+
     /// One route (node indices); returns a dict (see `sdaas_fast.compose.Route`).
     #[pyo3(signature = (source, target, objective="time", method="exact"))]
     fn route<'py>(

@@ -37,6 +37,9 @@ use crate::error::{bad_param, CoreError};
 use crate::select::{best_formation, fixed_choice, Mode, Objective, Services};
 use crate::wind::UNSAFE_WIND_MPS;
 
+mod bounds;
+pub use bounds::makespan_lb;
+
 /// Node time is the exact optimal makespan up to this many non-empty charge jobs; LPT beyond.
 pub const EXACT_MAKESPAN_MAX_JOBS: usize = 8;
 /// Default cap on the labels one query may create (the search then stops, `LabelLimit`).
@@ -367,6 +370,8 @@ pub struct Composer {
     /// Largest charge power and pad count over the stations (for the lower bounds).
     max_power_w: f64,
     max_pads: usize,
+    /// Lower-bound legs between stations, built on first use (see `bounds.rs`).
+    station_graph: bounds::StationGraphCell,
 }
 
 fn check_len(
@@ -574,6 +579,7 @@ impl Composer {
             station_j: vec![],
             max_power_w: 0.0,
             max_pads: 0,
+            station_graph: Default::default(),
         };
         // per drone, the least energy to reach any station (0 at a station)
         let zero: Vec<(usize, f64)> = (0..nn)
@@ -799,7 +805,26 @@ impl Composer {
                 }
                 d
             },
+            hs: vec![],
+            hn: vec![],
+            hr: vec![],
+            hc: vec![],
             h_t,
+        };
+        // the stops-aware bound: least travel time to a station plus the station graph's bound
+        // of the rest of the trip from there (time objective; docs/compose.md, "Bounds")
+        let h = match objective {
+            RouteObjective::Time if self.max_pads > 0 => {
+                let [hs, hn, hr, hc] = self.stop_bounds(&h.h_t, &h.target_j);
+                Bounds {
+                    hs,
+                    hn,
+                    hr,
+                    hc,
+                    ..h
+                }
+            }
+            _ => h,
         };
         let h = match objective {
             RouteObjective::Time => h,
@@ -809,7 +834,7 @@ impl Composer {
             }
         };
         let mut ar = Arena::new(n);
-        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); self.n_nodes];
+        let mut lists: Vec<Vec<Entry>> = vec![Vec::new(); self.n_nodes];
         let mut heap: BinaryHeap<Key2> = BinaryHeap::new();
         let key = |ar: &Arena, l: u32| -> Option<Key2> {
             let lab = &ar.labels[l as usize];
@@ -824,7 +849,31 @@ impl Composer {
             .map(|(a, b)| Key2(a, b, l))
         };
         let l0 = ar.push(source as u32, NONE, NONE, 0.0, 0.0, &self.start_j);
-        lists[source].push(l0);
+        lists[source].push(Entry::new(&ar, l0));
+        if std::env::var("SDAAS_DEBUG").is_ok() {
+            let k = key(&ar, l0);
+            let old = Bounds {
+                hn: vec![],
+                hr: vec![],
+                hs: vec![],
+                hc: vec![],
+                g_t: h.g_t.clone(),
+                h_t: h.h_t.clone(),
+                h_e: vec![],
+                g_e: vec![],
+                target_j: h.target_j.clone(),
+            };
+            let k2 = self.lower_bound(&old, objective, source, 0.0, 0.0, &self.start_j);
+            let hsmin = (0..self.n_nodes)
+                .filter(|&x| h.hs.get(x).is_some_and(|v| v.is_finite()))
+                .map(|x| h.hs[x])
+                .fold(f64::INFINITY, f64::min);
+            let hsmax = (0..self.n_nodes)
+                .filter(|&x| h.hs.get(x).is_some_and(|v| v.is_finite()))
+                .map(|x| h.hs[x])
+                .fold(0.0, f64::max);
+            eprintln!("src {source} tgt {target} key {:?} oldkey {:?} h_t {} via {:?} ub {} hs range {hsmin} {hsmax}", k.map(|k| k.0), k2.map(|k| k.0), h.h_t[source], h.hn.get(source), ub);
+        }
         match key(&ar, l0) {
             Some(k) => heap.push(k),
             None => return self.failure(source, target, 1),
@@ -976,8 +1025,14 @@ impl Composer {
                 return None;
             }
             // (1) the first charge: each job at least J_i (see above)
-            let mut jmax = 0.0f64;
-            let mut jsum = 0.0;
+            let mut jobs = [0.0f64; 16];
+            let mut jvec: Vec<f64>;
+            let jb: &mut [f64] = if n <= 16 {
+                &mut jobs[..n]
+            } else {
+                jvec = vec![0.0; n];
+                &mut jvec[..]
+            };
             // (2) all charges together: drone i must take in at least its deficit
             //     d_i = target_j - battery_i over the stops, at most P_max per pad, so the node
             //     times sum to at least max(max_i d_i, sum_i d_i / k_max) / P_max (each stop's
@@ -985,17 +1040,32 @@ impl Composer {
             let mut dmax = 0.0f64;
             let mut dsum = 0.0;
             for i in 0..n {
-                let j = ((self.full_j[i] - bat[i] + sj[i] - eps(i)).max(0.0)) / self.max_power_w;
-                jmax = jmax.max(j);
-                jsum += j;
+                jb[i] = ((self.full_j[i] - bat[i] + sj[i] - eps(i)).max(0.0)) / self.max_power_w;
                 let d = ((tj[i] - bat[i] - eps(i)).max(0.0)) / self.max_power_w;
                 dmax = dmax.max(d);
                 dsum += d;
             }
             let k = self.max_pads as f64;
-            let ct = jmax.max(jsum / k).max(dmax.max(dsum / k));
+            let first = makespan_lb(jb, self.max_pads);
+            let mut bt = h.g_t[x] + first.max(dmax.max(dsum / k));
+            // (3) the stop-aware bounds: a first stop S' in reach, then at least h_S(S'); at a
+            //     station, at least h_S of a full departure there (bounds.rs)
+            if !h.hn.is_empty() {
+                if !h.hn[x].is_finite() {
+                    return None;
+                }
+                let deficit: f64 = (0..n).map(|i| (self.full_j[i] - bat[i]).max(0.0)).sum();
+                let kp = self.max_pads as f64 * self.max_power_w;
+                bt = bt
+                    .max(h.hn[x])
+                    .max(h.hr[x] + first)
+                    .max(h.hc[x] + deficit / kp * (1.0 - 1e-10));
+                if self.is_station(x) {
+                    bt = bt.max(h.hs[x]);
+                }
+            }
             let ge = if h.g_e.is_empty() { 0.0 } else { h.g_e[x] };
-            (h.g_t[x] + ct, ge)
+            (bt, ge)
         } else {
             (h.h_t[x], if h.h_e.is_empty() { 0.0 } else { h.h_e[x] })
         };
@@ -1010,7 +1080,7 @@ impl Composer {
     fn insert(
         &self,
         ar: &mut Arena,
-        lists: &mut [Vec<u32>],
+        lists: &mut [Vec<Entry>],
         objective: RouteObjective,
         node: usize,
         pred: u32,
@@ -1025,25 +1095,26 @@ impl Composer {
             RouteObjective::Time => at <= bt,
             RouteObjective::Energy => ae <= be && at <= bt,
         };
-        for &j in list.iter() {
-            let o = &ar.labels[j as usize];
-            if cost_le(o.t, o.e, t, e) && geq(ar.battery(j), bat) {
+        // the battery sum is a necessary condition for componentwise >= (rounding is monotone,
+        // and every sum is taken in the same order), so it filters before the vector compare
+        let sum: f64 = bat.iter().sum();
+        for o in list.iter() {
+            if o.sum >= sum && cost_le(o.t, o.e, t, e) && geq(ar.battery(o.id), bat) {
                 return None;
             }
         }
         let mut k = 0;
         while k < list.len() {
-            let j = list[k];
-            let o = ar.labels[j as usize];
-            if cost_le(t, e, o.t, o.e) && geq(bat, ar.battery(j)) {
-                ar.labels[j as usize].alive = false;
+            let o = list[k];
+            if sum >= o.sum && cost_le(t, e, o.t, o.e) && geq(bat, ar.battery(o.id)) {
+                ar.labels[o.id as usize].alive = false;
                 list.swap_remove(k);
             } else {
                 k += 1;
             }
         }
         let id = ar.push(node as u32, pred, via, t, e, bat);
-        lists[node].push(id);
+        lists[node].push(Entry { t, e, sum, id });
         Some(id)
     }
 
@@ -1304,6 +1375,36 @@ struct Bounds {
     g_e: Vec<f64>,
     /// Per node and drone: the least energy that drone needs to reach the target (J).
     target_j: Vec<f64>,
+    /// The stop-aware bounds of `bounds.rs` (s): from a full departure at a station (`hs`), and
+    /// from a node through a first stop in reach, with (`hn`) and without (`hr`) the node time
+    /// there; empty when not used (energy objective, no stations).
+    hs: Vec<f64>,
+    hn: Vec<f64>,
+    hr: Vec<f64>,
+    /// Add the label's deficit over `k_max P_max` (see `Composer::stop_bounds`).
+    hc: Vec<f64>,
+}
+
+/// A label in a node's dominance list, with what the dominance test reads first.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    t: f64,
+    e: f64,
+    /// Sum of the battery vector (J).
+    sum: f64,
+    id: u32,
+}
+
+impl Entry {
+    fn new(ar: &Arena, id: u32) -> Entry {
+        let l = &ar.labels[id as usize];
+        Entry {
+            t: l.t,
+            e: l.e,
+            sum: ar.battery(id).iter().sum(),
+            id,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -1446,6 +1547,42 @@ mod tests {
             best = best.min(loads.iter().cloned().fold(0.0, f64::max));
         }
         best
+    }
+
+    #[test]
+    fn makespan_lower_bound_is_below_the_makespan() {
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut tight = 0;
+        for _ in 0..2000 {
+            let n = 1 + (rnd() % 8) as usize;
+            let k = 1 + (rnd() % 4) as usize;
+            let jobs: Vec<f64> = (0..n)
+                .map(|_| {
+                    if rnd() % 5 == 0 {
+                        0.0
+                    } else {
+                        (rnd() % 1000) as f64 / 7.0
+                    }
+                })
+                .collect();
+            let lb = makespan_lb(&jobs, k);
+            let m = brute_makespan(&jobs, k);
+            assert!(
+                lb <= m * (1.0 + 1e-12) + 1e-12,
+                "{jobs:?} k={k}: {lb} > {m}"
+            );
+            tight += (lb >= m * (1.0 - 1e-12)) as usize;
+        }
+        // equal jobs: the pad with ceil(n/k) of them
+        assert_eq!(makespan_lb(&[10.0; 5], 2), 30.0);
+        assert_eq!(makespan_lb(&[10.0, 0.0, 10.0], 2), 10.0);
+        assert!(tight > 1000, "{tight}");
     }
 
     #[test]

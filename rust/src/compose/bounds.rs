@@ -1,0 +1,357 @@
+//! Lower bounds that count the stops: a graph of the stations with lower-bound leg costs
+//! (`docs/compose.md`, "Bounds").
+//!
+//! Charging resets the swarm to full batteries, so the cost of any route after a stop at station
+//! `S` is a chain of legs `S -> S' -> ... -> target`, each a walk from full batteries without
+//! charging. For every station `S'` and every node `x` from which a leg could reach it, the
+//! **station graph** holds a lower bound of that leg's cost (arrival at `S'` and the charge
+//! there), computed once per composer by reverse searches from each station:
+//!
+//! * drone `i` spends at least `E_i(x, S')`, its own least energy from `x` to `S'` (Dijkstra on
+//!   that drone's energy); a leg is only possible when `E_i(x, S') <= full_i` for every drone;
+//! * the travel time is at least `tau(x, S')`, the least travel time over the nodes from which
+//!   every drone could reach `S'` on a full battery (every node of a feasible leg is one);
+//! * the node time at `S'` is at least [`makespan_lb`] of the jobs `E_i(x, S') / P_S'` on the
+//!   pads of `S'` (the makespan is monotone in the jobs).
+//!
+//! Per query, a reverse Dijkstra over the station-to-station entries from the target (a station
+//! can end the trip when every drone could reach the target on its own least-energy path) gives
+//! `h_S(S)`: a lower bound of the rest of the trip from a full departure at `S` that knows how
+//! many stops the trip needs. A label at node `x` that must still charge then costs at least
+//! `min_S' (leg bound (x, S') + h_S(S'))` over the stations in reach of `x`.
+
+use std::sync::OnceLock;
+
+use rayon::prelude::*;
+
+use super::*;
+
+/// A lower bound on the optimal makespan of `jobs` (s) on `pads` identical pads, cheap enough to
+/// evaluate per label: the largest job; the total over the pads; the `k`-th plus `(k+1)`-th
+/// largest (two of the `k+1` largest share a pad); and the sum of the `ceil(m / k)` smallest of
+/// the `m` non-zero jobs (some pad takes at least that many). Never above [`makespan`].
+pub fn makespan_lb(jobs: &[f64], pads: usize) -> f64 {
+    let k = pads.max(1);
+    let mut buf = [0.0f64; 16];
+    let mut v: Vec<f64>;
+    let nz: &mut [f64] = if jobs.len() <= buf.len() {
+        let mut m = 0;
+        for &j in jobs {
+            if j > 0.0 {
+                buf[m] = j;
+                m += 1;
+            }
+        }
+        &mut buf[..m]
+    } else {
+        v = jobs.iter().copied().filter(|&j| j > 0.0).collect();
+        &mut v[..]
+    };
+    let m = nz.len();
+    if m == 0 {
+        return 0.0;
+    }
+    nz.sort_unstable_by(|a, b| b.total_cmp(a)); // descending
+    let sum: f64 = nz.iter().sum();
+    let mut lb = nz[0].max(sum / k as f64);
+    if m > k {
+        lb = lb.max(nz[k - 1] + nz[k]);
+        let c = m.div_ceil(k);
+        let smallest: f64 = nz[m - c..].iter().sum();
+        lb = lb.max(smallest);
+    }
+    lb
+}
+
+/// Per station `S'`, its reverse region: the nodes `x` from which every drone could reach `S'`
+/// on a full battery, with lower bounds of a leg `x -> S'`: its travel time `tau(x, S')` and that
+/// plus the node time at `S'` (s). Stored as f32 rounded down (still lower bounds), stations of
+/// each region first.
+#[derive(Debug, Clone)]
+pub(crate) struct StationGraph {
+    /// Station node of each region.
+    station: Vec<u32>,
+    /// Region `k` is `start[k]..start[k + 1]`; its first `n_st[k]` entries are stations.
+    start: Vec<usize>,
+    n_st: Vec<u32>,
+    node: Vec<u32>,
+    tau: Vec<f32>,
+    cost: Vec<f32>,
+    /// The least `sum over a path of t_s + e_s / (k P)` from `x` to `S'` (`k`, `P`: pads and
+    /// power of `S'`).
+    comb: Vec<f32>,
+    /// Station-to-station entries (lower-bound legs between stations).
+    pub(crate) n_legs: usize,
+}
+
+/// `x` as f32, rounded down.
+#[inline]
+fn f32_down(x: f64) -> f32 {
+    let f = x as f32;
+    if f as f64 > x {
+        f.next_down()
+    } else {
+        f
+    }
+}
+
+/// Dense scratch arrays for the per-station Dijkstras, reset through the touched list.
+struct Scratch {
+    dist: Vec<f64>,
+    /// A second per-node array, reset by its user.
+    aux: Vec<f64>,
+    touched: Vec<u32>,
+    heap: BinaryHeap<Key1>,
+}
+
+impl Scratch {
+    fn new(n: usize) -> Scratch {
+        Scratch {
+            dist: vec![f64::INFINITY; n],
+            aux: vec![f64::INFINITY; n],
+            touched: vec![],
+            heap: BinaryHeap::new(),
+        }
+    }
+
+    fn clear(&mut self) {
+        for &x in &self.touched {
+            self.dist[x as usize] = f64::INFINITY;
+        }
+        self.touched.clear();
+        self.heap.clear();
+    }
+}
+
+/// One region: (node, tau, cost) with the stations first.
+type Region = (Vec<(u32, f32, f32, f32)>, u32);
+
+impl Composer {
+    /// Reverse Dijkstra to `dst` over flyable services with weight `w(s)`, only over nodes
+    /// `allowed` and up to `limit`; the result is in `sc.dist` for the nodes in `sc.touched`.
+    fn reverse_limited(
+        &self,
+        sc: &mut Scratch,
+        dst: usize,
+        limit: f64,
+        w: impl Fn(usize) -> f64,
+        allowed: impl Fn(usize) -> bool,
+    ) {
+        sc.clear();
+        sc.dist[dst] = 0.0;
+        sc.touched.push(dst as u32);
+        sc.heap.push(Key1(0.0, dst as u32));
+        while let Some(Key1(d, x)) = sc.heap.pop() {
+            let x = x as usize;
+            if d > sc.dist[x] {
+                continue;
+            }
+            for &s in &self.radj[self.rindptr[x]..self.rindptr[x + 1]] {
+                let s = s as usize;
+                if !self.flyable[s] {
+                    continue;
+                }
+                let y = self.u[s] as usize;
+                let nd = d + w(s);
+                if nd <= limit && nd < sc.dist[y] && allowed(y) {
+                    if !sc.dist[y].is_finite() {
+                        sc.touched.push(y as u32);
+                    }
+                    sc.dist[y] = nd;
+                    sc.heap.push(Key1(nd, y as u32));
+                }
+            }
+        }
+    }
+
+    /// The reverse region of station `dst` (see [`StationGraph`]).
+    fn region(&self, dst: usize, sc: &mut Scratch, energy: &mut [f64]) -> Region {
+        let n = self.n_drones;
+        // energy[x * n + i]: drone i's least energy from x to dst (INF beyond a full battery)
+        let mut first: Vec<u32> = vec![];
+        for i in 0..n {
+            let lim = self.full_j[i] * (1.0 + 1e-9);
+            self.reverse_limited(sc, dst, lim, |s| self.drone_j[s * n + i], |_| true);
+            if i == 0 {
+                first.extend_from_slice(&sc.touched);
+            }
+            for &x in &first {
+                energy[x as usize * n + i] = sc.dist[x as usize];
+            }
+        }
+        let ok = |x: usize| (0..n).all(|i| energy[x * n + i].is_finite());
+        let p = self.power_w[dst];
+        let k = self.pads[dst] as usize;
+        // travel plus node time along one path: the node time is at least the sum of the jobs
+        // over the pads, so a leg costs at least the least sum of t_s + e_s / (k P) over a path
+        // (this one sees the trade of a slower path for less charging)
+        let kp = k.max(1) as f64 * p;
+        self.reverse_limited(
+            sc,
+            dst,
+            f64::INFINITY,
+            |s| self.time_s[s] + self.energy_j[s] / kp,
+            ok,
+        );
+        for &x in &sc.touched {
+            sc.aux[x as usize] = sc.dist[x as usize];
+        }
+        let comb_nodes = sc.touched.clone();
+        self.reverse_limited(sc, dst, f64::INFINITY, |s| self.time_s[s], ok);
+        let mut jobs = vec![0.0; n];
+        let mut st = vec![];
+        let mut other = vec![];
+        for &x in &sc.touched {
+            let xu = x as usize;
+            for i in 0..n {
+                jobs[i] = energy[xu * n + i] / p;
+            }
+            let tau = sc.dist[xu];
+            let c = (tau + makespan_lb(&jobs, k)).max(sc.aux[xu]) * (1.0 - 1e-10);
+            let e = (
+                x,
+                f32_down(tau),
+                f32_down(c),
+                f32_down(sc.aux[xu] * (1.0 - 1e-10)),
+            );
+            if self.is_station(xu) && xu != dst {
+                st.push(e);
+            } else {
+                other.push(e);
+            }
+        }
+        for &x in &first {
+            for i in 0..n {
+                energy[x as usize * n + i] = f64::INFINITY;
+            }
+        }
+        for &x in &comb_nodes {
+            sc.aux[x as usize] = f64::INFINITY;
+        }
+        let n_st = st.len() as u32;
+        st.extend(other);
+        (st, n_st)
+    }
+
+    /// The station graph, built on first use (rayon over the stations) and kept.
+    pub(crate) fn station_graph(&self) -> &StationGraph {
+        self.station_graph.get_or_init(|| {
+            let nn = self.n_nodes;
+            let n = self.n_drones;
+            let stations: Vec<u32> = (0..nn)
+                .filter(|&x| self.is_station(x))
+                .map(|x| x as u32)
+                .collect();
+            let per: Vec<Region> = stations
+                .par_iter()
+                .map_init(
+                    || (Scratch::new(nn), vec![f64::INFINITY; nn * n]),
+                    |(sc, en), &s| self.region(s as usize, sc, en),
+                )
+                .collect();
+            let total: usize = per.iter().map(|r| r.0.len()).sum();
+            let mut g = StationGraph {
+                station: stations,
+                start: Vec::with_capacity(per.len() + 1),
+                n_st: Vec::with_capacity(per.len()),
+                node: Vec::with_capacity(total),
+                tau: Vec::with_capacity(total),
+                cost: Vec::with_capacity(total),
+                comb: Vec::with_capacity(total),
+                n_legs: 0,
+            };
+            g.start.push(0);
+            for (entries, n_st) in per {
+                g.n_legs += n_st as usize;
+                g.n_st.push(n_st);
+                for (x, t, c, m) in entries {
+                    g.node.push(x);
+                    g.tau.push(t);
+                    g.cost.push(c);
+                    g.comb.push(m);
+                }
+                g.start.push(g.node.len());
+            }
+            g
+        })
+    }
+
+    /// Per-query stop-aware bounds (all INF where no completion through a station exists):
+    ///
+    /// * `hs[S]`: the rest of the trip from a full departure at station `S` (a reverse Dijkstra
+    ///   over the station graph from the stations that could end the trip: every drone could
+    ///   reach the target on its own least-energy path from a full battery);
+    /// * `hn[x]`: a completion from node `x` that charges first at some station `S'` in reach
+    ///   of a full battery: `min_S' (tau(x, S') + node time + hs[S'])`;
+    /// * `hr[x]`: the same without the node time at `S'` (to add the label's own first charge);
+    /// * `hc[x]`: `min_S' (comb(x, S') + hs[S'])`, to which a label adds its own deficit
+    ///   `sum_i (full_i - b_i) / (k_max P_max)` (the first stop's node time is at least the sum
+    ///   of its jobs over the pads, and that sum is linear in the deficit).
+    pub(crate) fn stop_bounds(&self, h_t: &[f64], target_j: &[f64]) -> [Vec<f64>; 4] {
+        let g = self.station_graph();
+        let n = self.n_drones;
+        let nn = self.n_nodes;
+        let mut hs = vec![f64::INFINITY; nn];
+        let mut heap = BinaryHeap::new();
+        let mut region_of = vec![NONE; nn];
+        for (k, &s) in g.station.iter().enumerate() {
+            let x = s as usize;
+            region_of[x] = k as u32;
+            if h_t[x].is_finite()
+                && (0..n).all(|i| target_j[x * n + i] <= self.full_j[i] * (1.0 + 1e-9))
+            {
+                hs[x] = h_t[x];
+                heap.push(Key1(h_t[x], s));
+            }
+        }
+        while let Some(Key1(d, y)) = heap.pop() {
+            let y = y as usize;
+            if d > hs[y] {
+                continue;
+            }
+            let k = region_of[y] as usize;
+            let a = g.start[k];
+            for j in a..a + g.n_st[k] as usize {
+                let x = g.node[j] as usize;
+                let nd = d + g.cost[j] as f64;
+                if nd < hs[x] {
+                    hs[x] = nd;
+                    heap.push(Key1(nd, x as u32));
+                }
+            }
+        }
+        let mut hn = vec![f64::INFINITY; nn];
+        let mut hr = vec![f64::INFINITY; nn];
+        let mut hc = vec![f64::INFINITY; nn];
+        for (k, &s) in g.station.iter().enumerate() {
+            let d = hs[s as usize];
+            if !d.is_finite() {
+                continue;
+            }
+            for j in g.start[k]..g.start[k + 1] {
+                let x = g.node[j] as usize;
+                let c = d + g.cost[j] as f64;
+                if c < hn[x] {
+                    hn[x] = c;
+                }
+                let r = d + g.tau[j] as f64;
+                if r < hr[x] {
+                    hr[x] = r;
+                }
+                let m = d + g.comb[j] as f64;
+                if m < hc[x] {
+                    hc[x] = m;
+                }
+            }
+        }
+        [hs, hn, hr, hc]
+    }
+
+    /// Station-to-station lower-bound legs of the station graph (builds it on first use).
+    pub fn station_graph_legs(&self) -> usize {
+        self.station_graph().n_legs
+    }
+}
+
+/// The cache slot type for [`Composer`].
+pub(crate) type StationGraphCell = OnceLock<StationGraph>;
