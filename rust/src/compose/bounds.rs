@@ -80,8 +80,13 @@ pub(crate) struct StationGraph {
     /// The least `sum over a path of t_s + e_s / (k P)` from `x` to `S'` (`k`, `P`: pads and
     /// power of `S'`).
     comb: Vec<f32>,
+    /// The least `sum over a path of t_s + S_c(e_s) / P` (`S_c`: the sum of the `c = ceil(n /
+    /// k)` smallest drone energies of the service), or 0 when a drone may spend nothing.
+    comb2: Vec<f32>,
     /// Station-to-station entries (lower-bound legs between stations).
     pub(crate) n_legs: usize,
+    /// Whether `comb2` holds bounds (every drone spends energy on every service of length > 0).
+    pub(crate) smallest_ok: bool,
 }
 
 /// `x` as f32, rounded down.
@@ -89,7 +94,8 @@ pub(crate) struct StationGraph {
 fn f32_down(x: f64) -> f32 {
     let f = x as f32;
     if f as f64 > x {
-        f.next_down()
+        // f > x >= 0 here: the next f32 below a positive finite f
+        f32::from_bits(f.to_bits() - 1)
     } else {
         f
     }
@@ -98,8 +104,9 @@ fn f32_down(x: f64) -> f32 {
 /// Dense scratch arrays for the per-station Dijkstras, reset through the touched list.
 struct Scratch {
     dist: Vec<f64>,
-    /// A second per-node array, reset by its user.
+    /// Two more per-node arrays, reset by their user.
     aux: Vec<f64>,
+    aux2: Vec<f64>,
     touched: Vec<u32>,
     heap: BinaryHeap<Key1>,
 }
@@ -109,6 +116,7 @@ impl Scratch {
         Scratch {
             dist: vec![f64::INFINITY; n],
             aux: vec![f64::INFINITY; n],
+            aux2: vec![f64::INFINITY; n],
             touched: vec![],
             heap: BinaryHeap::new(),
         }
@@ -124,7 +132,7 @@ impl Scratch {
 }
 
 /// One region: (node, tau, cost) with the stations first.
-type Region = (Vec<(u32, f32, f32, f32)>, u32);
+type Region = (Vec<(u32, f32, f32, f32, f32)>, u32);
 
 impl Composer {
     /// Reverse Dijkstra to `dst` over flyable services with weight `w(s)`, only over nodes
@@ -165,7 +173,7 @@ impl Composer {
     }
 
     /// The reverse region of station `dst` (see [`StationGraph`]).
-    fn region(&self, dst: usize, sc: &mut Scratch, energy: &mut [f64]) -> Region {
+    fn region(&self, dst: usize, sc: &mut Scratch, energy: &mut [f64], smallest: &[f64]) -> Region {
         let n = self.n_drones;
         // energy[x * n + i]: drone i's least energy from x to dst (INF beyond a full battery)
         let mut first: Vec<u32> = vec![];
@@ -197,6 +205,22 @@ impl Composer {
             sc.aux[x as usize] = sc.dist[x as usize];
         }
         let comb_nodes = sc.touched.clone();
+        // the node time is also at least the sum of the ceil(n / k) smallest jobs (some pad
+        // takes that many), a superadditive function: over a path it is at least the sum over
+        // the services of the ceil(n / k) smallest drone energies (`smallest`, when usable)
+        let c = n.div_ceil(k.max(1));
+        if !smallest.is_empty() {
+            self.reverse_limited(
+                sc,
+                dst,
+                f64::INFINITY,
+                |s| self.time_s[s] + smallest[s * (n + 1) + c] / p,
+                ok,
+            );
+            for &x in &sc.touched {
+                sc.aux2[x as usize] = sc.dist[x as usize];
+            }
+        }
         self.reverse_limited(sc, dst, f64::INFINITY, |s| self.time_s[s], ok);
         let mut jobs = vec![0.0; n];
         let mut st = vec![];
@@ -207,12 +231,18 @@ impl Composer {
                 jobs[i] = energy[xu * n + i] / p;
             }
             let tau = sc.dist[xu];
-            let c = (tau + makespan_lb(&jobs, k)).max(sc.aux[xu]) * (1.0 - 1e-10);
+            let m2 = if smallest.is_empty() {
+                0.0
+            } else {
+                sc.aux2[xu]
+            };
+            let c = (tau + makespan_lb(&jobs, k)).max(sc.aux[xu]).max(m2) * (1.0 - 1e-10);
             let e = (
                 x,
                 f32_down(tau),
                 f32_down(c),
                 f32_down(sc.aux[xu] * (1.0 - 1e-10)),
+                f32_down(m2 * (1.0 - 1e-10)),
             );
             if self.is_station(xu) && xu != dst {
                 st.push(e);
@@ -227,6 +257,7 @@ impl Composer {
         }
         for &x in &comb_nodes {
             sc.aux[x as usize] = f64::INFINITY;
+            sc.aux2[x as usize] = f64::INFINITY;
         }
         let n_st = st.len() as u32;
         st.extend(other);
@@ -242,11 +273,30 @@ impl Composer {
                 .filter(|&x| self.is_station(x))
                 .map(|x| x as u32)
                 .collect();
+            // per service, prefix sums of its drone energies in ascending order (usable when no
+            // drone flies a service of positive length for nothing: every job is then > 0)
+            let mut smallest = vec![0.0; self.n_services * (n + 1)];
+            let mut usable = true;
+            let mut e = vec![0.0; n];
+            for s in 0..self.n_services {
+                if !self.flyable[s] {
+                    continue;
+                }
+                e.copy_from_slice(self.e(s));
+                e.sort_unstable_by(f64::total_cmp);
+                usable &= self.time_s[s] == 0.0 || e[0] > 0.0;
+                for i in 0..n {
+                    smallest[s * (n + 1) + i + 1] = smallest[s * (n + 1) + i] + e[i];
+                }
+            }
+            if !usable {
+                smallest.clear();
+            }
             let per: Vec<Region> = stations
                 .par_iter()
                 .map_init(
                     || (Scratch::new(nn), vec![f64::INFINITY; nn * n]),
-                    |(sc, en), &s| self.region(s as usize, sc, en),
+                    |(sc, en), &s| self.region(s as usize, sc, en, &smallest),
                 )
                 .collect();
             let total: usize = per.iter().map(|r| r.0.len()).sum();
@@ -258,20 +308,24 @@ impl Composer {
                 tau: Vec::with_capacity(total),
                 cost: Vec::with_capacity(total),
                 comb: Vec::with_capacity(total),
+                comb2: Vec::with_capacity(total),
                 n_legs: 0,
+                smallest_ok: false,
             };
             g.start.push(0);
             for (entries, n_st) in per {
                 g.n_legs += n_st as usize;
                 g.n_st.push(n_st);
-                for (x, t, c, m) in entries {
+                for (x, t, c, m, m2) in entries {
                     g.node.push(x);
                     g.tau.push(t);
                     g.cost.push(c);
                     g.comb.push(m);
+                    g.comb2.push(m2);
                 }
                 g.start.push(g.node.len());
             }
+            g.smallest_ok = usable;
             g
         })
     }
@@ -286,8 +340,10 @@ impl Composer {
     /// * `hr[x]`: the same without the node time at `S'` (to add the label's own first charge);
     /// * `hc[x]`: `min_S' (comb(x, S') + hs[S'])`, to which a label adds its own deficit
     ///   `sum_i (full_i - b_i) / (k_max P_max)` (the first stop's node time is at least the sum
-    ///   of its jobs over the pads, and that sum is linear in the deficit).
-    pub(crate) fn stop_bounds(&self, h_t: &[f64], target_j: &[f64]) -> [Vec<f64>; 4] {
+    ///   of its jobs over the pads, and that sum is linear in the deficit);
+    /// * `hc2[x]`: the same with `comb2`, to which a label adds the sum of the `ceil(n / k_max)`
+    ///   smallest of its deficits over `P_max` (empty when `comb2` is not usable).
+    pub(crate) fn stop_bounds(&self, h_t: &[f64], target_j: &[f64]) -> [Vec<f64>; 5] {
         let g = self.station_graph();
         let n = self.n_drones;
         let nn = self.n_nodes;
@@ -323,6 +379,7 @@ impl Composer {
         let mut hn = vec![f64::INFINITY; nn];
         let mut hr = vec![f64::INFINITY; nn];
         let mut hc = vec![f64::INFINITY; nn];
+        let mut hc2 = vec![f64::INFINITY; nn];
         for (k, &s) in g.station.iter().enumerate() {
             let d = hs[s as usize];
             if !d.is_finite() {
@@ -342,9 +399,16 @@ impl Composer {
                 if m < hc[x] {
                     hc[x] = m;
                 }
+                let m2 = d + g.comb2[j] as f64;
+                if m2 < hc2[x] {
+                    hc2[x] = m2;
+                }
             }
         }
-        [hs, hn, hr, hc]
+        if !g.smallest_ok {
+            hc2.clear();
+        }
+        [hs, hn, hr, hc, hc2]
     }
 
     /// Station-to-station lower-bound legs of the station graph (builds it on first use).

@@ -809,18 +809,20 @@ impl Composer {
             hn: vec![],
             hr: vec![],
             hc: vec![],
+            hc2: vec![],
             h_t,
         };
         // the stops-aware bound: least travel time to a station plus the station graph's bound
         // of the rest of the trip from there (time objective; docs/compose.md, "Bounds")
         let h = match objective {
             RouteObjective::Time if self.max_pads > 0 => {
-                let [hs, hn, hr, hc] = self.stop_bounds(&h.h_t, &h.target_j);
+                let [hs, hn, hr, hc, hc2] = self.stop_bounds(&h.h_t, &h.target_j);
                 Bounds {
                     hs,
                     hn,
                     hr,
                     hc,
+                    hc2,
                     ..h
                 }
             }
@@ -857,6 +859,7 @@ impl Composer {
                 hr: vec![],
                 hs: vec![],
                 hc: vec![],
+                hc2: vec![],
                 g_t: h.g_t.clone(),
                 h_t: h.h_t.clone(),
                 h_e: vec![],
@@ -1060,6 +1063,16 @@ impl Composer {
                     .max(h.hn[x])
                     .max(h.hr[x] + first)
                     .max(h.hc[x] + deficit / kp * (1.0 - 1e-10));
+                if !h.hc2.is_empty() {
+                    // the ceil(n / k_max) smallest deficits (jb is free again: reuse it)
+                    for i in 0..n {
+                        jb[i] = (self.full_j[i] - bat[i]).max(0.0);
+                    }
+                    jb.sort_unstable_by(f64::total_cmp);
+                    let c = n.div_ceil(self.max_pads.max(1));
+                    let small: f64 = jb[..c].iter().sum();
+                    bt = bt.max(h.hc2[x] + small / self.max_power_w * (1.0 - 1e-10));
+                }
                 if self.is_station(x) {
                     bt = bt.max(h.hs[x]);
                 }
@@ -1383,6 +1396,9 @@ struct Bounds {
     hr: Vec<f64>,
     /// Add the label's deficit over `k_max P_max` (see `Composer::stop_bounds`).
     hc: Vec<f64>,
+    /// Add the sum of the label's `ceil(n / k_max)` smallest deficits over `P_max`; empty when
+    /// not usable.
+    hc2: Vec<f64>,
 }
 
 /// A label in a node's dominance list, with what the dominance test reads first.
