@@ -69,20 +69,24 @@ pub fn makespan_lb(jobs: &[f64], pads: usize) -> f64 {
 /// each region first.
 #[derive(Debug, Clone)]
 pub(crate) struct StationGraph {
-    /// Station node of each region.
+    /// Node of each station index.
     station: Vec<u32>,
-    /// Region `k` is `start[k]..start[k + 1]`; its first `n_st[k]` entries are stations.
-    start: Vec<usize>,
-    n_st: Vec<u32>,
-    node: Vec<u32>,
-    tau: Vec<f32>,
-    cost: Vec<f32>,
-    /// The least `sum over a path of t_s + e_s / (k P)` from `x` to `S'` (`k`, `P`: pads and
-    /// power of `S'`).
-    comb: Vec<f32>,
-    /// The least `sum over a path of t_s + S_c(e_s) / P` (`S_c`: the sum of the `c = ceil(n /
-    /// k)` smallest drone energies of the service), or 0 when a drone may spend nothing.
-    comb2: Vec<f32>,
+    /// Station index of each node (NONE off the stations).
+    index: Vec<u32>,
+    /// Station-to-station bounds by end station index `k`: `st_start[k]..st_start[k + 1]` hold
+    /// (start station node, leg bound).
+    st_start: Vec<usize>,
+    st_from: Vec<u32>,
+    st_cost: Vec<f32>,
+    /// Per node `x`, `x_start[x]..x_start[x + 1]`: the stations `S'` whose reach holds `x`
+    /// (station index) with the bounds of a leg `x -> S'`: travel time `tau`, `cost` (the
+    /// largest bound including the node time), `comb` and `comb2` (see `region`).
+    x_start: Vec<usize>,
+    x_st: Vec<u32>,
+    x_tau: Vec<f32>,
+    x_cost: Vec<f32>,
+    x_comb: Vec<f32>,
+    x_comb2: Vec<f32>,
     /// Station-to-station entries (lower-bound legs between stations).
     pub(crate) n_legs: usize,
     /// Whether `comb2` holds bounds (every drone spends energy on every service of length > 0).
@@ -299,116 +303,137 @@ impl Composer {
                     |(sc, en), &s| self.region(s as usize, sc, en, &smallest),
                 )
                 .collect();
-            let total: usize = per.iter().map(|r| r.0.len()).sum();
+            let mut index = vec![NONE; nn];
+            for (k, &x) in stations.iter().enumerate() {
+                index[x as usize] = k as u32;
+            }
+            let mut st_start = Vec::with_capacity(per.len() + 1);
+            st_start.push(0);
+            let mut st_from = vec![];
+            let mut st_cost = vec![];
+            let mut x_start = vec![0usize; nn + 1];
+            for (entries, n_st) in &per {
+                for (x, _, c, _, _) in &entries[..*n_st as usize] {
+                    st_from.push(*x);
+                    st_cost.push(*c);
+                }
+                st_start.push(st_from.len());
+                for e in entries {
+                    x_start[e.0 as usize + 1] += 1;
+                }
+            }
+            for i in 0..nn {
+                x_start[i + 1] += x_start[i];
+            }
+            let total = x_start[nn];
+            let mut fill = x_start.clone();
+            let mut x_st = vec![0u32; total];
+            let (mut x_tau, mut x_cost) = (vec![0f32; total], vec![0f32; total]);
+            let (mut x_comb, mut x_comb2) = (vec![0f32; total], vec![0f32; total]);
+            for (k, (entries, _)) in per.into_iter().enumerate() {
+                for (x, t, c, m, m2) in entries {
+                    let j = fill[x as usize];
+                    fill[x as usize] += 1;
+                    x_st[j] = k as u32;
+                    x_tau[j] = t;
+                    x_cost[j] = c;
+                    x_comb[j] = m;
+                    x_comb2[j] = m2;
+                }
+            }
             let mut g = StationGraph {
+                n_legs: st_from.len(),
                 station: stations,
-                start: Vec::with_capacity(per.len() + 1),
-                n_st: Vec::with_capacity(per.len()),
-                node: Vec::with_capacity(total),
-                tau: Vec::with_capacity(total),
-                cost: Vec::with_capacity(total),
-                comb: Vec::with_capacity(total),
-                comb2: Vec::with_capacity(total),
-                n_legs: 0,
+                index,
+                st_start,
+                st_from,
+                st_cost,
+                x_start,
+                x_st,
+                x_tau,
+                x_cost,
+                x_comb,
+                x_comb2,
                 smallest_ok: false,
             };
-            g.start.push(0);
-            for (entries, n_st) in per {
-                g.n_legs += n_st as usize;
-                g.n_st.push(n_st);
-                for (x, t, c, m, m2) in entries {
-                    g.node.push(x);
-                    g.tau.push(t);
-                    g.cost.push(c);
-                    g.comb.push(m);
-                    g.comb2.push(m2);
-                }
-                g.start.push(g.node.len());
-            }
             g.smallest_ok = usable;
             g
         })
     }
 
-    /// Per-query stop-aware bounds (all INF where no completion through a station exists):
-    ///
-    /// * `hs[S]`: the rest of the trip from a full departure at station `S` (a reverse Dijkstra
-    ///   over the station graph from the stations that could end the trip: every drone could
-    ///   reach the target on its own least-energy path from a full battery);
-    /// * `hn[x]`: a completion from node `x` that charges first at some station `S'` in reach
-    ///   of a full battery: `min_S' (tau(x, S') + node time + hs[S'])`;
-    /// * `hr[x]`: the same without the node time at `S'` (to add the label's own first charge);
-    /// * `hc[x]`: `min_S' (comb(x, S') + hs[S'])`, to which a label adds its own deficit
-    ///   `sum_i (full_i - b_i) / (k_max P_max)` (the first stop's node time is at least the sum
-    ///   of its jobs over the pads, and that sum is linear in the deficit);
-    /// * `hc2[x]`: the same with `comb2`, to which a label adds the sum of the `ceil(n / k_max)`
-    ///   smallest of its deficits over `P_max` (empty when `comb2` is not usable).
-    pub(crate) fn stop_bounds(&self, h_t: &[f64], target_j: &[f64]) -> [Vec<f64>; 5] {
+    /// `h_S` per station index: a lower bound of the rest of the trip from a full departure at
+    /// the station (INF when no completion exists): a reverse Dijkstra over the
+    /// station-to-station bounds from the stations that could end the trip (every drone could
+    /// reach the target on its own least-energy path from a full battery; cost `h_t`). `h_t`,
+    /// `target_j`: the query's least travel time and per-drone least energy to the target.
+    pub(crate) fn station_bounds(&self, h_t: &[f64], target_j: &[f64]) -> Vec<f64> {
         let g = self.station_graph();
         let n = self.n_drones;
-        let nn = self.n_nodes;
-        let mut hs = vec![f64::INFINITY; nn];
+        let mut hs = vec![f64::INFINITY; g.station.len()];
         let mut heap = BinaryHeap::new();
-        let mut region_of = vec![NONE; nn];
         for (k, &s) in g.station.iter().enumerate() {
             let x = s as usize;
-            region_of[x] = k as u32;
             if h_t[x].is_finite()
                 && (0..n).all(|i| target_j[x * n + i] <= self.full_j[i] * (1.0 + 1e-9))
             {
-                hs[x] = h_t[x];
-                heap.push(Key1(h_t[x], s));
+                hs[k] = h_t[x];
+                heap.push(Key1(h_t[x], k as u32));
             }
         }
-        while let Some(Key1(d, y)) = heap.pop() {
-            let y = y as usize;
-            if d > hs[y] {
+        while let Some(Key1(d, k)) = heap.pop() {
+            let k = k as usize;
+            if d > hs[k] {
                 continue;
             }
-            let k = region_of[y] as usize;
-            let a = g.start[k];
-            for j in a..a + g.n_st[k] as usize {
-                let x = g.node[j] as usize;
-                let nd = d + g.cost[j] as f64;
+            for j in g.st_start[k]..g.st_start[k + 1] {
+                let x = g.index[g.st_from[j] as usize] as usize;
+                let nd = d + g.st_cost[j] as f64;
                 if nd < hs[x] {
                     hs[x] = nd;
                     heap.push(Key1(nd, x as u32));
                 }
             }
         }
-        let mut hn = vec![f64::INFINITY; nn];
-        let mut hr = vec![f64::INFINITY; nn];
-        let mut hc = vec![f64::INFINITY; nn];
-        let mut hc2 = vec![f64::INFINITY; nn];
-        for (k, &s) in g.station.iter().enumerate() {
-            let d = hs[s as usize];
+        hs
+    }
+
+    /// `h_S` of node `x` when it is a station (INF otherwise).
+    #[inline]
+    pub(crate) fn station_hs(&self, hs: &[f64], x: usize) -> f64 {
+        let g = self.station_graph();
+        match g.index[x] {
+            NONE => f64::INFINITY,
+            k => hs[k as usize],
+        }
+    }
+
+    /// The stop-aware bounds of node `x` from `h_S` (all INF when no station in reach has a
+    /// finite `h_S`), over the stations `S'` whose reach holds `x`:
+    ///
+    /// * `hn`: `min_S' (cost(x, S') + h_S(S'))`, a completion that charges first at `S'`;
+    /// * `hr`: `min_S' (tau(x, S') + h_S(S'))`, to add the label's own first-charge bound;
+    /// * `hc`: `min_S' (comb(x, S') + h_S(S'))`, to which a label adds its own deficit
+    ///   `sum_i (full_i - b_i) / (k_max P_max)` (the first stop's node time is at least the sum
+    ///   of its jobs over the pads, and that sum is linear in the deficit);
+    /// * `hc2`: the same with `comb2`, to which a label adds the sum of the `ceil(n / k_max)`
+    ///   smallest of its deficits over `P_max` (INF when `comb2` is not usable).
+    pub(crate) fn node_stop_bounds(&self, hs: &[f64], x: usize) -> [f64; 4] {
+        let g = self.station_graph();
+        let mut out = [f64::INFINITY; 4];
+        for j in g.x_start[x]..g.x_start[x + 1] {
+            let d = hs[g.x_st[j] as usize];
             if !d.is_finite() {
                 continue;
             }
-            for j in g.start[k]..g.start[k + 1] {
-                let x = g.node[j] as usize;
-                let c = d + g.cost[j] as f64;
-                if c < hn[x] {
-                    hn[x] = c;
-                }
-                let r = d + g.tau[j] as f64;
-                if r < hr[x] {
-                    hr[x] = r;
-                }
-                let m = d + g.comb[j] as f64;
-                if m < hc[x] {
-                    hc[x] = m;
-                }
-                let m2 = d + g.comb2[j] as f64;
-                if m2 < hc2[x] {
-                    hc2[x] = m2;
-                }
-            }
+            out[0] = out[0].min(d + g.x_cost[j] as f64);
+            out[1] = out[1].min(d + g.x_tau[j] as f64);
+            out[2] = out[2].min(d + g.x_comb[j] as f64);
+            out[3] = out[3].min(d + g.x_comb2[j] as f64);
         }
         if !g.smallest_ok {
-            hc2.clear();
+            out[3] = f64::INFINITY;
         }
-        [hs, hn, hr, hc, hc2]
+        out
     }
 
     /// Station-to-station lower-bound legs of the station graph (builds it on first use).

@@ -27,6 +27,7 @@
 //! services the swarm can fly at all (reverse Dijkstra, battery and charging ignored): consistent
 //! lower bounds, so the A* order keeps the result exact.
 
+use std::cell::RefCell;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -365,6 +366,9 @@ pub struct Composer {
     /// The formation Fixed chose (-1 when none / Adaptive).
     pub fixed_formation: i64,
     pub max_labels: usize,
+    /// Use the stop-aware bounds of the station graph (`bounds.rs`; default true). Off, the
+    /// search is the same exact search with the weaker bounds only (for cross-checks).
+    pub stop_bounds: bool,
     /// Per node and drone, the least energy that drone needs to reach any station (J).
     station_j: Vec<f64>,
     /// Largest charge power and pad count over the stations (for the lower bounds).
@@ -576,6 +580,7 @@ impl Composer {
             reserve_j,
             fixed_formation: fixed.unwrap_or(-1),
             max_labels: DEFAULT_MAX_LABELS,
+            stop_bounds: true,
             station_j: vec![],
             max_power_w: 0.0,
             max_pads: 0,
@@ -806,25 +811,20 @@ impl Composer {
                 d
             },
             hs: vec![],
-            hn: vec![],
-            hr: vec![],
-            hc: vec![],
-            hc2: vec![],
+            stop: RefCell::new(vec![]),
             h_t,
         };
         // the stops-aware bound: least travel time to a station plus the station graph's bound
         // of the rest of the trip from there (time objective; docs/compose.md, "Bounds")
+        // (not needed when the start battery could fly every drone's own least-energy path to the
+        // target: the route rarely charges then, and the other bounds stay admissible)
+        let must_charge =
+            (0..n).any(|i| self.start_j[i] + 1e-9 * self.full_j[i] < h.target_j[source * n + i]);
         let h = match objective {
-            RouteObjective::Time if self.max_pads > 0 => {
-                let [hs, hn, hr, hc, hc2] = self.stop_bounds(&h.h_t, &h.target_j);
-                Bounds {
-                    hs,
-                    hn,
-                    hr,
-                    hc,
-                    hc2,
-                    ..h
-                }
+            RouteObjective::Time if self.stop_bounds && self.max_pads > 0 && must_charge => {
+                let hs = self.station_bounds(&h.h_t, &h.target_j);
+                let stop = RefCell::new(vec![[f64::NAN; 4]; self.n_nodes]);
+                Bounds { hs, stop, ..h }
             }
             _ => h,
         };
@@ -852,31 +852,6 @@ impl Composer {
         };
         let l0 = ar.push(source as u32, NONE, NONE, 0.0, 0.0, &self.start_j);
         lists[source].push(Entry::new(&ar, l0));
-        if std::env::var("SDAAS_DEBUG").is_ok() {
-            let k = key(&ar, l0);
-            let old = Bounds {
-                hn: vec![],
-                hr: vec![],
-                hs: vec![],
-                hc: vec![],
-                hc2: vec![],
-                g_t: h.g_t.clone(),
-                h_t: h.h_t.clone(),
-                h_e: vec![],
-                g_e: vec![],
-                target_j: h.target_j.clone(),
-            };
-            let k2 = self.lower_bound(&old, objective, source, 0.0, 0.0, &self.start_j);
-            let hsmin = (0..self.n_nodes)
-                .filter(|&x| h.hs.get(x).is_some_and(|v| v.is_finite()))
-                .map(|x| h.hs[x])
-                .fold(f64::INFINITY, f64::min);
-            let hsmax = (0..self.n_nodes)
-                .filter(|&x| h.hs.get(x).is_some_and(|v| v.is_finite()))
-                .map(|x| h.hs[x])
-                .fold(0.0, f64::max);
-            eprintln!("src {source} tgt {target} key {:?} oldkey {:?} h_t {} via {:?} ub {} hs range {hsmin} {hsmax}", k.map(|k| k.0), k2.map(|k| k.0), h.h_t[source], h.hn.get(source), ub);
-        }
         match key(&ar, l0) {
             Some(k) => heap.push(k),
             None => return self.failure(source, target, 1),
@@ -1053,17 +1028,24 @@ impl Composer {
             let mut bt = h.g_t[x] + first.max(dmax.max(dsum / k));
             // (3) the stop-aware bounds: a first stop S' in reach, then at least h_S(S'); at a
             //     station, at least h_S of a full departure there (bounds.rs)
-            if !h.hn.is_empty() {
-                if !h.hn[x].is_finite() {
+            if !h.hs.is_empty() {
+                let [hn, hr, hc, hc2] = {
+                    let mut cache = h.stop.borrow_mut();
+                    if cache[x][0].is_nan() {
+                        cache[x] = self.node_stop_bounds(&h.hs, x);
+                    }
+                    cache[x]
+                };
+                if !hn.is_finite() {
                     return None;
                 }
                 let deficit: f64 = (0..n).map(|i| (self.full_j[i] - bat[i]).max(0.0)).sum();
                 let kp = self.max_pads as f64 * self.max_power_w;
                 bt = bt
-                    .max(h.hn[x])
-                    .max(h.hr[x] + first)
-                    .max(h.hc[x] + deficit / kp * (1.0 - 1e-10));
-                if !h.hc2.is_empty() {
+                    .max(hn)
+                    .max(hr + first)
+                    .max(hc + deficit / kp * (1.0 - 1e-10));
+                if hc2.is_finite() {
                     // the ceil(n / k_max) smallest deficits (jb is free again: reuse it)
                     for i in 0..n {
                         jb[i] = (self.full_j[i] - bat[i]).max(0.0);
@@ -1071,10 +1053,10 @@ impl Composer {
                     jb.sort_unstable_by(f64::total_cmp);
                     let c = n.div_ceil(self.max_pads.max(1));
                     let small: f64 = jb[..c].iter().sum();
-                    bt = bt.max(h.hc2[x] + small / self.max_power_w * (1.0 - 1e-10));
+                    bt = bt.max(hc2 + small / self.max_power_w * (1.0 - 1e-10));
                 }
                 if self.is_station(x) {
-                    bt = bt.max(h.hs[x]);
+                    bt = bt.max(self.station_hs(&h.hs, x));
                 }
             }
             let ge = if h.g_e.is_empty() { 0.0 } else { h.g_e[x] };
@@ -1388,17 +1370,11 @@ struct Bounds {
     g_e: Vec<f64>,
     /// Per node and drone: the least energy that drone needs to reach the target (J).
     target_j: Vec<f64>,
-    /// The stop-aware bounds of `bounds.rs` (s): from a full departure at a station (`hs`), and
-    /// from a node through a first stop in reach, with (`hn`) and without (`hr`) the node time
-    /// there; empty when not used (energy objective, no stations).
+    /// The stop-aware bounds of `bounds.rs` (s): `h_S` per station index, and per node the four
+    /// of `Composer::node_stop_bounds`, computed when first needed (NaN: not yet); both empty
+    /// when not used (energy objective, no stations, or no charge needed from the start).
     hs: Vec<f64>,
-    hn: Vec<f64>,
-    hr: Vec<f64>,
-    /// Add the label's deficit over `k_max P_max` (see `Composer::stop_bounds`).
-    hc: Vec<f64>,
-    /// Add the sum of the label's `ceil(n / k_max)` smallest deficits over `P_max`; empty when
-    /// not usable.
-    hc2: Vec<f64>,
+    stop: RefCell<Vec<[f64; 4]>>,
 }
 
 /// A label in a node's dominance list, with what the dominance test reads first.
