@@ -193,3 +193,32 @@ def test_optimality_flag_and_incumbent_at_the_label_cap() -> None:
     assert full.optimal and full.total_time_s <= capped.total_time_s
     batch = Planner(sky, stations=st, max_labels=1).route_many([(0, 2000), (5, 1700)])
     assert batch.optimal.dtype == bool and not batch.optimal.any() and batch.feasible.all()
+
+
+def test_multi_stop_routes_are_proven_with_the_station_graph() -> None:
+    """With 40 % of the battery usable (reserve 0.6), Copenhagen trips need several stops: the
+    stop-aware bounds (the station graph, built once by ``prepare``) keep every route exact and
+    proven, never worse than a baseline, and literally consistent (batteries, reserves, totals)."""
+    sky = sf.datasets.copenhagen("2732").paper_wind(seed=0)
+    st = Stations.random(sky, seed=0)
+    swarm = sf.Swarm(reserve=0.6)
+    pl = Planner(sky, stations=st, swarm=swarm)
+    legs = pl.prepare()
+    assert legs > 0 and pl.prepare() == legs
+    pairs = random_requests(sky.n_nodes, 40, seed=3)
+    batch = pl.route_many(pairs, by_index=True)
+    ok = batch.feasible
+    assert ok.sum() >= 30 and batch.optimal[ok].all()
+    assert (batch.n_stops[ok] >= 2).sum() >= 5
+    for m in ("dijkstra_check", "dijkstra_node_time"):
+        b = pl.route_many(pairs, by_index=True, method=m, full=False)
+        both = ok & b.feasible
+        assert (b.total_time_s[both] >= batch.total_time_s[both] * (1 - 1e-12)).all()
+        assert not (b.feasible & ~ok).any()
+    reserve = 0.6 * swarm.capacity_j
+    for r in batch.routes:
+        if not r.feasible:
+            continue
+        assert (r.battery_j >= reserve - 1e-6).all()
+        assert math.isclose(r.total_time_s, r.travel_time_s + r.node_time_s, rel_tol=1e-12)
+        assert math.isclose(r.travel_time_s, float(np.sum(r.travel_s)), rel_tol=1e-12)

@@ -109,6 +109,9 @@ class Composer:
         """The formation Fixed chose for the whole trip (-1: Adaptive, or no service with safe wind)."""
     def services(self) -> dict[str, Any]:
         """Per-service arrays: formation, energy_j, travel_s, safe, flyable, drone_energy_j."""
+    def station_graph_legs(self) -> int:
+        """Builds (once) the station graph of lower-bound legs behind the exact search's
+        stop-aware bounds; returns its number of station-to-station legs."""
     def route(self, source: int, target: int, objective: str = "time", method: str = "exact") -> dict[str, Any]:
         """One route (node indices); returns a dict (see `sdaas_fast.compose.Route`)."""
     def route_many(

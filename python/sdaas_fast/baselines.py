@@ -1,6 +1,6 @@
 """Baselines for composition, as the follow-up papers compare, and the 10,000-request comparison.
 
-Both baselines run in Rust (``rust/src/compose.rs``) on the same model as the exact search:
+Both baselines run in Rust (``rust/src/compose/mod.rs``) on the same model as the exact search:
 
 * ``dijkstra_check`` -- Dijkstra on travel time over the services with safe wind, battery
   ignored; then the path is flown, charging to full at a station on the path only when some drone

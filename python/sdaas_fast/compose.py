@@ -1,9 +1,11 @@
 """Composition: the best delivery route of a swarm through directed skyway services, with
 charging stations of limited pads (MODEL.md section 8; the model is in ``docs/compose.md``).
 
-The Rust core (``rust/src/compose.rs``) runs an exact multi-criteria label-setting search over
-(node, per-drone battery vector) states; :mod:`sdaas_fast.compose_reference` is the slow literal
-brute force it is tested against. Quick start::
+The Rust core (``rust/src/compose/``) runs an exact multi-criteria label-setting search over
+(node, per-drone battery vector) states, in A* order with admissible bounds that count the stops
+(a station graph of lower-bound legs, ``rust/src/compose/bounds.rs``);
+:mod:`sdaas_fast.compose_reference` is the slow literal brute force it is tested against. Quick
+start::
 
     import sdaas_fast as sf
     from sdaas_fast.compose import Stations
@@ -513,6 +515,13 @@ class Planner:
             node_time_s=float(d["node_time_s"]), labels=int(d["labels"]), optimal=bool(d["optimal"]), length_m=np.asarray(sky.length_m)[svc],
             lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx],
         )
+
+    def prepare(self) -> int:
+        """Builds the station graph that the exact search's stop-aware bounds use (otherwise
+        built by the first query that needs it; about 13 s on Porto's 6,276 stations with 2
+        cores, milliseconds on Copenhagen). Later calls are free. Returns the number of
+        station-to-station lower-bound legs."""
+        return int(self._core.station_graph_legs())
 
     def route(self, source: Any, target: Any, *, objective: str = "time", method: str = "exact") -> Route:
         """One route between two node ids."""

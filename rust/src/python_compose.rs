@@ -1,5 +1,5 @@
 //! Thin pyo3 bindings of `compose`: `sdaas_fast._core.Composer` and `charge_makespan`. All
-//! checks and numbers live in `compose.rs`; this file converts arrays, releases the GIL around the
+//! checks and numbers live in `compose/`; this file converts arrays, releases the GIL around the
 //! searches and maps errors to `InputError` (a `ValueError`).
 
 use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray1};

@@ -1645,6 +1645,89 @@ mod tests {
         }
     }
 
+    /// The stop-aware bounds change the search order, never the optimum: on random grids where
+    /// trips need several stops, the exact search with them equals the one without them.
+    #[test]
+    fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
+        let mut seed = 4242u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut compared = 0;
+        let mut multi = 0;
+        for case in 0..6 {
+            let side = 8 + 2 * (case % 3);
+            let n = side * side;
+            let mut net = Net {
+                n,
+                u: vec![],
+                v: vec![],
+                l: vec![],
+                w: vec![],
+                d: vec![],
+                pads: vec![0; n],
+                pw: vec![f64::NAN; n],
+            };
+            for r in 0..side {
+                for c in 0..side {
+                    let a = r * side + c;
+                    for b in [a + 1, a + side] {
+                        if (b == a + 1 && c + 1 == side) || b >= n || rnd() % 10 == 0 {
+                            continue;
+                        }
+                        let len = 600.0 + (rnd() % 900) as f64;
+                        net.u.extend([a as i64, b as i64]);
+                        net.v.extend([b as i64, a as i64]);
+                        net.l.extend([len, len]);
+                        for _ in 0..2 {
+                            net.w.push((rnd() % 120) as f64 / 10.0);
+                            net.d.push((rnd() % 3) as i64);
+                        }
+                    }
+                }
+            }
+            for x in 0..n {
+                if rnd() % 100 < 30 {
+                    net.pads[x] = 1 + (rnd() % 3) as i64;
+                    net.pw[x] = 60.0 + (rnd() % 100) as f64;
+                }
+            }
+            let mode = if case % 2 == 0 {
+                Mode::Adaptive
+            } else {
+                Mode::Fixed
+            };
+            let with = net.composer(mode);
+            let mut without = with.clone();
+            without.stop_bounds = false;
+            for _ in 0..20 {
+                let (a, b) = ((rnd() % n as u64) as usize, (rnd() % n as u64) as usize);
+                let r1 = with
+                    .route(a, b, RouteObjective::Time, Method::Exact)
+                    .unwrap();
+                let r2 = without
+                    .route(a, b, RouteObjective::Time, Method::Exact)
+                    .unwrap();
+                assert_eq!(r1.status, r2.status, "case {case} {a}->{b}");
+                if r1.status == Status::Ok {
+                    assert!(r1.optimal && r2.optimal);
+                    let (p, q) = (r1.total_time_s, r2.total_time_s);
+                    assert!(
+                        (p - q).abs() <= 1e-9 * q,
+                        "case {case} {a}->{b}: {p} vs {q}"
+                    );
+                    compared += 1;
+                    multi += (r1.stops.len() >= 2) as usize;
+                }
+            }
+        }
+        assert!(compared >= 80, "{compared}");
+        assert!(multi >= 20, "{multi}");
+    }
+
     /// A line 0 - 1 - 2 - 3 with both directions; 3 km per segment in calm air.
     fn line() -> Net {
         let mut u = vec![];
