@@ -4,10 +4,16 @@ shortest paths (travel time only, battery ignored). Paper wind (seed 0), 10 % of
 with 2 pads of 100 W.
 
     pytest benches/test_compose_bench.py --benchmark-only
+
+The Porto batch runs the first 200 of the 10,000 requests by default (about a minute for the
+exact method on 2 cores); ``SDAAS_BENCH_PORTO_REQUESTS=10000`` runs all of them (about 50
+minutes). The station graph behind the exact search's bounds is built before the timed runs and
+timed on its own (``test_station_graph_build``).
 """
 
 from __future__ import annotations
 
+import os
 from functools import cache
 
 import numpy as np
@@ -17,6 +23,7 @@ from sdaas_fast.baselines import load_network, random_requests
 from sdaas_fast.compose import Planner, Stations
 
 N_BATCH = 10_000
+N_PORTO = int(os.environ.get("SDAAS_BENCH_PORTO_REQUESTS", "200"))
 
 
 @cache
@@ -28,9 +35,8 @@ def setup(network: str) -> tuple[Planner, np.ndarray]:
     if sky.n_components > 1:
         sky = sky.largest_component()
     sky.paper_wind(seed=0)
-    # Porto: long requests need several 40-minute charges and the exact search can hit its label
-    # cap (see docs/compose.md, unfinished); cap it so the benchmark finishes
-    p = Planner(sky, stations=Stations.random(sky, seed=0), max_labels=4_000_000 if network == "copenhagen" else 100_000)
+    p = Planner(sky, stations=Stations.random(sky, seed=0))
+    p.prepare()  # the station graph (timed in test_station_graph_build)
     return p, random_requests(sky.n_nodes, N_BATCH, seed=0)
 
 
@@ -44,19 +50,30 @@ def test_one_query(benchmark, network: str, method: str) -> None:  # type: ignor
     p, pairs = setup(network)
     s, t = (int(x) for x in pairs[0])
     r = benchmark(p._core.route, s, t, "time", method)
-    # 0 ok, 1 unreachable, 2 battery, 3 label limit (Porto's long requests; docs/compose.md)
+    # 0 ok, 1 unreachable, 2 battery, 3 label limit
     assert r["status"] in (0, 1, 2, 3)
     benchmark.extra_info["status"] = int(r["status"])
+    benchmark.extra_info["optimal"] = bool(r["optimal"])
 
 
 @pytest.mark.parametrize("network", NETWORKS)
 @pytest.mark.parametrize("method", METHODS)
 def test_batch(benchmark, network: str, method: str) -> None:  # type: ignore[no-untyped-def]
     p, pairs = setup(network)
-    n = N_BATCH if network == "copenhagen" else 200
+    n = N_BATCH if network == "copenhagen" else N_PORTO
     b = benchmark.pedantic(p.route_many, args=(pairs[:n],), kwargs={"by_index": True, "full": False, "method": method},
                            rounds=1, iterations=1)
+    benchmark.extra_info["requests"] = n
     benchmark.extra_info["share_served"] = float(b.feasible.mean())
+    benchmark.extra_info["proven_optimal"] = int((b.optimal & b.feasible).sum())
+
+
+@pytest.mark.parametrize("network", NETWORKS)
+def test_station_graph_build(benchmark, network: str) -> None:  # type: ignore[no-untyped-def]
+    p, _ = setup(network)
+    fresh = Planner(p.skyway, stations=Stations.random(p.skyway, seed=0))
+    legs = benchmark.pedantic(fresh.prepare, rounds=1, iterations=1)
+    benchmark.extra_info["station_legs"] = legs
 
 
 @pytest.mark.parametrize("network", NETWORKS)
