@@ -222,3 +222,22 @@ def test_multi_stop_routes_are_proven_with_the_station_graph() -> None:
         assert (r.battery_j >= reserve - 1e-6).all()
         assert math.isclose(r.total_time_s, r.travel_time_s + r.node_time_s, rel_tol=1e-12)
         assert math.isclose(r.travel_time_s, float(np.sum(r.travel_s)), rel_tol=1e-12)
+
+
+def test_station_graph_budget_keeps_the_answers() -> None:
+    """Over its memory budget the station graph is dropped (prepare() says 0) and the search runs
+    with its other bounds: the same optimal times, more labels."""
+    sky = sf.datasets.copenhagen("2732").paper_wind(seed=0)
+    st = Stations.random(sky, seed=0)
+    swarm = sf.Swarm(reserve=0.6)
+    pairs = random_requests(sky.n_nodes, 12, seed=5)
+    full = Planner(sky, stations=st, swarm=swarm)
+    tight = Planner(sky, stations=st, swarm=swarm, station_graph_max_entries=10)
+    assert full.prepare() > 0 and tight.prepare() == 0
+    a = full.route_many(pairs, by_index=True, full=False)
+    b = tight.route_many(pairs, by_index=True, full=False)
+    assert (a.status == b.status).all() and a.optimal[a.feasible].all() and b.optimal[b.feasible].all()
+    np.testing.assert_allclose(a.total_time_s[a.feasible], b.total_time_s[b.feasible], rtol=1e-9)
+    assert a.labels.sum() < b.labels.sum()
+    with pytest.raises(ValueError, match="station_graph_max_entries"):
+        Planner(sky, stations=st, station_graph_max_entries=-1)

@@ -99,6 +99,7 @@ class Composer:
         formation_objective: str,
         fixed_formation: int | None = None,
         max_labels: int = ...,
+        station_graph_max_entries: int = ...,
     ) -> Composer: ...
     @property
     def n_nodes(self) -> int: ...

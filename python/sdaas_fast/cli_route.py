@@ -128,7 +128,11 @@ def run(args: argparse.Namespace) -> int:
     source = parse_node(sky, args.source, "source")
     target = parse_node(sky, args.target, "target")
     planner = Planner(sky, swarm=swarm, mode=args.mode, stations=st, formation=args.formation)
-    r = planner.route(source, target, objective=args.objective, method=args.method)
+    from .cli import _Stage
+
+    # the first exact query on a network builds the station graph (seconds on Porto)
+    with _Stage("routing", sys.stderr.isatty()):
+        r = planner.route(source, target, objective=args.objective, method=args.method)
     if args.json:
         out = {"feasible": r.feasible, "status": r.status, "reason": r.reason, "source": source, "target": target,
                "nodes": r.nodes, "formation": list(r.formation), "total_time_s": r.total_time_s,

@@ -61,6 +61,10 @@ DEFAULT_STATION_SHARE = 0.1
 """Share of nodes that are stations in :meth:`Stations.random`."""
 DEFAULT_MAX_LABELS = 4_000_000
 """Cap on the labels one query may create; beyond it the query stops with status 'label limit'."""
+DEFAULT_STATION_GRAPH_MAX_ENTRIES = 100_000_000
+"""Memory budget of the station graph behind the exact search's stop-aware bounds, in (station,
+node in reach) entries of about 20 bytes (so about 2 GB); Porto needs far less. Over it the
+graph is not kept and the search runs with its other bounds (still exact, slower)."""
 
 ROUTE_OBJECTIVES = ("time", "energy")
 METHODS = ("exact", "dijkstra_check", "dijkstra_node_time")
@@ -426,13 +430,16 @@ class Planner:
 
     Args: see :func:`compose`. ``formation`` (Fixed only) names the formation for the whole trip
     instead of the core's Fixed choice from the averaged wind of all the skyway's services.
+    ``station_graph_max_entries`` is the memory budget of the station graph
+    (:data:`DEFAULT_STATION_GRAPH_MAX_ENTRIES`; see :meth:`prepare`).
     """
 
     def __init__(self, skyway: Skyway, *, swarm: Swarm | None = None, table: FormationTable | None = None,
                  mode: str = "adaptive", stations: Stations | Mapping[Any, Any] | None = None,
                  wind: ServiceWind | None = None, formation_objective: str = "energy",
                  wind_scaling: str = "paper", formation: str | None = None,
-                 max_labels: int = DEFAULT_MAX_LABELS) -> None:
+                 max_labels: int = DEFAULT_MAX_LABELS,
+                 station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES) -> None:
         from .skyway import Skyway
 
         if not isinstance(skyway, Skyway):
@@ -442,6 +449,9 @@ class Planner:
         _check_choice("wind_scaling", wind_scaling, SCALINGS)
         if isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1:
             raise ValueError(f"max_labels: expected an integer >= 1, got {max_labels!r}")
+        if (isinstance(station_graph_max_entries, bool) or not isinstance(station_graph_max_entries, (int, np.integer))
+                or station_graph_max_entries < 0):
+            raise ValueError(f"station_graph_max_entries: expected an integer >= 0, got {station_graph_max_entries!r}")
         swarm, table = resolve(swarm, table)
         fixed: int | None = None
         if formation is not None:
@@ -474,7 +484,7 @@ class Planner:
             np.ascontiguousarray(skyway.u, dtype=np.int64), np.ascontiguousarray(skyway.v, dtype=np.int64),
             np.ascontiguousarray(skyway.length_m, dtype=np.float64), speed, codes,
             np.ascontiguousarray(st.pads, dtype=np.int64), np.ascontiguousarray(st.charge_power_w, dtype=np.float64),
-            mode, formation_objective, fixed, int(max_labels),
+            mode, formation_objective, fixed, int(max_labels), int(station_graph_max_entries),
         )
 
     @property
@@ -520,7 +530,9 @@ class Planner:
         """Builds the station graph that the exact search's stop-aware bounds use (otherwise
         built by the first query that needs it; about 13 s on Porto's 6,276 stations with 2
         cores, milliseconds on Copenhagen). Later calls are free. Returns the number of
-        station-to-station lower-bound legs."""
+        station-to-station lower-bound legs: 0 when the graph would exceed
+        ``station_graph_max_entries`` (the search then uses its other bounds: still exact, slower
+        on trips with several stops)."""
         return int(self._core.station_graph_legs())
 
     def route(self, source: Any, target: Any, *, objective: str = "time", method: str = "exact") -> Route:

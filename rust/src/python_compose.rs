@@ -98,7 +98,8 @@ impl PyComposer {
                         speed_mps, battery_mah, voltage_v, drone_mass_kg, base_power_w,
                         payload_kg, battery_level, reserve, scaling,
                         n_nodes, u, v, length_m, wind_speed, wind_dir, pads, charge_power_w,
-                        mode, formation_objective, fixed_formation=None, max_labels=compose::DEFAULT_MAX_LABELS))]
+                        mode, formation_objective, fixed_formation=None, max_labels=compose::DEFAULT_MAX_LABELS,
+                        station_graph_max_entries=compose::DEFAULT_STATION_GRAPH_MAX_ENTRIES))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         drag: PyReadonlyArray1<'_, f64>,
@@ -129,6 +130,7 @@ impl PyComposer {
         formation_objective: &str,
         fixed_formation: Option<usize>,
         max_labels: usize,
+        station_graph_max_entries: usize,
     ) -> PyResult<Self> {
         let mode = match mode {
             "fixed" => Mode::Fixed,
@@ -185,6 +187,7 @@ impl PyComposer {
             return Err(input_error("max_labels: must be >= 1".into()));
         }
         inner.max_labels = max_labels;
+        inner.station_graph_max_entries = station_graph_max_entries;
         Ok(PyComposer { inner })
     }
 

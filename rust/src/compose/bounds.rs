@@ -20,6 +20,7 @@
 //! many stops the trip needs. A label at node `x` that must still charge then costs at least
 //! `min_S' (leg bound (x, S') + h_S(S'))` over the stations in reach of `x`.
 
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 use std::sync::OnceLock;
 
 use rayon::prelude::*;
@@ -91,6 +92,9 @@ pub(crate) struct StationGraph {
     pub(crate) n_legs: usize,
     /// Whether `comb2` holds bounds (every drone spends energy on every service of length > 0).
     pub(crate) smallest_ok: bool,
+    /// False when the graph went over `Composer::station_graph_max_entries` (then it is empty
+    /// and the search uses the other bounds only).
+    pub(crate) enabled: bool,
 }
 
 /// `x` as f32, rounded down.
@@ -296,13 +300,29 @@ impl Composer {
             if !usable {
                 smallest.clear();
             }
+            // a memory budget: past it the graph is dropped and the bounds are not used
+            let used = AtomicUsize::new(0);
+            let budget = self.station_graph_max_entries;
             let per: Vec<Region> = stations
                 .par_iter()
                 .map_init(
                     || (Scratch::new(nn), vec![f64::INFINITY; nn * n]),
-                    |(sc, en), &s| self.region(s as usize, sc, en, &smallest),
+                    |(sc, en), &s| {
+                        if used.load(AtomicOrdering::Relaxed) > budget {
+                            return (vec![], 0);
+                        }
+                        let r = self.region(s as usize, sc, en, &smallest);
+                        used.fetch_add(r.0.len(), AtomicOrdering::Relaxed);
+                        r
+                    },
                 )
                 .collect();
+            let per = if used.load(AtomicOrdering::Relaxed) > budget {
+                vec![(vec![], 0); stations.len()]
+            } else {
+                per
+            };
+            let enabled = per.iter().any(|r| !r.0.is_empty()) || stations.is_empty();
             let mut index = vec![NONE; nn];
             for (k, &x) in stations.iter().enumerate() {
                 index[x as usize] = k as u32;
@@ -355,6 +375,7 @@ impl Composer {
                 x_comb,
                 x_comb2,
                 smallest_ok: false,
+                enabled,
             };
             g.smallest_ok = usable;
             g

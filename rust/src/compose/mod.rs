@@ -45,6 +45,8 @@ pub use bounds::makespan_lb;
 pub const EXACT_MAKESPAN_MAX_JOBS: usize = 8;
 /// Default cap on the labels one query may create (the search then stops, `LabelLimit`).
 pub const DEFAULT_MAX_LABELS: usize = 4_000_000;
+/// Default memory budget of the station graph: 100 million entries (about 2 GB).
+pub const DEFAULT_STATION_GRAPH_MAX_ENTRIES: usize = 100_000_000;
 
 /// Primary values within this relative distance of the optimum count as ties, broken by the
 /// secondary criterion.
@@ -369,6 +371,10 @@ pub struct Composer {
     /// Use the stop-aware bounds of the station graph (`bounds.rs`; default true). Off, the
     /// search is the same exact search with the weaker bounds only (for cross-checks).
     pub stop_bounds: bool,
+    /// Memory budget of the station graph in (station, node in reach) entries, about 20 bytes
+    /// each (default [`DEFAULT_STATION_GRAPH_MAX_ENTRIES`]); over it the graph is not kept and
+    /// the search runs with the other bounds (still exact, slower on multi-stop trips).
+    pub station_graph_max_entries: usize,
     /// Per node and drone, the least energy that drone needs to reach any station (J).
     station_j: Vec<f64>,
     /// Largest charge power and pad count over the stations (for the lower bounds).
@@ -581,6 +587,7 @@ impl Composer {
             fixed_formation: fixed.unwrap_or(-1),
             max_labels: DEFAULT_MAX_LABELS,
             stop_bounds: true,
+            station_graph_max_entries: DEFAULT_STATION_GRAPH_MAX_ENTRIES,
             station_j: vec![],
             max_power_w: 0.0,
             max_pads: 0,
@@ -821,7 +828,12 @@ impl Composer {
         let must_charge =
             (0..n).any(|i| self.start_j[i] + 1e-9 * self.full_j[i] < h.target_j[source * n + i]);
         let h = match objective {
-            RouteObjective::Time if self.stop_bounds && self.max_pads > 0 && must_charge => {
+            RouteObjective::Time
+                if self.stop_bounds
+                    && self.max_pads > 0
+                    && must_charge
+                    && self.station_graph().enabled =>
+            {
                 let hs = self.station_bounds(&h.h_t, &h.target_j);
                 let stop = RefCell::new(vec![[f64::NAN; 4]; self.n_nodes]);
                 Bounds { hs, stop, ..h }
