@@ -109,9 +109,9 @@ fn f32_down(x: f64) -> f32 {
     }
 }
 
-/// Dense scratch arrays for the per-station Dijkstras, reset through the touched list.
-struct Scratch {
-    dist: Vec<f64>,
+/// Dense scratch arrays for the Dijkstras, reset through the touched list.
+pub(super) struct Scratch {
+    pub(super) dist: Vec<f64>,
     /// Two more per-node arrays, reset by their user.
     aux: Vec<f64>,
     aux2: Vec<f64>,
@@ -120,7 +120,7 @@ struct Scratch {
 }
 
 impl Scratch {
-    fn new(n: usize) -> Scratch {
+    pub(super) fn new(n: usize) -> Scratch {
         Scratch {
             dist: vec![f64::INFINITY; n],
             aux: vec![f64::INFINITY; n],
@@ -143,20 +143,27 @@ impl Scratch {
 type Region = (Vec<(u32, f32, f32, f32, f32)>, u32);
 
 impl Composer {
-    /// Reverse Dijkstra to `dst` over flyable services with weight `w(s)`, only over nodes
-    /// `allowed` and up to `limit`; the result is in `sc.dist` for the nodes in `sc.touched`.
-    fn reverse_limited(
+    /// Reverse Dijkstra over flyable services with weight `w(s)`: `dist[x] = min over (z, d0)
+    /// in init (d0 + path weight x -> z)`, only over nodes `allowed` and up to `limit`; the
+    /// result is in `sc.dist` for the nodes in `sc.touched` (INF elsewhere).
+    pub(super) fn reverse_limited(
         &self,
         sc: &mut Scratch,
-        dst: usize,
+        init: &[(usize, f64)],
         limit: f64,
         w: impl Fn(usize) -> f64,
         allowed: impl Fn(usize) -> bool,
     ) {
         sc.clear();
-        sc.dist[dst] = 0.0;
-        sc.touched.push(dst as u32);
-        sc.heap.push(Key1(0.0, dst as u32));
+        for &(z, d0) in init {
+            if d0 < sc.dist[z] {
+                if !sc.dist[z].is_finite() {
+                    sc.touched.push(z as u32);
+                }
+                sc.dist[z] = d0;
+                sc.heap.push(Key1(d0, z as u32));
+            }
+        }
         while let Some(Key1(d, x)) = sc.heap.pop() {
             let x = x as usize;
             if d > sc.dist[x] {
@@ -187,7 +194,13 @@ impl Composer {
         let mut first: Vec<u32> = vec![];
         for i in 0..n {
             let lim = self.full_j[i] * (1.0 + 1e-9);
-            self.reverse_limited(sc, dst, lim, |s| self.drone_j[s * n + i], |_| true);
+            self.reverse_limited(
+                sc,
+                &[(dst, 0.0)],
+                lim,
+                |s| self.drone_j[s * n + i],
+                |_| true,
+            );
             if i == 0 {
                 first.extend_from_slice(&sc.touched);
             }
@@ -204,7 +217,7 @@ impl Composer {
         let kp = k.max(1) as f64 * p;
         self.reverse_limited(
             sc,
-            dst,
+            &[(dst, 0.0)],
             f64::INFINITY,
             |s| self.time_s[s] + self.energy_j[s] / kp,
             ok,
@@ -220,7 +233,7 @@ impl Composer {
         if !smallest.is_empty() {
             self.reverse_limited(
                 sc,
-                dst,
+                &[(dst, 0.0)],
                 f64::INFINITY,
                 |s| self.time_s[s] + smallest[s * (n + 1) + c] / p,
                 ok,
@@ -229,7 +242,7 @@ impl Composer {
                 sc.aux2[x as usize] = sc.dist[x as usize];
             }
         }
-        self.reverse_limited(sc, dst, f64::INFINITY, |s| self.time_s[s], ok);
+        self.reverse_limited(sc, &[(dst, 0.0)], f64::INFINITY, |s| self.time_s[s], ok);
         let mut jobs = vec![0.0; n];
         let mut st = vec![];
         let mut other = vec![];

@@ -655,33 +655,9 @@ impl Composer {
     /// Reverse Dijkstra over flyable services: `dist[x] = min over sources z (init[z] + path
     /// weight x -> z)`, the weight of service `s` being `w(s)`. `init` holds (node, start value).
     fn reverse_multi(&self, init: &[(usize, f64)], w: impl Fn(usize) -> f64) -> Vec<f64> {
-        let mut dist = vec![f64::INFINITY; self.n_nodes];
-        let mut heap = BinaryHeap::new();
-        for &(z, d0) in init {
-            if d0 < dist[z] {
-                dist[z] = d0;
-                heap.push(Key1(d0, z as u32));
-            }
-        }
-        while let Some(Key1(d, x)) = heap.pop() {
-            let x = x as usize;
-            if d > dist[x] {
-                continue;
-            }
-            for &s in &self.radj[self.rindptr[x]..self.rindptr[x + 1]] {
-                let s = s as usize;
-                if !self.flyable[s] {
-                    continue;
-                }
-                let y = self.u[s] as usize;
-                let nd = d + w(s);
-                if nd < dist[y] {
-                    dist[y] = nd;
-                    heap.push(Key1(nd, y as u32));
-                }
-            }
-        }
-        dist
+        let mut sc = bounds::Scratch::new(self.n_nodes);
+        self.reverse_limited(&mut sc, init, f64::INFINITY, w, |_| true);
+        sc.dist
     }
 
     fn station_init(&self, value: &[f64]) -> Vec<(usize, f64)> {
