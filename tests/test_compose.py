@@ -160,6 +160,20 @@ def test_baselines_never_beat_exact_and_serve_less() -> None:
     assert "exact label setting" in format_comparison(res)
 
 
+def test_comparison_command_writes_json_and_plot(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    pytest.importorskip("matplotlib")
+    from sdaas_fast import baselines
+
+    js, png = tmp_path / "c.json", tmp_path / "c.png"
+    assert baselines.main(["--requests", "60", "--json", str(js), "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "| exact label setting |" in out and f"wrote {png}" in out
+    res = json.loads(js.read_text())
+    assert res["requests"] == 60 and set(res["methods"]) == {"exact", "dijkstra_check", "dijkstra_node_time"}
+    assert res["methods"]["exact"]["proven_optimal"] == res["methods"]["exact"]["served"]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
 def test_cli_route(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     out = tmp_path / "r.geojson"
     rc = cli_route.main(["2189", "2311", "-o", str(out)])

@@ -46,7 +46,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .skyway import Skyway
 
 __all__ = ["BINS_KM", "METHOD_NAMES", "compare", "dijkstra_node_time", "dijkstra_then_check", "format_comparison",
-           "load_network", "main", "random_requests"]
+           "load_network", "main", "plot_comparison", "random_requests"]
 
 METHOD_NAMES = {
     "exact": "exact label setting",
@@ -182,6 +182,39 @@ def compare(
     return out
 
 
+def plot_comparison(res: dict[str, Any], path: str | Path) -> Path:
+    """Draws the comparison as a PNG (matplotlib, the ``plot`` extra): the share of requests
+    served and the mean delivery time over the requests every method served, by straight-line
+    distance."""
+    from .reproduce import _plt
+
+    plt = _plt()
+    edges = res["bins_km"]
+    labels = [_bin_label(edges[k], edges[k + 1]) for k in range(len(edges) - 1)]
+    x = np.arange(len(labels))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    ms = list(res["methods"].values())
+    w = 0.8 / max(len(ms), 1)
+    for k, m in enumerate(ms):
+        a.bar(x + (k - (len(ms) - 1) / 2) * w, [100 * v for v in m["share_served_by_bin"]], w, label=m["name"])
+        b.plot(x, [v / 60.0 for v in m["mean_time_by_bin_common_s"]], marker="o", label=m["name"])
+    for ax in (a, b):
+        ax.set_xticks(x, labels)
+        ax.set_xlabel("straight-line distance")
+    a.set_ylabel("requests served (%)")
+    a.set_ylim(0, 105)
+    b.set_ylabel("mean delivery time (min)")
+    b.set_yscale("log")
+    b.set_title(f"over the {res['served_by_all']} requests every method served", fontsize=9)
+    b.legend(fontsize=8, loc="upper left")
+    fig.suptitle(f"{res['network']}: {res['requests']} requests, {res['stations']} stations, objective {res['objective']}")
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
 def _bin_label(lo: float, hi: float) -> str:
     return f"{lo:g}+ km" if math.isinf(hi) else f"{lo:g}-{hi:g} km"
 
@@ -238,6 +271,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help=f"label cap of the exact search per request (default {DEFAULT_MAX_LABELS:,}); at the cap it "
                          "returns the better baseline route, not proven optimal")
     ap.add_argument("--json", type=Path, default=None, help="also write the numbers as JSON")
+    ap.add_argument("--plot", type=Path, default=None,
+                    help="also draw served share and delivery time by distance as a PNG (needs matplotlib)")
     a = ap.parse_args(argv)
     sky = load_network(a.network)
     if sky.n_components > 1:
@@ -255,6 +290,8 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"status codes {STATUS}")
     if a.json is not None:
         a.json.write_text(json.dumps(res, indent=2, default=float))
+    if a.plot is not None:
+        print(f"wrote {plot_comparison(res, a.plot)}")
     return 0
 
 
