@@ -12,7 +12,10 @@
 //! * the travel time is at least `tau(x, S')`, the least travel time over the nodes from which
 //!   every drone could reach `S'` on a full battery (every node of a feasible leg is one);
 //! * the node time at `S'` is at least [`makespan_lb`] of the jobs `E_i(x, S') / P_S'` on the
-//!   pads of `S'` (the makespan is monotone in the jobs).
+//!   pads of `S'` (the makespan is monotone in the jobs);
+//! * travel plus node time is at least the least `sum_s (t_s + e_s / (k P))` over a path
+//!   (`comb`), and the least `sum_s (t_s + S_c(e_s) / P)` (`comb2`, `S_c`: the `ceil(n / k)`
+//!   smallest drone energies), both linear along a path (see `region`).
 //!
 //! Per query, a reverse Dijkstra over the station-to-station entries from the target (a station
 //! can end the trip when every drone could reach the target on its own least-energy path) gives
@@ -139,7 +142,8 @@ impl Scratch {
     }
 }
 
-/// One region: (node, tau, cost) with the stations first.
+/// One region: (node, tau, cost, comb, comb2) per node in reach, the stations first, and how
+/// many stations lead.
 type Region = (Vec<(u32, f32, f32, f32, f32)>, u32);
 
 impl Composer {

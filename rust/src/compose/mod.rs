@@ -797,10 +797,10 @@ impl Composer {
             stop: RefCell::new(vec![]),
             h_t,
         };
-        // the stops-aware bound: least travel time to a station plus the station graph's bound
-        // of the rest of the trip from there (time objective; docs/compose.md, "Bounds")
-        // (not needed when the start battery could fly every drone's own least-energy path to the
-        // target: the route rarely charges then, and the other bounds stay admissible)
+        // the stop-aware bounds of the station graph (time objective; bounds.rs and
+        // docs/compose.md, "Bounds"); not used when the start battery could fly every drone's own
+        // least-energy path to the target: the route rarely charges then, and the other bounds
+        // stay admissible
         let must_charge =
             (0..n).any(|i| self.start_j[i] + 1e-9 * self.full_j[i] < h.target_j[source * n + i]);
         let h = match objective {
@@ -1027,17 +1027,18 @@ impl Composer {
                 if !hn.is_finite() {
                     return None;
                 }
-                let deficit: f64 = (0..n).map(|i| (self.full_j[i] - bat[i]).max(0.0)).sum();
+                // the label's own deficits (jb is free again: reuse it)
+                for i in 0..n {
+                    jb[i] = (self.full_j[i] - bat[i]).max(0.0);
+                }
+                let deficit: f64 = jb.iter().sum();
                 let kp = self.max_pads as f64 * self.max_power_w;
                 bt = bt
                     .max(hn)
                     .max(hr + first)
                     .max(hc + deficit / kp * (1.0 - 1e-10));
                 if hc2.is_finite() {
-                    // the ceil(n / k_max) smallest deficits (jb is free again: reuse it)
-                    for i in 0..n {
-                        jb[i] = (self.full_j[i] - bat[i]).max(0.0);
-                    }
+                    // the ceil(n / k_max) smallest deficits
                     jb.sort_unstable_by(f64::total_cmp);
                     let c = n.div_ceil(self.max_pads.max(1));
                     let small: f64 = jb[..c].iter().sum();
