@@ -11,53 +11,81 @@ Quick start::
     table.swarm_power("vee", "front", 9.35)          # 1337.7 W, the paper's Table 4
     r = sdaas_fast.select([120.0, 800.0], [9.35, 12.5], [0, 1])
     r.selected, r.formation_names, r.energy_j
+
+Data flows one way: :mod:`~sdaas_fast.datasets` and :mod:`~sdaas_fast.io` give an immutable
+:class:`Skyway`; the :mod:`~sdaas_fast.wind` functions give a :class:`ServiceWind`
+(``sky.with_wind(w)``); :func:`select` and :mod:`~sdaas_fast.routing` give results; the
+writers in :mod:`~sdaas_fast.io` take the skyway, the wind and the result.
 """
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
+from . import _moved
 
-from . import datasets, reference, vectorized
-from ._core import InputError
-from .compose import Route, compose, compose_many
-from .formation import MAX_DRONES, FormationTable
-from .select import DEFAULT_PARALLEL_THRESHOLD, Reason, SelectionResult, energy_model, select
-from .swarm import PHANTOM3, Swarm
-from .skyway import Skyway, SkywayWarning
-from .wind import BEAUFORT_LOWER_MPS, UNSAFE_WIND_MPS, beaufort, wind_factor
-from .wind_synth import ServiceWind, WindField, field_wind, measured_wind, paper_wind
+_moved.install()
 
-try:
-    __version__ = version("sdaas-fast")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
-    __version__ = "0+unknown"
+from . import datasets, energy, errors, io, reference, routing, selection, skyway, wind  # noqa: E402
+from ._version import __version__  # noqa: E402
+from .energy import (  # noqa: E402
+    DEFAULT_PARALLEL_THRESHOLD,
+    MAX_DRONES,
+    PHANTOM3,
+    EnergyModel,
+    FormationTable,
+    Swarm,
+    energy_model,
+)
+from .errors import InputError, SkywayWarning  # noqa: E402
+from .routing import Route, Stations, compose, compose_many  # noqa: E402
+from .selection import Reason, SelectionResult, select  # noqa: E402
+from .skyway import Skyway  # noqa: E402
+from .wind import (  # noqa: E402
+    BEAUFORT_LOWER_MPS,
+    UNSAFE_WIND_MPS,
+    ServiceWind,
+    WindField,
+    beaufort,
+    field_wind,
+    measured_wind,
+    paper_wind,
+    wind_factor,
+)
 
 __all__ = [
     "BEAUFORT_LOWER_MPS",
     "DEFAULT_PARALLEL_THRESHOLD",
+    "EnergyModel",
     "FormationTable",
     "InputError",
     "MAX_DRONES",
     "PHANTOM3",
     "Reason",
-    "SelectionResult",
     "Route",
+    "SelectionResult",
     "ServiceWind",
     "Skyway",
     "SkywayWarning",
+    "Stations",
     "Swarm",
     "UNSAFE_WIND_MPS",
     "WindField",
+    "__version__",
     "beaufort",
     "compose",
     "compose_many",
     "datasets",
+    "energy",
     "energy_model",
+    "errors",
     "field_wind",
+    "io",
     "measured_wind",
     "paper_wind",
     "reference",
+    "routing",
     "select",
-    "vectorized",
+    "selection",
+    "skyway",
+    "wind",
     "wind_factor",
 ]

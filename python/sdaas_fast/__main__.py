@@ -10,10 +10,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from typing import Literal
 
 import numpy as np
 
-from . import FormationTable, __version__, select
+from ._version import __version__
+from .energy.formation import FormationTable
+from .selection import select
 
 
 def _table4(table: FormationTable) -> str:
@@ -47,7 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"sdaas_fast {__version__}: formation-based selection of drone swarm services\n")
     print(_table4(table))
     print("\nBest formation per relative wind direction (paper's DJI Phantom 3 swarm of 5):")
-    for objective, what in (("energy", "least swarm energy"), ("reserve", "largest worst-drone reserve")):
+    objectives: tuple[tuple[Literal["energy", "reserve"], str], ...] = (
+        ("energy", "least swarm energy"), ("reserve", "largest worst-drone reserve"))
+    for objective, what in objectives:
         best = ", ".join(f"{d} -> {table.best_formation(d, objective=objective)}" for d in table.directions)
         print(f"  {objective:<8} ({what}): {best}")
 

@@ -10,13 +10,22 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from decimal import Decimal
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
-from ._core import InputError
+from .errors import InputError
 
 _F64_EXACT_INT = 2**53
+
+T = TypeVar("T", bound=str)
+
+
+def check_choice(arg: str, value: Any, choices: tuple[T, ...]) -> T:
+    """``value`` if it is one of ``choices``; else an :class:`InputError` naming ``arg``."""
+    if value not in choices:
+        raise InputError(f"{arg}: expected one of {choices}, got {value!r}", arg=arg)
+    return value  # type: ignore[no-any-return]
 
 
 def _array(name: str, x: Any) -> np.ndarray:
@@ -25,7 +34,7 @@ def _array(name: str, x: Any) -> np.ndarray:
     except Exception as e:  # ragged lists and the like
         raise TypeError(f"{name}: cannot be read as an array ({e})") from None
     if arr.ndim != 1:
-        raise InputError(f"{name}: expected a 1-D array, got {arr.ndim}-D with shape {arr.shape}")
+        raise InputError(f"{name}: expected a 1-D array, got {arr.ndim}-D with shape {arr.shape}", arg=name)
     return arr
 
 
@@ -63,7 +72,7 @@ def as_codes(name: str, x: Any, names: Sequence[str]) -> np.ndarray:
     if kind in "iu":
         if arr.dtype == np.uint64 and np.any(arr > np.iinfo(np.int64).max):
             i = int(np.argmax(arr > np.iinfo(np.int64).max))
-            raise InputError(f"{name}[{i}] = {int(arr[i])}: direction codes must be in 0..{len(names)}")
+            raise InputError(f"{name}[{i}] = {int(arr[i])}: direction codes must be in 0..{len(names)}", arg=name, index=i)
         return np.ascontiguousarray(arr, dtype=np.int64)
     if kind == "f":
         integral = np.isfinite(arr) & (arr == np.round(arr)) & (np.abs(arr) < 2**62)
@@ -80,7 +89,7 @@ def as_codes(name: str, x: Any, names: Sequence[str]) -> np.ndarray:
             elif isinstance(v, (int, np.integer)) and not isinstance(v, bool):
                 out[i] = int(v)
             else:
-                raise InputError(f"{name}[{i}] = {v!r}: not a direction name in {tuple(names)} nor a code")
+                raise InputError(f"{name}[{i}] = {v!r}: not a direction name in {tuple(names)} nor a code", arg=name, index=i)
         return out
     raise TypeError(f"{name}: expected integer direction codes or names, got dtype {arr.dtype}")
 
@@ -89,7 +98,7 @@ def check_lengths(length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.nda
     n = len(length_m)
     for name, arr in (("wind_speed", wind_speed), ("wind_dir", wind_dir)):
         if len(arr) != n:
-            raise InputError(f"{name} has length {len(arr)} but length_m has length {n}; they must match")
+            raise InputError(f"{name} has length {len(arr)} but length_m has length {n}; they must match", arg=name)
 
 
 def check_values(length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, n_directions: int) -> None:
@@ -100,13 +109,12 @@ def check_values(length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndar
         bad = ~(np.isfinite(arr) & (arr >= 0))
         if np.any(bad):
             i = int(np.argmax(bad))
-            raise InputError(f"{name}[{i}] = {_rust_float(arr[i])}: {unit}")
+            raise InputError(f"{name}[{i}] = {_rust_float(arr[i])}: {unit}", arg=name, index=i)
     bad = (wind_dir < 0) | (wind_dir >= n_directions)
     if np.any(bad):
         i = int(np.argmax(bad))
         raise InputError(
-            f"wind_dir[{i}] = {int(wind_dir[i])}: direction codes must be in 0..{n_directions} (indices into table.directions)"
-        )
+            f"wind_dir[{i}] = {int(wind_dir[i])}: direction codes must be in 0..{n_directions} (indices into table.directions)", arg="wind_dir", index=i)
 
 
 def _rust_float(x: float) -> str:

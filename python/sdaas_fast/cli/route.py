@@ -1,7 +1,7 @@
 """``sdaas route``: the best delivery route between two nodes, with charging stops.
 
-Wired into :mod:`sdaas_fast.cli` by ``cli_route.add_parser(sub)``; runnable alone as
-``python -m sdaas_fast.cli_route SOURCE TARGET [options]``.
+Wired into :mod:`sdaas_fast.cli` by ``route.add_parser(sub)``; runnable alone as
+``python -m sdaas_fast.cli.route SOURCE TARGET [options]``.
 """
 
 from __future__ import annotations
@@ -12,14 +12,16 @@ import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from .compose import DEFAULT_CHARGE_POWER_W, DEFAULT_PADS, DEFAULT_STATION_SHARE, METHODS, Planner, Stations
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .skyway import Skyway
+from .._geo import haversine_m
+from ..energy.swarm import Swarm
+from ..errors import InputError
+from ..routing import DEFAULT_CHARGE_POWER_W, DEFAULT_PADS, DEFAULT_STATION_SHARE, METHODS, Planner, Stations
+from ..skyway import Skyway
+from .common import _Stage, load_network
 
 __all__ = ["add_parser", "main", "parse_node", "run"]
 
@@ -48,8 +50,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("source", help="source node id, or LAT,LON (snapped to the nearest node)")
     p.add_argument("target", help="target node id, or LAT,LON (snapped to the nearest node)")
     p.add_argument("--network", default="copenhagen",
-                   help="copenhagen (the shipped 2,732-node network, default), copenhagen-full, porto (shared data), "
-                        "or an edges CSV (nodes CSV beside it)")
+                   help="copenhagen (the shipped 2,732-node network, default), copenhagen-full, porto (found through "
+                        "SDAAS_NETWORKS), an edges CSV (nodes CSV beside it), a .graphml or an OSM XML file")
     g = p.add_argument_group("wind")
     g.add_argument("--calm", action="store_true", help="no wind (default: the paper's synthesis)")
     g.add_argument("--wind-seed", type=int, default=0, help="seed of the paper's wind synthesis (default 0)")
@@ -81,14 +83,12 @@ def parse_node(sky: Skyway, text: str, arg: str) -> Any:
     the nearest node (haversine). Unknown ids are a KeyError naming the argument."""
     m = _LATLON.match(text)
     if m and sky.has_coordinates and "," in text:
-        from .skyway import haversine_m
-
         lat, lon = float(m.group(1)), float(m.group(2))
         if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-            raise ValueError(f"{arg}: {text!r} is not a valid LAT,LON")
+            raise InputError(f"{arg}: {text!r} is not a valid LAT,LON", arg=arg)
         d = np.asarray(haversine_m(lat, lon, sky.lat, sky.lon))
         i = int(np.argmin(d))
-        return sky._id(sky.node_ids, i)
+        return sky.node_id(i)
     candidates: list[Any] = []
     if sky.node_ids.dtype.kind in "iu":
         try:
@@ -107,12 +107,9 @@ def parse_node(sky: Skyway, text: str, arg: str) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Runs ``sdaas route``; returns the exit status (0 with a route, 1 without)."""
-    from .baselines import load_network
-    from .swarm import Swarm
-
     sky = load_network(args.network)
     if not args.calm:
-        sky.paper_wind(seed=args.wind_seed)
+        sky = sky.paper_wind(seed=args.wind_seed)
     if args.no_stations:
         st = Stations.none(sky.n_nodes)
     else:
@@ -128,8 +125,6 @@ def run(args: argparse.Namespace) -> int:
     source = parse_node(sky, args.source, "source")
     target = parse_node(sky, args.target, "target")
     planner = Planner(sky, swarm=swarm, mode=args.mode, stations=st, formation=args.formation)
-    from .cli import _Stage
-
     # the first exact query on a network builds the station graph (seconds on Porto)
     with _Stage("routing", sys.stderr.isatty()):
         r = planner.route(source, target, objective=args.objective, method=args.method)

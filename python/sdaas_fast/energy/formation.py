@@ -31,11 +31,12 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
-from .wind import wind_factor
+from ..errors import InputError
+from ..wind.beaufort import Scaling, wind_factor
 
 MAX_DRONES = 64
 
@@ -44,33 +45,33 @@ __all__ = ["FormationTable", "MAX_DRONES"]
 
 def _names(field_name: str, value: Any) -> tuple[str, ...]:
     if isinstance(value, str) or not isinstance(value, Sequence) or len(value) == 0:
-        raise ValueError(f"{field_name}: expected a non-empty list of names, got {value!r}")
+        raise InputError(f"{field_name}: expected a non-empty list of names, got {value!r}", arg=field_name)
     out = []
     seen: set[str] = set()
     for i, v in enumerate(value):
         if not isinstance(v, str) or not v:
-            raise ValueError(f"{field_name}[{i}]: expected a non-empty string, got {v!r}")
+            raise InputError(f"{field_name}[{i}]: expected a non-empty string, got {v!r}", arg=field_name, index=i)
         if v in seen:
-            raise ValueError(f"{field_name}: duplicate name {v!r} at index {i}")
+            raise InputError(f"{field_name}: duplicate name {v!r} at index {i}", arg=field_name)
         seen.add(v)
         out.append(v)
     if len(out) > 127:
-        raise ValueError(f"{field_name}: at most 127 names are supported, got {len(out)}")
+        raise InputError(f"{field_name}: at most 127 names are supported, got {len(out)}", arg=field_name)
     return tuple(out)
 
 
 def _positive(field_name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{field_name}: expected a number, got {value!r}")
+        raise InputError(f"{field_name}: expected a number, got {value!r}", arg=field_name)
     v = float(value)
     if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{field_name}: must be finite and > 0, got {value!r}")
+        raise InputError(f"{field_name}: must be finite and > 0, got {value!r}", arg=field_name)
     return v
 
 
 def _unwrap(block: Any, field_name: str) -> Mapping[str, Any]:
     if not isinstance(block, Mapping):
-        raise ValueError(f"{field_name}: expected a mapping of formation -> values, got {type(block).__name__}")
+        raise InputError(f"{field_name}: expected a mapping of formation -> values, got {type(block).__name__}", arg=field_name)
     if "values" in block and isinstance(block["values"], Mapping):
         return block["values"]
     return {k: v for k, v in block.items() if k != "doc"}
@@ -78,13 +79,13 @@ def _unwrap(block: Any, field_name: str) -> Mapping[str, Any]:
 
 def _row(field_name: str, value: Any, n: int | None, n_from: str = "swarm_size") -> list[float]:
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
-        raise ValueError(f"{field_name}: expected a list of numbers, got {value!r}")
+        raise InputError(f"{field_name}: expected a list of numbers, got {value!r}", arg=field_name)
     if n is not None and len(value) != n:
-        raise ValueError(f"{field_name}: expected {n} values (one per drone, as {n_from}), got {len(value)}")
+        raise InputError(f"{field_name}: expected {n} values (one per drone, as {n_from}), got {len(value)}", arg=field_name)
     out = []
     for i, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-            raise ValueError(f"{field_name}[{i}]: expected a finite number, got {v!r}")
+            raise InputError(f"{field_name}[{i}]: expected a finite number, got {v!r}", arg=field_name, index=i)
         out.append(float(v))
     return out
 
@@ -125,33 +126,32 @@ class FormationTable:
         object.__setattr__(self, "drone_speed_mps", v)
         drag = np.array(self.drag_n, dtype=np.float64)
         if drag.ndim != 3 or drag.shape[:2] != (len(formations), len(directions)):
-            raise ValueError(
-                f"drag_n: expected shape (formations={len(formations)}, directions={len(directions)}, drones), got {drag.shape}"
-            )
+            raise InputError(
+                f"drag_n: expected shape (formations={len(formations)}, directions={len(directions)}, drones), got {drag.shape}", arg="drag_n")
         n = drag.shape[2]
         if not 1 <= n <= MAX_DRONES:
-            raise ValueError(f"drag_n: swarm size must be 1 to {MAX_DRONES} drones, got {n}")
+            raise InputError(f"drag_n: swarm size must be 1 to {MAX_DRONES} drones, got {n}", arg="drag_n")
         up = np.array(self.upwash_w, dtype=np.float64)
         if up.ndim == 1 and up.shape == (len(formations),):
             up = np.repeat(up[:, None], n, axis=1)
         if up.shape != (len(formations), n):
-            raise ValueError(f"upwash_w: expected shape (formations={len(formations)},) or ({len(formations)}, {n}), got {up.shape}")
+            raise InputError(f"upwash_w: expected shape (formations={len(formations)},) or ({len(formations)}, {n}), got {up.shape}", arg="upwash_w")
         for name, arr in (("drag_n", drag), ("upwash_w", up)):
             bad = np.argwhere(~np.isfinite(arr))
             if len(bad):
-                raise ValueError(f"{self._where(name, bad[0])}: must be finite, got {arr[tuple(bad[0])]}")
+                raise InputError(f"{self._where(name, bad[0])}: must be finite, got {arr[tuple(bad[0])]}", arg=name)
         bad = np.argwhere(drag < 0)
         if len(bad):
-            raise ValueError(f"{self._where('drag_n', bad[0], formations, directions)}: drag must be >= 0 N, got {drag[tuple(bad[0])]}")
+            raise InputError(f"{self._where('drag_n', bad[0], formations, directions)}: drag must be >= 0 N, got {drag[tuple(bad[0])]}",
+                             arg="drag_n")
         aero = drag * v + up[:, None, :]
         bad = np.argwhere(aero < 0)
         if len(bad):
             f, d, i = bad[0]
-            raise ValueError(
+            raise InputError(
                 f"upwash_w[{formations[f]!r}]: drone {i} in wind {directions[d]!r} has aerodynamic power "
                 f"drag x speed + upwash = {aero[f, d, i]:.6g} W < 0; the model scales this term with wind "
-                "speed, so it must be >= 0"
-            )
+                "speed, so it must be >= 0")
         drag.setflags(write=False)
         up.setflags(write=False)
         object.__setattr__(self, "drag_n", drag)
@@ -159,7 +159,7 @@ class FormationTable:
         if self.printed_power_w is not None:
             p = np.array(self.printed_power_w, dtype=np.float64)
             if p.shape != (len(formations), len(directions)):
-                raise ValueError(f"printed_power_w: expected shape {(len(formations), len(directions))}, got {p.shape}")
+                raise InputError(f"printed_power_w: expected shape {(len(formations), len(directions))}, got {p.shape}", arg="printed_power_w")
             p.setflags(write=False)
             object.__setattr__(self, "printed_power_w", p)
 
@@ -190,63 +190,63 @@ class FormationTable:
         elif suffix == ".toml":
             data = tomllib.loads(p.read_text(encoding="utf-8"))
         else:
-            raise ValueError(f"path: expected a .json or .toml file, got {p.name!r}")
+            raise InputError(f"path: expected a .json or .toml file, got {p.name!r}", arg="path")
         return cls.from_dict(data, source=str(p))
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, source: str = "") -> FormationTable:
         """Builds a table from the file layout described in the module docstring."""
         if not isinstance(data, Mapping):
-            raise ValueError(f"table: expected a mapping, got {type(data).__name__}")
+            raise InputError(f"table: expected a mapping, got {type(data).__name__}", arg="table")
         for key in ("formations", "directions", "drag_newton"):
             if key not in data:
-                raise ValueError(f"{key}: missing (required field)")
+                raise InputError(f"{key}: missing (required field)", arg=key)
         formations = _names("formations", data["formations"])
         directions = _names("directions", data["directions"])
         size = data.get("swarm_size")
         if size is not None and (isinstance(size, bool) or not isinstance(size, int) or not 1 <= size <= MAX_DRONES):
-            raise ValueError(f"swarm_size: expected an integer 1 to {MAX_DRONES}, got {size!r}")
+            raise InputError(f"swarm_size: expected an integer 1 to {MAX_DRONES}, got {size!r}", arg="swarm_size")
         drag_block = _unwrap(data["drag_newton"], "drag_newton")
         for k in drag_block:
             if k not in formations:
-                raise ValueError(f"drag_newton: unknown formation {k!r} (not in formations)")
+                raise InputError(f"drag_newton: unknown formation {k!r} (not in formations)", arg="drag_newton")
         n: int | None = size
         n_from = "swarm_size"
         drag = []
         for f in formations:
             if f not in drag_block:
-                raise ValueError(f"drag_newton: missing formation {f!r}")
+                raise InputError(f"drag_newton: missing formation {f!r}", arg="drag_newton")
             per_dir = drag_block[f]
             if not isinstance(per_dir, Mapping):
-                raise ValueError(f"drag_newton.{f}: expected a mapping of direction -> drag list")
+                raise InputError(f"drag_newton.{f}: expected a mapping of direction -> drag list", arg="drag_newton")
             for k in per_dir:
                 if k not in directions:
-                    raise ValueError(f"drag_newton.{f}: unknown direction {k!r} (not in directions)")
+                    raise InputError(f"drag_newton.{f}: unknown direction {k!r} (not in directions)", arg="drag_newton")
             rows = []
             for d in directions:
                 if d not in per_dir:
-                    raise ValueError(f"drag_newton.{f}: missing direction {d!r}")
+                    raise InputError(f"drag_newton.{f}: missing direction {d!r}", arg="drag_newton")
                 row = _row(f"drag_newton.{f}.{d}", per_dir[d], n, n_from)
                 if n is None:
                     n, n_from = len(row), f"drag_newton.{f}.{d}"
                 for i, x in enumerate(row):
                     if x < 0:
-                        raise ValueError(f"drag_newton.{f}.{d}[{i}]: drag must be >= 0 N, got {x}")
+                        raise InputError(f"drag_newton.{f}.{d}[{i}]: drag must be >= 0 N, got {x}", arg="drag_newton")
                 rows.append(row)
             drag.append(rows)
         assert n is not None
         if not 1 <= n <= MAX_DRONES:
-            raise ValueError(f"drag_newton: swarm size must be 1 to {MAX_DRONES} drones, got {n}")
+            raise InputError(f"drag_newton: swarm size must be 1 to {MAX_DRONES} drones, got {n}", arg="drag_newton")
         up_block = _unwrap(data.get("upwash_watt", {}), "upwash_watt")
         upwash = []
         for k in up_block:
             if k not in formations:
-                raise ValueError(f"upwash_watt: unknown formation {k!r} (not in formations)")
+                raise InputError(f"upwash_watt: unknown formation {k!r} (not in formations)", arg="upwash_watt")
         for f in formations:
             u = up_block.get(f, 0.0)
             if isinstance(u, (int, float)) and not isinstance(u, bool):
                 if not math.isfinite(float(u)):
-                    raise ValueError(f"upwash_watt.{f}: expected a finite number, got {u!r}")
+                    raise InputError(f"upwash_watt.{f}: expected a finite number, got {u!r}", arg="upwash_watt")
                 upwash.append([float(u)] * n)
             else:
                 upwash.append(_row(f"upwash_watt.{f}", u, n, n_from))
@@ -300,11 +300,11 @@ class FormationTable:
     def _index(arg: str, key: str | int, names: tuple[str, ...]) -> int:
         if isinstance(key, str):
             if key not in names:
-                raise ValueError(f"{arg}: unknown name {key!r}; expected one of {names}")
+                raise InputError(f"{arg}: unknown name {key!r}; expected one of {names}", arg=arg)
             return names.index(key)
         if isinstance(key, (int, np.integer)) and not isinstance(key, bool) and 0 <= int(key) < len(names):
             return int(key)
-        raise ValueError(f"{arg}: expected a name in {names} or a code 0..{len(names) - 1}, got {key!r}")
+        raise InputError(f"{arg}: expected a name in {names} or a code 0..{len(names) - 1}, got {key!r}", arg=arg)
 
     @property
     def aero_power_w(self) -> np.ndarray:
@@ -314,7 +314,7 @@ class FormationTable:
         return out
 
     def drone_power(
-        self, formation: str | int, direction: str | int, wind_speed_mps: float | None = None, *, scaling: str = "paper"
+        self, formation: str | int, direction: str | int, wind_speed_mps: float | None = None, *, scaling: Scaling = "paper"
     ) -> np.ndarray:
         """Per-drone aerodynamic power (W) in a formation and relative wind direction, at a wind
         speed (m/s; default: the reference speed). Excludes the base flight power."""
@@ -322,23 +322,23 @@ class FormationTable:
         d = self.direction_index(direction)
         w = self.reference_wind_speed_mps if wind_speed_mps is None else float(wind_speed_mps)
         if not (math.isfinite(w) and w >= 0):
-            raise ValueError(f"wind_speed_mps: must be finite and >= 0, got {wind_speed_mps!r}")
+            raise InputError(f"wind_speed_mps: must be finite and >= 0, got {wind_speed_mps!r}", arg="wind_speed_mps")
         s = wind_factor(w, scaling=scaling, reference_wind_speed_mps=self.reference_wind_speed_mps)
         out: np.ndarray = s * self.aero_power_w[f, d]
         return out
 
     def swarm_power(
-        self, formation: str | int, direction: str | int, wind_speed_mps: float | None = None, *, scaling: str = "paper"
+        self, formation: str | int, direction: str | int, wind_speed_mps: float | None = None, *, scaling: Scaling = "paper"
     ) -> float:
         """Average per-drone aerodynamic power (W), drag and upwash/downwash: Table 4's quantity.
         At 9.35 m/s on the paper's table this gives Table 4."""
         return float(np.mean(self.drone_power(formation, direction, wind_speed_mps, scaling=scaling)))
 
-    def power_table(self, wind_speed_mps: float | None = None, *, scaling: str = "paper") -> np.ndarray:
+    def power_table(self, wind_speed_mps: float | None = None, *, scaling: Scaling = "paper") -> np.ndarray:
         """Average per-drone aerodynamic power (W) for every formation (rows) and direction."""
         return np.array([[self.swarm_power(f, d, wind_speed_mps, scaling=scaling) for d in self.directions] for f in self.formations])
 
-    def best_formation(self, direction: str | int, *, objective: str = "energy") -> str:
+    def best_formation(self, direction: str | int, *, objective: Literal["energy", "reserve"] = "energy") -> str:
         """Best formation for a relative wind direction with the default swarm (full equal
         batteries, equal payloads): least mean power (``"energy"``) or least worst-drone power
         (``"reserve"``). Ties go to the first formation."""
@@ -349,7 +349,7 @@ class FormationTable:
         elif objective == "reserve":
             score = p.max(axis=1)
         else:
-            raise ValueError(f"objective: expected 'energy' or 'reserve', got {objective!r}")
+            raise InputError(f"objective: expected 'energy' or 'reserve', got {objective!r}", arg="objective")
         return self.formations[int(np.argmin(score))]
 
     def __repr__(self) -> str:

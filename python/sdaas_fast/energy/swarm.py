@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["Swarm", "PHANTOM3"]
 
 _PHANTOM3_CAPACITY_J = 4480.0 * 3.6 * 15.2
@@ -28,12 +30,12 @@ def _per_drone(name: str, value: float | Sequence[float] | np.ndarray, n: int, l
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
-        raise ValueError(f"{name}: expected a number or {n} values (one per drone), got shape {arr.shape}")
+        raise InputError(f"{name}: expected a number or {n} values (one per drone), got shape {arr.shape}", arg=name)
     for i, x in enumerate(arr.tolist()):
         ok = math.isfinite(x) and (x > lo if lo_open else x >= lo) and x <= hi
         if not ok:
             bound = f"({lo}, {hi}]" if lo_open else f"[{lo}, {hi}]"
-            raise ValueError(f"{name}[{i}]: must be in {bound}, got {x}")
+            raise InputError(f"{name}[{i}]: must be in {bound}, got {x}", arg=name, index=i)
     arr.setflags(write=False)
     return arr
 
@@ -68,25 +70,25 @@ class Swarm:
     def __post_init__(self) -> None:
         n = self.n_drones
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= int(n) <= 64:
-            raise ValueError(f"n_drones: expected an integer 1 to 64, got {n!r}")
+            raise InputError(f"n_drones: expected an integer 1 to 64, got {n!r}", arg="n_drones")
         object.__setattr__(self, "n_drones", int(n))
         for name in ("speed_mps", "battery_mah", "voltage_v", "drone_mass_kg"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name}: must be a finite number > 0, got {v!r}")
+                raise InputError(f"{name}: must be a finite number > 0, got {v!r}", arg=name)
             object.__setattr__(self, name, float(v))
         p0 = self.base_power_w
         if isinstance(p0, bool) or not isinstance(p0, (int, float, np.floating, np.integer)) or not (math.isfinite(p0) and p0 >= 0):
-            raise ValueError(f"base_power_w: must be a finite number >= 0, got {p0!r}")
+            raise InputError(f"base_power_w: must be a finite number >= 0, got {p0!r}", arg="base_power_w")
         object.__setattr__(self, "base_power_w", float(p0))
         payload = _per_drone("payload_kg", self.payload_kg, n, 0.0, math.inf, False)
         if not np.all(np.isfinite(payload)):
-            raise ValueError("payload_kg: must be finite")
+            raise InputError("payload_kg: must be finite", arg="payload_kg")
         level = _per_drone("battery_level", self.battery_level, n, 0.0, 1.0, True)
         reserve = _per_drone("reserve", self.reserve, n, 0.0, 1.0, False)
         for i in range(n):
             if not reserve[i] < level[i]:
-                raise ValueError(f"reserve[{i}]: must be below battery_level[{i}] = {level[i]}, got {reserve[i]}")
+                raise InputError(f"reserve[{i}]: must be below battery_level[{i}] = {level[i]}, got {reserve[i]}", arg="reserve", index=i)
         object.__setattr__(self, "payload_kg", payload)
         object.__setattr__(self, "battery_level", level)
         object.__setattr__(self, "reserve", reserve)
@@ -96,7 +98,7 @@ class Swarm:
         """A swarm whose base power is calibrated so a full battery lasts ``endurance_s`` seconds
         of unloaded flight in still air: ``P0 = capacity / endurance``."""
         if not (math.isfinite(endurance_s) and endurance_s > 0):
-            raise ValueError(f"endurance_s: must be finite and > 0, got {endurance_s!r}")
+            raise InputError(f"endurance_s: must be finite and > 0, got {endurance_s!r}", arg="endurance_s")
         probe = cls(**kwargs)  # type: ignore[arg-type]
         return cls(**{**kwargs, "base_power_w": probe.capacity_j / endurance_s})  # type: ignore[arg-type]
 

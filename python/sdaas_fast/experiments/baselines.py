@@ -1,6 +1,6 @@
 """Baselines for composition, as the follow-up papers compare, and the 10,000-request comparison.
 
-Both baselines run in Rust (``rust/src/compose/mod.rs``) on the same model as the exact search:
+Both baselines run in Rust (``rust/src/compose/``) on the same model as the exact search:
 
 * ``dijkstra_check`` -- Dijkstra on travel time over the services with safe wind, battery
   ignored; then the path is flown, charging to full at a station on the path only when some drone
@@ -13,8 +13,8 @@ Both baselines run in Rust (``rust/src/compose/mod.rs``) on the same model as th
 
 The comparison (one command)::
 
-    python -m sdaas_fast.baselines                       # Copenhagen 2,732 nodes, 10,000 requests
-    python -m sdaas_fast.baselines --network porto --requests 2000
+    python -m sdaas_fast.experiments.baselines                       # Copenhagen 2,732 nodes, 10,000 requests
+    python -m sdaas_fast.experiments.baselines --network porto --requests 2000
 """
 
 from __future__ import annotations
@@ -30,7 +30,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .compose import (
+from .. import datasets
+from .._geo import haversine_m
+from ..routing import (
     DEFAULT_CHARGE_POWER_W,
     DEFAULT_MAX_LABELS,
     DEFAULT_PADS,
@@ -41,9 +43,12 @@ from .compose import (
     Stations,
     compose,
 )
+from ..routing.defaults import Method, RouteObjective
+from ..energy.model import Mode
+from .plotting import pyplot
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .skyway import Skyway
+    from ..skyway import Skyway
 
 __all__ = ["BINS_KM", "METHOD_NAMES", "compare", "dijkstra_node_time", "dijkstra_then_check", "format_comparison",
            "load_network", "main", "plot_comparison", "random_requests"]
@@ -55,9 +60,6 @@ METHOD_NAMES = {
 }
 BINS_KM = (0.0, 1.0, 2.0, 3.0, 4.0, 6.0, math.inf)
 """Straight-line source-target distance bins (km) of the comparison."""
-
-SHARED = Path(__file__).resolve().parents[3] / "shared" / "data" / "networks"
-
 
 def dijkstra_then_check(skyway: Skyway, source: Any, target: Any, **kwargs: Any) -> Route:
     """The first baseline (see the module docs); keyword arguments are those of
@@ -80,25 +82,9 @@ def random_requests(n_nodes: int, n: int, seed: int = 0) -> np.ndarray:
 
 
 def load_network(name: str) -> Skyway:
-    """``copenhagen`` (2,732 nodes, shipped), ``copenhagen-full``, or ``porto`` (62,764 nodes,
-    from the project's shared data), or a path to an edges CSV (nodes CSV beside it)."""
-    from . import datasets
-    from .skyway import Skyway
-
-    if name in ("copenhagen", "copenhagen-2732"):
-        return datasets.copenhagen("2732")
-    if name == "copenhagen-full":
-        return datasets.copenhagen("full")
-    if name == "porto":
-        nodes, edges = SHARED / "porto_drive_nodes.csv.gz", SHARED / "porto_drive_edges.csv.gz"
-        if not edges.is_file():
-            raise FileNotFoundError(f"{edges}: the Porto network is not in the shared data")
-        return Skyway.from_csv(nodes, edges, name="porto")
-    p = Path(name)
-    if p.is_file():
-        nodes = p.with_name(p.name.replace("_edges", "_nodes"))
-        return Skyway.from_csv(nodes if nodes.is_file() and nodes != p else None, p)
-    raise ValueError(f"network: expected 'copenhagen', 'copenhagen-full', 'porto' or an edges CSV path, got {name!r}")
+    """A network by name or file, as :func:`sdaas_fast.datasets.resolve` reads it (``porto`` is
+    found through ``SDAAS_NETWORKS``)."""
+    return datasets.resolve(name)
 
 
 def compare(
@@ -107,9 +93,9 @@ def compare(
     n_requests: int = 10_000,
     seed: int = 0,
     stations: Stations | None = None,
-    methods: Sequence[str] = ("exact", "dijkstra_check", "dijkstra_node_time"),
-    objective: str = "time",
-    mode: str = "adaptive",
+    methods: Sequence[Method] = ("exact", "dijkstra_check", "dijkstra_node_time"),
+    objective: RouteObjective = "time",
+    mode: Mode = "adaptive",
     threads: int | None = None,
     bins_km: Sequence[float] = BINS_KM,
     **planner_kwargs: Any,
@@ -129,17 +115,15 @@ def compare(
     planner = Planner(skyway, stations=stations, mode=mode, **planner_kwargs)
     build_s = time.perf_counter() - t0
     pairs = random_requests(skyway.n_nodes, n_requests, seed)
-    from .skyway import haversine_m
-
     dist_km = np.asarray(haversine_m(skyway.lat[pairs[:, 0]], skyway.lon[pairs[:, 0]],
                                      skyway.lat[pairs[:, 1]], skyway.lon[pairs[:, 1]])) / 1000.0
     edges = np.asarray(bins_km, dtype=np.float64)
     which = np.clip(np.searchsorted(edges, dist_km, side="right") - 1, 0, len(edges) - 2)
     runs: dict[str, Any] = {}
-    for m in methods:
+    for method in methods:
         t = time.perf_counter()
-        b = planner.route_many(pairs, objective=objective, method=m, full=False, threads=threads, by_index=True)
-        runs[m] = {"batch": b, "run_s": time.perf_counter() - t}
+        b = planner.route_many(pairs, objective=objective, method=method, full=False, threads=threads, by_index=True)
+        runs[method] = {"batch": b, "run_s": time.perf_counter() - t}
     common = np.logical_and.reduce([r["batch"].feasible for r in runs.values()])
     out: dict[str, Any] = {
         "network": skyway.name or "skyway", "nodes": skyway.n_nodes, "services": skyway.n_services,
@@ -186,9 +170,7 @@ def plot_comparison(res: dict[str, Any], path: str | Path) -> Path:
     """Draws the comparison as a PNG (matplotlib, the ``plot`` extra): the share of requests
     served and the mean delivery time over the requests every method served, by straight-line
     distance."""
-    from .reproduce import _plt
-
-    plt = _plt()
+    plt = pyplot()
     edges = res["bins_km"]
     labels = [_bin_label(edges[k], edges[k + 1]) for k in range(len(edges) - 1)]
     x = np.arange(len(labels))
@@ -254,9 +236,11 @@ def format_comparison(res: dict[str, Any]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sdaas_fast.baselines",
+    ap = argparse.ArgumentParser(prog="python -m sdaas_fast.experiments.baselines",
                                  description="Exact composition vs the Dijkstra baselines on seeded random requests.")
-    ap.add_argument("--network", default="copenhagen", help="copenhagen (default), copenhagen-full, porto, or an edges CSV")
+    ap.add_argument("--network", default="copenhagen",
+                    help="copenhagen (default), copenhagen-full, porto (found through SDAAS_NETWORKS), an edges CSV, "
+                         "a .graphml or an OSM XML file")
     ap.add_argument("--requests", type=int, default=10_000)
     ap.add_argument("--seed", type=int, default=0, help="seed of the requests and the stations")
     ap.add_argument("--wind-seed", type=int, default=0, help="seed of the paper's wind synthesis")
@@ -278,7 +262,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if sky.n_components > 1:
         sky = sky.largest_component()
     if not a.calm:
-        sky.paper_wind(seed=a.wind_seed)
+        sky = sky.paper_wind(seed=a.wind_seed)
     st = Stations.random(sky, share=a.station_share, pads=a.pads, charge_power_w=a.charge_power, seed=a.seed)
     res = compare(sky, n_requests=a.requests, seed=a.seed, stations=st, objective=a.objective, mode=a.mode,
                   threads=a.threads, max_labels=a.max_labels)

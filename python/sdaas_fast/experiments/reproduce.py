@@ -31,13 +31,20 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__, datasets, reference, vectorized
-from .formation import FormationTable
-from .select import Mode, Objective, SelectionResult, energy_model, select
-from .skyway import Skyway
-from .swarm import Swarm
-from .wind import BEAUFORT_LOWER_MPS, BEAUFORT_UPPER_MPS, beaufort, wind_factor
-from .wind_synth import paper_wind
+from .. import datasets
+from .._version import __version__
+from ..energy.formation import FormationTable
+from ..energy.model import Mode, Objective, energy_model
+from ..energy.swarm import Swarm
+from ..errors import InputError
+from ..io.csv import read_csv
+from ..reference import selection as reference
+from ..reference import vectorized
+from ..selection import SelectionResult, select
+from ..skyway import Skyway
+from ..wind.beaufort import BEAUFORT_LOWER_MPS, BEAUFORT_UPPER_MPS, beaufort, wind_factor
+from ..wind.synth import paper_wind
+from .plotting import pyplot as _plt
 
 __all__ = ["Settings", "reproduce", "connected_subnetwork", "find_porto"]
 
@@ -82,12 +89,12 @@ class _Report:
 
 
 def find_porto() -> Path | None:
-    """The Porto edges file in ``../shared/data/networks`` beside the checkout or the working
-    folder, if there."""
-    here = Path(__file__).resolve()
-    candidates = [p / "shared" / "data" / "networks" / "porto_drive_edges.csv.gz"
-                  for p in (*here.parents, *Path.cwd().resolve().parents, Path.cwd().resolve())]
-    return next((c for c in candidates if c.is_file()), None)
+    """The Porto edges file from the folders of ``SDAAS_NETWORKS``
+    (:func:`sdaas_fast.datasets.find`), or None when it is not there."""
+    try:
+        return datasets.find("porto")[1]
+    except FileNotFoundError:
+        return None
 
 
 def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
@@ -96,17 +103,6 @@ def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]])
         w.writerow(header)
         for r in rows:
             w.writerow([f"{x:.6g}" if isinstance(x, float) else x for x in r])
-
-
-def _plt() -> Any:
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise ImportError("sdaas reproduce draws its figures with matplotlib: pip install 'sdaas-fast[plot]'") from None
-    return plt
 
 
 class _Progress:
@@ -347,7 +343,7 @@ def connected_subnetwork(sky: Skyway, n_nodes: int, *, name: str | None = None) 
     import heapq
 
     if not 1 <= n_nodes <= sky.n_nodes:
-        raise ValueError(f"n_nodes: expected 1 to {sky.n_nodes}, got {n_nodes}")
+        raise InputError(f"n_nodes: expected 1 to {sky.n_nodes}, got {n_nodes}", arg="n_nodes")
     lat0, lon0 = float(np.mean(sky.lat)), float(np.mean(sky.lon))
     start = int(np.argmin((sky.lat - lat0) ** 2 + ((sky.lon - lon0) * math.cos(math.radians(lat0))) ** 2))
     # Dijkstra on the CSR adjacency, stopped after n_nodes settled nodes
@@ -412,7 +408,7 @@ def _scaling(out: Path, st: Settings, full: Skyway, piece: Skyway, prog: _Progre
     nets: list[Skyway] = [connected_subnetwork(full, k, name=f"copenhagen[{k}]") for k in st.subnetwork_sizes if k < full.n_nodes]
     nets += [piece, full]
     if st.porto is not None:
-        porto = Skyway.from_csv(st.porto.with_name(st.porto.name.replace("_edges", "_nodes")), st.porto, name="porto")
+        porto = read_csv(st.porto.with_name(st.porto.name.replace("_edges", "_nodes")), st.porto, name="porto")
         nets += [connected_subnetwork(porto, k, name=f"porto[{k}]") for k in st.porto_sizes if k < porto.n_nodes]
         nets.append(porto)
     for net in sorted(nets, key=lambda s: s.n_nodes):
@@ -592,7 +588,7 @@ def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
             _beaufort(outdir, table, rep)
         full = datasets.copenhagen("full")
         piece = datasets.copenhagen("2732")
-        piece.paper_wind(seed=st.seed)
+        piece = piece.paper_wind(seed=st.seed)
         with prog.step("energy"):
             summary = _energy(outdir, piece, rep)
         timing = _scaling(outdir, st, full, piece, prog, rep)

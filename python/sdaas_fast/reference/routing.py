@@ -26,16 +26,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import reference
-from .compose import _stations, _wind
-from .formation import FormationTable
-from .select import resolve
-from .swarm import Swarm
-from .wind import UNSAFE_WIND_MPS
+from . import selection as reference
+from ..routing.planner import service_wind
+from ..routing.stations import resolve_stations
+from ..energy.formation import FormationTable
+from ..energy.model import resolve
+from ..energy.swarm import Swarm
+from ..wind.beaufort import Scaling, UNSAFE_WIND_MPS
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .skyway import Skyway
-    from .wind_synth import ServiceWind
+    from ..skyway import Skyway
+    from ..wind.service import ServiceWind
 
 __all__ = ["ReferenceRoute", "brute_force", "makespan"]
 
@@ -84,13 +85,13 @@ def brute_force(
     stations: Any = None,
     wind: ServiceWind | None = None,
     formation_objective: str = "energy",
-    wind_scaling: str = "paper",
+    wind_scaling: Scaling = "paper",
     formation: str | None = None,
 ) -> ReferenceRoute:
     """The optimal route by enumeration (same arguments as :func:`sdaas_fast.compose`)."""
     swarm, table = resolve(swarm, table)
-    st = _stations(skyway, stations)
-    speed, codes = _wind(skyway, wind, table)
+    st = resolve_stations(skyway, stations)
+    speed, codes = service_wind(skyway, wind, table)
     src = skyway.node_index(source)
     tgt = skyway.node_index(target)
     model = reference._Model(swarm, table, wind_scaling)

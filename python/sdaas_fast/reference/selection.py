@@ -21,11 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from ._input import check_values
-from .formation import FormationTable
-from .select import Mode, Objective, Reason, SelectionResult, prepare
-from .swarm import Swarm
-from .wind import UNSAFE_WIND_MPS, wind_factor
+from .._input import check_values
+from ..energy.formation import FormationTable
+from ..energy.model import Mode, Objective
+from ..selection.result import Reason, SelectionResult
+from ..selection.select import prepare
+from ..energy.swarm import Swarm
+from ..wind.beaufort import Scaling, UNSAFE_WIND_MPS, wind_factor
 
 __all__ = ["select"]
 
@@ -41,7 +43,7 @@ def _add_up(xs: list[float]) -> float:
 class _Model:
     """The per-swarm constants, computed literally."""
 
-    def __init__(self, swarm: Swarm, table: FormationTable, scaling: str) -> None:
+    def __init__(self, swarm: Swarm, table: FormationTable, scaling: Scaling) -> None:
         self.n_formations = len(table.formations)
         self.n_directions = len(table.directions)
         self.n = table.n_drones
@@ -101,7 +103,7 @@ def select(
     objective: Objective = "energy",
     swarm: Swarm | None = None,
     table: FormationTable | None = None,
-    wind_scaling: str = "paper",
+    wind_scaling: Scaling = "paper",
     return_drone_energy: bool = False,
     parallel_threshold: int = 0,
     threads: int | None = None,

@@ -11,11 +11,13 @@ from typing import Any
 
 import numpy as np
 
-from ._input import check_values
-from .formation import FormationTable
-from .select import Mode, Objective, Reason, SelectionResult, prepare
-from .swarm import Swarm
-from .wind import BEAUFORT_LOWER_MPS, UNSAFE_WIND_MPS, beaufort
+from .._input import check_values
+from ..energy.formation import FormationTable
+from ..energy.model import Mode, Objective
+from ..selection.result import Reason, SelectionResult
+from ..selection.select import prepare
+from ..energy.swarm import Swarm
+from ..wind.beaufort import BEAUFORT_LOWER_MPS, Scaling, UNSAFE_WIND_MPS, beaufort
 
 __all__ = ["select"]
 
@@ -39,7 +41,7 @@ def select(
     objective: Objective = "energy",
     swarm: Swarm | None = None,
     table: FormationTable | None = None,
-    wind_scaling: str = "paper",
+    wind_scaling: Scaling = "paper",
     return_drone_energy: bool = False,
     parallel_threshold: int = 0,
     threads: int | None = None,

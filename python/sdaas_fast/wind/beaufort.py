@@ -17,6 +17,11 @@ from __future__ import annotations
 
 from typing import Literal
 
+from ..errors import InputError
+
+__all__ = ["BEAUFORT_LOWER_MPS", "BEAUFORT_UPPER_MPS", "SCALINGS", "Scaling", "UNSAFE_WIND_MPS", "WindScaling", "beaufort",
+           "wind_factor"]
+
 UNSAFE_WIND_MPS = 13.8
 """Wind at or above this speed (m/s) is unsafe for the swarm."""
 
@@ -28,7 +33,9 @@ BEAUFORT_UPPER_MPS = (*BEAUFORT_LOWER_MPS, UNSAFE_WIND_MPS)
 """Upper (exclusive) bounds (m/s) of Beaufort classes 0 to 6."""
 
 Scaling = Literal["paper", "quadratic"]
-SCALINGS: tuple[str, ...] = ("paper", "quadratic")
+"""Wind scaling rule of the aerodynamic term."""
+WindScaling = Scaling
+SCALINGS: tuple[Scaling, ...] = ("paper", "quadratic")
 
 
 def beaufort(wind_mps: float) -> int:
@@ -42,7 +49,7 @@ def beaufort(wind_mps: float) -> int:
 
 
 def wind_factor(
-    wind_mps: float, *, scaling: str = "paper", reference_wind_speed_mps: float = 9.35
+    wind_mps: float, *, scaling: Scaling = "paper", reference_wind_speed_mps: float = 9.35
 ) -> float:
     """The factor ``s(w)`` by which the aerodynamic power at the reference wind is multiplied."""
     if scaling == "paper":
@@ -50,4 +57,4 @@ def wind_factor(
     if scaling == "quadratic":
         r = wind_mps / reference_wind_speed_mps
         return r * r
-    raise ValueError(f"wind_scaling: expected one of {SCALINGS}, got {scaling!r}")
+    raise InputError(f"wind_scaling: expected one of {SCALINGS}, got {scaling!r}", arg="wind_scaling")

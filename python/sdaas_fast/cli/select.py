@@ -1,0 +1,209 @@
+"""``sdaas select``: select the services a swarm can fly, and their formations; print a summary
+and optionally write one row per service."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from ..energy.formation import FormationTable
+from ..energy.swarm import Swarm
+from ..io.csv import write_csv
+from ..io.table import result_table
+from ..io.write import write
+from ..selection import SelectionResult, select
+from ..skyway import Skyway
+from ..wind.synth import field_wind, paper_wind
+from .common import (
+    UserError,
+    _counter,
+    _floats_list,
+    _fmt_int,
+    _jsonable,
+    _number,
+    _one_or_list,
+    _print_kv,
+    _progress_enabled,
+    _Stage,
+    load_network,
+    network_args,
+    read_wind_csv,
+)
+
+__all__ = ["add_parser", "run"]
+
+
+
+def add_parser(sub: Any) -> None:
+    """Adds the ``select`` command."""
+    p = sub.add_parser("select", help="select the services a swarm can fly, and their formations",
+                       description="Select directed services (two per road) and the formation for each; print a "
+                                   "summary and optionally write one row per service.")
+    network_args(p)
+    g = p.add_argument_group("wind")
+    g.add_argument("--wind", choices=("paper", "field", "measured"), default=None,
+                   help="paper: Beaufort class per service uniform 0..6, direction uniform (default); field: a "
+                        "prevailing wind varying smoothly in space; measured: from --wind-file")
+    g.add_argument("--seed", type=int, default=0, help="seed of the synthesized wind (default 0)")
+    g.add_argument("--beaufort-weights", type=_floats_list, metavar="W0,...,W6",
+                   help="paper wind: weights of Beaufort classes 0..6 (default uniform)")
+    g.add_argument("--direction-weights", type=_floats_list, metavar="F,R,L",
+                   help="paper wind: weights of front, right, left (default uniform)")
+    g.add_argument("--wind-speed", type=_number, default=8.0, metavar="M/S", help="field wind: prevailing speed (m/s, default 8)")
+    g.add_argument("--wind-from", type=_number, default=270.0, metavar="DEG",
+                   help="field wind: prevailing meteorological from-bearing (degrees, 270 = westerly; default 270)")
+    g.add_argument("--speed-variation", type=_number, default=0.2, metavar="F",
+                   help="field wind: relative amplitude of the speed variation, in [0, 1) (default 0.2)")
+    g.add_argument("--direction-variation", type=_number, default=30.0, metavar="DEG",
+                   help="field wind: amplitude of the direction variation (degrees, default 30)")
+    g.add_argument("--length-scale", type=_number, default=2000.0, metavar="M",
+                   help="field wind: shortest wavelength of the variation (m, default 2000)")
+    g.add_argument("--wind-file", metavar="CSV",
+                   help="measured wind: CSV with speed_mps and direction (front/right/left) or from_bearing_deg, keyed "
+                        "by u,v node ids (or one row per service in order)")
+    g = p.add_argument_group("selection")
+    g.add_argument("--mode", choices=("adaptive", "fixed"), default="adaptive",
+                   help="adaptive: best formation per service (the paper's Algorithm 2, default); fixed: one formation "
+                        "from the averaged wind (Algorithm 1)")
+    g.add_argument("--objective", choices=("energy", "reserve"), default="energy",
+                   help="energy: least swarm energy (the paper's, default); reserve: largest worst-drone reserve")
+    g.add_argument("--wind-scaling", choices=("paper", "quadratic"), default="paper",
+                   help="paper: drag doubles per Beaufort number (default); quadratic: (w / 9.35)^2")
+    g.add_argument("--table", metavar="FILE", help="formation table (JSON or TOML; default: the paper's Tables 3-4)")
+    g.add_argument("--largest-component", action="store_true", help="keep only the largest connected component")
+    g = p.add_argument_group("swarm (default: five DJI Phantom 3, full batteries, no payload)")
+    g.add_argument("--payload", type=_floats_list, metavar="KG[,KG...]", help="payload per drone (kg): one value or one per drone")
+    g.add_argument("--battery-level", type=_floats_list, metavar="F[,F...]", help="battery level per drone, fraction in (0, 1]")
+    g.add_argument("--reserve", type=_floats_list, metavar="F[,F...]", help="energy reserve per drone, fraction of capacity")
+    g.add_argument("--speed", type=_number, metavar="M/S", help="swarm air speed (m/s, default 15.6)")
+    g.add_argument("--battery-mah", type=_number, metavar="MAH", help="battery capacity (mAh, default 4480)")
+    g.add_argument("--voltage", type=_number, metavar="V", help="battery voltage (V, default 15.2)")
+    g.add_argument("--drone-mass", type=_number, metavar="KG", help="drone mass without payload (kg, default 1.28)")
+    g.add_argument("--base-power", type=_number, metavar="W", help="base flight power of an unloaded drone (W, default 177.6)")
+    g = p.add_argument_group("output")
+    g.add_argument("-o", "--output", metavar="PATH",
+                   help="write one row per service: .csv, .csv.gz, .parquet (needs pyarrow) or .graphml; '-' for CSV "
+                        "on standard output")
+    g.add_argument("--format", choices=("csv", "parquet", "graphml"), help="output format (default: from the extension)")
+    g.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run)
+
+
+def run(a: argparse.Namespace) -> int:
+    """Runs ``sdaas select``; returns the exit status."""
+    progress = _progress_enabled(a)
+    sky = load_network(a.network, a.nodes, progress=progress)
+    if a.largest_component:
+        sky = sky.largest_component()
+    table = FormationTable.load(a.table) if a.table else FormationTable.paper()
+    swarm_kw: dict[str, Any] = {"n_drones": table.n_drones}
+    for opt, key in (("speed", "speed_mps"), ("battery_mah", "battery_mah"), ("voltage", "voltage_v"),
+                     ("drone_mass", "drone_mass_kg"), ("base_power", "base_power_w")):
+        val = getattr(a, opt)
+        if val is not None:
+            swarm_kw[key] = val
+    for opt, key in (("payload", "payload_kg"), ("battery_level", "battery_level"), ("reserve", "reserve")):
+        val = _one_or_list(getattr(a, opt))
+        if val is not None:
+            swarm_kw[key] = val
+    swarm = Swarm(**swarm_kw)
+    if a.wind_file and a.wind != "measured":
+        if a.wind_explicit:
+            raise UserError("--wind-file gives measured wind; use it with --wind measured (or leave --wind out)")
+        a.wind = "measured"
+    if a.wind == "paper":
+        sky = sky.with_wind(paper_wind(sky, seed=a.seed, weights=a.beaufort_weights, direction_weights=a.direction_weights))
+    elif a.wind == "field":
+        sky = sky.with_wind(field_wind(sky, speed_mps=a.wind_speed, from_bearing_deg=a.wind_from, seed=a.seed,
+                              speed_variation=a.speed_variation, direction_variation_deg=a.direction_variation,
+                              length_scale_m=a.length_scale))
+    else:
+        if not a.wind_file:
+            raise UserError("--wind measured needs --wind-file FILE (CSV with speed_mps and direction or from_bearing_deg)")
+        sky = sky.with_wind(read_wind_csv(sky, a.wind_file))
+    with _Stage("selecting", progress):
+        res = select(sky, mode=a.mode, objective=a.objective, swarm=swarm, table=table, wind_scaling=a.wind_scaling)
+    to_stdout = a.output == "-"
+    info = sys.stderr if to_stdout else sys.stdout
+    summary = _select_summary(sky, res, a)
+    if a.output:
+        fmt = a.format
+        if to_stdout:
+            if fmt not in (None, "csv"):
+                raise UserError("--output -: only CSV can be written to standard output")
+            update, close = _counter("writing CSV", sky.n_services, progress)
+            try:
+                write_csv(sys.stdout, result_table(sky, res), progress=update)  # type: ignore[arg-type]
+            finally:
+                close()
+        else:
+            out = Path(a.output)
+            if not out.parent.exists():
+                raise FileNotFoundError(f"{out.parent}: output folder does not exist")
+            update, close = _counter(f"writing {out.name}", sky.n_services, progress)
+            try:
+                write(out, sky, res, format=fmt, progress=update)
+            finally:
+                close()
+            summary["output"] = str(out)
+    if a.json:
+        info.write(json.dumps(_jsonable(summary), indent=2) + "\n")
+    else:
+        _print_select(info, summary)
+    return 0
+
+
+def _select_summary(sky: Skyway, res: SelectionResult, a: argparse.Namespace) -> dict[str, Any]:
+    w = sky.wind
+    assert w is not None
+    forms, counts = np.unique(res.formation_names[res.selected], return_counts=True)
+    s: dict[str, Any] = {
+        "network": {"name": sky.name, "nodes": sky.n_nodes, "roads": sky.n_roads, "services": sky.n_services},
+        "wind": {**w.summary(), **{k: v for k, v in w.params.items() if k in ("seed", "speed_mps", "from_bearing_deg")}},
+        "mode": res.mode,
+        "objective": res.objective,
+        "wind_scaling": res.wind_scaling,
+        "counts": res.counts(),
+        "total_energy_j": res.total_energy_j(),
+        "formations": {str(f): int(c) for f, c in zip(forms, counts, strict=True)},
+    }
+    if res.mode == "fixed":
+        s["fixed_formation"] = res.fixed_formation_name
+        s["fixed_wind_speed_mps"] = res.fixed_wind_speed
+    if sky.n_services:
+        s["median_worst_fraction"] = float(np.nanmedian(res.worst_fraction)) if np.any(np.isfinite(res.worst_fraction)) else None
+    return s
+
+
+def _print_select(out: TextIO, s: dict[str, Any]) -> None:
+    n = s["network"]
+    w = s["wind"]
+    c = s["counts"]
+    wind = f"{w['model']}"
+    if w.get("seed") is not None:
+        wind += f", seed {w['seed']}"
+    if w["services"]:
+        wind += f"; speed mean {w['speed_mean_mps']:.2f} m/s (min {w['speed_min_mps']:.2f}, max {w['speed_max_mps']:.2f})"
+    wind += f"; front {_fmt_int(w['front'])}, right {_fmt_int(w['right'])}, left {_fmt_int(w['left'])}"
+    wind += f", unsafe {_fmt_int(w['unsafe'])}"
+    if w["tail"]:
+        wind += f" ({_fmt_int(w['tail'])} with a tail component)"
+    rows = [
+        ("network", f"{n['name']}: {_fmt_int(n['nodes'])} nodes, {_fmt_int(n['roads'])} roads, {_fmt_int(n['services'])} services"),
+        ("wind", wind),
+        ("selection", f"{s['mode']}, objective {s['objective']}, wind scaling {s['wind_scaling']}"
+                      + (f", fixed formation {s['fixed_formation']}" if s.get("fixed_formation") else "")),
+        ("selected", f"{_fmt_int(c['selected'])} of {_fmt_int(c['total'])} services "
+                     f"(left out: battery {_fmt_int(c['battery'])}, unsafe wind {_fmt_int(c['unsafe wind'])})"),
+        ("energy", f"{s['total_energy_j'] / 1e6:.3f} MJ over the selected services"),
+        ("formations", ", ".join(f"{k} {_fmt_int(v)}" for k, v in s["formations"].items()) or "-"),
+    ]
+    if "output" in s:
+        rows.append(("output", s["output"]))
+    _print_kv(out, rows)
+

@@ -1,0 +1,76 @@
+"""Writing a skyway's services with their wind and selection result to one file: CSV (also
+``.csv.gz``), Parquet or GraphML. Atomic: a temporary file beside the target, then ``os.replace``."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal
+
+from .._input import check_choice
+from ..errors import InputError
+from ..skyway import Skyway
+from .csv import Progress, write_csv
+from .graphml import write_graphml
+from .parquet import write_parquet
+from .table import result_table
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..selection.result import SelectionResult
+    from ..wind.service import ServiceWind
+
+__all__ = ["FORMATS", "Format", "format_from_name", "write"]
+
+Format = Literal["csv", "parquet", "graphml"]
+"""Output formats."""
+FORMATS: tuple[Format, ...] = ("csv", "parquet", "graphml")
+
+
+def format_from_name(name: str) -> Format:
+    """The output format of a file name (``.csv``, ``.csv.gz``, ``.parquet``, ``.pq``,
+    ``.graphml``, ``.graphml.gz``)."""
+    low = name.lower()
+    for ext, fmt in ((".csv", "csv"), (".csv.gz", "csv"), (".parquet", "parquet"), (".pq", "parquet"),
+                     (".graphml", "graphml"), (".graphml.gz", "graphml")):
+        if low.endswith(ext):
+            return fmt  # type: ignore[return-value]
+    raise InputError(f"output {name!r}: unknown format; use a .csv, .csv.gz, .parquet or .graphml name, or give format=",
+                     arg="path")
+
+
+def write(path: str | os.PathLike[str], sky: Skyway, result: SelectionResult | None = None, *,
+          wind: ServiceWind | None = None, format: Format | None = None, progress: Progress | None = None) -> Path:
+    """Writes one row (edge) per service of ``sky``, with the wind (default: the skyway's) and the
+    selection ``result`` when given.
+
+    ``format``: ``"csv"`` (gzipped when the name ends in .gz), ``"parquet"`` (needs pyarrow) or
+    ``"graphml"``; by default from the file name. ``progress`` is called with services written.
+    The file appears whole or not at all. Returns the path written.
+    """
+    if not isinstance(sky, Skyway):
+        raise TypeError(f"sky: expected a Skyway, got {type(sky).__name__}")
+    p = Path(path)
+    fmt = format if format is not None else format_from_name(p.name)
+    check_choice("format", fmt, FORMATS)
+    table = result_table(sky, result, wind) if fmt != "graphml" else None
+    gz = p.name.lower().endswith(".gz")
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        if fmt == "csv":
+            assert table is not None
+            write_csv(tmp, table, progress=progress, gzipped=gz)
+        elif fmt == "parquet":
+            assert table is not None
+            write_parquet(tmp, table)
+            if progress is not None:
+                progress(sky.n_services)
+        else:
+            write_graphml(tmp, sky, result, wind=wind, progress=progress, gzipped=gz)
+        os.replace(tmp, p)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return p

@@ -1,0 +1,225 @@
+"""Composed routes: :class:`Stop` (a charging stop), :class:`Route` (one route, or why there is
+none) and :class:`RouteBatch` (summary arrays of many)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .defaults import STATUS
+
+__all__ = ["Route", "RouteBatch", "Stop"]
+
+
+@dataclass(frozen=True)
+class Stop:
+    """A charging stop: the swarm arrives at ``node`` (position ``position`` in the route's nodes)
+    and every drone charges to full. ``node_time_s = charge_s + wait_s`` is the makespan of the
+    drones' charge jobs ``job_s`` on the station's pads: ``charge_s`` is the longest single
+    charge, ``wait_s`` the extra time spent waiting for a free pad. ``pad`` and ``start_s`` give
+    the schedule (pad index and start time from arrival; -1 / NaN for a drone that was full)."""
+
+    node: Any
+    position: int
+    charge_s: float
+    wait_s: float
+    pads: int
+    charge_power_w: float
+    job_s: np.ndarray
+    pad: np.ndarray
+    start_s: np.ndarray
+    exact: bool
+
+    @property
+    def node_time_s(self) -> float:
+        return self.charge_s + self.wait_s
+
+
+@dataclass(frozen=True, eq=False)
+class Route:
+    """A composed delivery route (or why there is none).
+
+    Attributes:
+        feasible: a route exists; otherwise ``status`` ('unreachable', 'battery' or 'label limit')
+            and ``reason`` say why, and the arrays are empty.
+        nodes: node ids, source first, target last; ``node_index`` the same as indices.
+        services: service index of each hop; ``formation`` its formation name.
+        energy_j, travel_s: swarm energy (J) and travel time (s) of each hop.
+        battery_j: (hops, drones) each drone's battery (J) on arrival after each hop, before any
+            charge there; ``battery_level`` the same as fractions of capacity.
+        start_battery_j: each drone's battery at the source (J).
+        charge_s, wait_s: per node position, charge and wait time (s) of a stop there (0 if none).
+        stops: the :class:`Stop` objects.
+        total_time_s: delivery time = travel + charging + waiting (s).
+        total_energy_j: flight energy of the whole swarm (J).
+        labels: labels the search created (its work).
+        optimal: the exact search proved the route optimal. False for the baselines, and for
+            the exact search when it reached ``max_labels`` and returned the best route it knew
+            (the better baseline's); ``status`` is then 'ok'.
+    """
+
+    feasible: bool
+    status: str
+    reason: str
+    source: Any
+    target: Any
+    objective: str
+    mode: str
+    method: str
+    nodes: list[Any]
+    node_index: np.ndarray
+    services: np.ndarray
+    formation: tuple[str, ...]
+    energy_j: np.ndarray
+    travel_s: np.ndarray
+    battery_j: np.ndarray
+    start_battery_j: np.ndarray
+    capacity_j: float
+    stops: tuple[Stop, ...]
+    total_time_s: float
+    total_energy_j: float
+    travel_time_s: float
+    node_time_s: float
+    labels: int
+    optimal: bool
+    length_m: np.ndarray = field(repr=False)
+    lat: np.ndarray = field(repr=False)
+    lon: np.ndarray = field(repr=False)
+
+    @property
+    def battery_level(self) -> np.ndarray:
+        """Battery per drone after each hop, as a fraction of capacity."""
+        return np.asarray(self.battery_j / self.capacity_j)
+
+    @property
+    def charge_s(self) -> np.ndarray:
+        out = np.zeros(len(self.nodes))
+        for s in self.stops:
+            out[s.position] += s.charge_s
+        return out
+
+    @property
+    def wait_s(self) -> np.ndarray:
+        out = np.zeros(len(self.nodes))
+        for s in self.stops:
+            out[s.position] += s.wait_s
+        return out
+
+    @property
+    def distance_m(self) -> float:
+        return float(self.length_m.sum())
+
+    def __bool__(self) -> bool:
+        return self.feasible
+
+    def __repr__(self) -> str:
+        if not self.feasible:
+            return f"Route({self.source!r} -> {self.target!r}: infeasible, {self.reason})"
+        return (f"Route({self.source!r} -> {self.target!r}: {len(self.nodes) - 1} hops, {len(self.stops)} stops, "
+                f"time {self.total_time_s:.1f} s, energy {self.total_energy_j:.1f} J, objective={self.objective!r}, "
+                f"mode={self.mode!r})")
+
+    def rows(self) -> list[dict[str, Any]]:
+        """One row per node of the route: arrival time, hop in (formation, length, energy),
+        charge/wait there, and the lowest drone battery on arrival."""
+        out: list[dict[str, Any]] = []
+        t = 0.0
+        cs, ws = self.charge_s, self.wait_s
+        for k, node in enumerate(self.nodes):
+            row: dict[str, Any] = {"step": k, "node": node}
+            if k == 0:
+                row.update(formation="", length_m=0.0, travel_s=0.0, energy_j=0.0,
+                           min_battery=float(self.start_battery_j.min() / self.capacity_j))
+            else:
+                t += float(self.travel_s[k - 1])
+                row.update(formation=self.formation[k - 1], length_m=float(self.length_m[k - 1]),
+                           travel_s=float(self.travel_s[k - 1]), energy_j=float(self.energy_j[k - 1]),
+                           min_battery=float(self.battery_level[k - 1].min()))
+            row["arrive_s"] = t
+            row["charge_s"] = float(cs[k])
+            row["wait_s"] = float(ws[k])
+            t += float(cs[k] + ws[k])
+            row["depart_s"] = t
+            out.append(row)
+        return out
+
+    def table(self) -> str:
+        """The route as a text table."""
+        if not self.feasible:
+            return f"no route from {self.source!r} to {self.target!r}: {self.reason}"
+        head = ["step", "node", "formation", "length_m", "energy_j", "arrive_s", "charge_s", "wait_s", "depart_s", "min_battery"]
+        lines = []
+        for r in self.rows():
+            lines.append([str(r["step"]), str(r["node"]), r["formation"], f"{r['length_m']:.1f}", f"{r['energy_j']:.0f}",
+                          f"{r['arrive_s']:.1f}", f"{r['charge_s']:.1f}", f"{r['wait_s']:.1f}", f"{r['depart_s']:.1f}",
+                          f"{100 * r['min_battery']:.1f}%"])
+        widths = [max(len(h), *(len(x[j]) for x in lines)) for j, h in enumerate(head)]
+        fmt = "  ".join("{:>" + str(w) + "}" for w in widths)
+        body = [fmt.format(*head)] + [fmt.format(*x) for x in lines]
+        body.append(f"total: {self.total_time_s:.1f} s ({self.travel_time_s:.1f} s travel + {self.node_time_s:.1f} s at "
+                    f"{len(self.stops)} stops), {self.total_energy_j:.0f} J, {self.distance_m:.0f} m")
+        return "\n".join(body)
+
+    def geojson(self) -> dict[str, Any]:
+        """A GeoJSON FeatureCollection: the path as a LineString (lon, lat) and a Point per stop
+        (empty when infeasible or without coordinates)."""
+        feats: list[dict[str, Any]] = []
+        ok = self.feasible and bool(np.all(np.isfinite(self.lat)) and np.all(np.isfinite(self.lon)))
+        if ok:
+            feats.append({
+                "type": "Feature",
+                "geometry": {"type": "LineString",
+                             "coordinates": [[float(x), float(y)] for x, y in zip(self.lon.tolist(), self.lat.tolist(), strict=True)]},
+                "properties": {"source": _jsonable(self.source), "target": _jsonable(self.target),
+                               "nodes": [_jsonable(n) for n in self.nodes], "formation": list(self.formation),
+                               "total_time_s": self.total_time_s, "total_energy_j": self.total_energy_j,
+                               "travel_time_s": self.travel_time_s, "node_time_s": self.node_time_s,
+                               "distance_m": self.distance_m, "objective": self.objective, "mode": self.mode},
+            })
+            for s in self.stops:
+                feats.append({
+                    "type": "Feature",
+                    "geometry": {"type": "Point", "coordinates": [float(self.lon[s.position]), float(self.lat[s.position])]},
+                    "properties": {"node": _jsonable(s.node), "charge_s": s.charge_s, "wait_s": s.wait_s,
+                                   "node_time_s": s.node_time_s, "pads": s.pads, "charge_power_w": s.charge_power_w},
+                })
+        return {"type": "FeatureCollection", "features": feats,
+                "properties": {"feasible": self.feasible, "status": self.status, "reason": self.reason}}
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, np.generic):
+        return x.item()
+    return x if isinstance(x, (int, float, str)) else str(x)
+
+
+@dataclass(frozen=True, eq=False)
+class RouteBatch:
+    """Per-request summary arrays of :meth:`Planner.route_many` (one entry per request).
+
+    ``status`` codes index :data:`STATUS` ('ok', 'unreachable', 'battery', 'label limit');
+    times (s) and energies (J) are NaN where infeasible."""
+
+    source: np.ndarray
+    target: np.ndarray
+    status: np.ndarray
+    total_time_s: np.ndarray
+    total_energy_j: np.ndarray
+    travel_time_s: np.ndarray
+    node_time_s: np.ndarray
+    n_stops: np.ndarray
+    n_hops: np.ndarray
+    labels: np.ndarray
+    optimal: np.ndarray
+    routes: list[Route] | None = None
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return np.asarray(self.status == 0)
+
+    def counts(self) -> dict[str, int]:
+        c = np.bincount(self.status.astype(np.int64), minlength=len(STATUS))
+        return {name: int(c[k]) for k, name in enumerate(STATUS)}
+
