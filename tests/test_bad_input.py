@@ -11,7 +11,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import sdaas_fast as sf
-from sdaas_fast import InputError, reference, vectorized
+from sdaas_fast import InputError, reference
+from sdaas_fast.reference import vectorized
+
+# INTERIM: the 0.1 compiled core raises its own _core.InputError when called directly; the new
+# bindings raise sdaas_fast.InputError (and take the model objects, not 16 flat arguments).
+CORE_INPUT_ERROR = getattr(sf._core, "InputError", InputError)
 
 IMPLS = [sf.select, reference.select, vectorized.select]
 L = np.array([100.0, 200.0, 300.0])
@@ -201,7 +206,7 @@ def test_core_rejects_bad_calls_without_panicking() -> None:
     ]:
         bad = list(args)
         bad[i] = value
-        with pytest.raises(InputError, match=message):
+        with pytest.raises(CORE_INPUT_ERROR, match=message):
             sf._core.EnergyModel(*bad)
 
 

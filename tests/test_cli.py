@@ -72,7 +72,7 @@ def test_select_default_is_the_shipped_copenhagen_with_paper_wind() -> None:
     assert "paper, seed 0" in p.stdout and "adaptive, objective energy" in p.stdout
     # the same numbers as the API
     sky = sdaas_fast.datasets.copenhagen("2732").paper_wind(seed=0)
-    r = sky.select()
+    r = sdaas_fast.select(sky)
     assert f"{r.n_selected:,} of 7,488 services" in p.stdout
     assert f"{r.total_energy_j() / 1e6:.3f} MJ" in p.stdout
 
@@ -86,7 +86,7 @@ def test_select_json_fixed_field_wind_and_swarm_options() -> None:
     assert s["mode"] == "fixed" and s["objective"] == "reserve" and s["fixed_formation"] in ("vee", "echelon", "diamond", "front", "column")
     assert s["wind"]["model"] == "field" and s["wind"]["from_bearing_deg"] == 250.0
     sky = sdaas_fast.datasets.copenhagen("2732").field_wind(speed_mps=9, from_bearing_deg=250, seed=3)
-    r = sky.select(mode="fixed", objective="reserve", swarm=sdaas_fast.Swarm(payload_kg=0.5, battery_level=0.9))
+    r = sdaas_fast.select(sky, mode="fixed", objective="reserve", swarm=sdaas_fast.Swarm(payload_kg=0.5, battery_level=0.9))
     assert s["counts"] == r.counts()
     assert s["total_energy_j"] == pytest.approx(r.total_energy_j())
 
@@ -104,7 +104,7 @@ def test_select_writes_csv_parquet_graphml(tmp_path: Path) -> None:
     G = nx.read_graphml(tmp_path / "out.graphml")
     assert G.number_of_nodes() == 2732 and G.number_of_edges() == 7488
     sky = sdaas_fast.datasets.copenhagen("2732").paper_wind(seed=1)
-    r = sky.select()
+    r = sdaas_fast.select(sky)
     assert G.edges["0", "1"]["formation"] == r.formation_names[0]
     assert [row["formation"] for row in rows] == r.formation_names.tolist()
     pq = pytest.importorskip("pyarrow.parquet")
@@ -149,7 +149,7 @@ def test_select_on_csv_files_graphml_and_measured_wind(tmp_path: Path) -> None:
     m = sdaas("select", "--wind-file", str(tmp_path / "wind.csv"), "--json")
     assert m.returncode == 0, m.stderr
     s = json.loads(m.stdout)
-    r = sky.select()
+    r = sdaas_fast.select(sky)
     assert s["wind"]["model"] == "measured" and s["counts"] == r.counts()
     assert s["total_energy_j"] == pytest.approx(r.total_energy_j())
     # an incomplete wind file is a user error
@@ -260,7 +260,7 @@ def test_parquet_without_pyarrow(tmp_path: Path) -> None:
 
 
 def test_progress_indicator_shows_for_slow_steps(capsys: pytest.CaptureFixture[str]) -> None:
-    from sdaas_fast.cli import _Stage
+    from sdaas_fast.cli.common import _Stage
 
     with _Stage("crunching", True, delay=0.05):
         time.sleep(0.6)

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import sdaas_fast as sf
-from sdaas_fast import cli_route
-from sdaas_fast.baselines import compare, format_comparison, random_requests
-from sdaas_fast.compose import Planner, Stations, charge_schedule
-from sdaas_fast.wind_synth import ServiceWind
+from sdaas_fast.cli import route as cli_route
+from sdaas_fast.experiments.baselines import compare, format_comparison, random_requests
+from sdaas_fast.routing import Planner, Stations, charge_schedule
+from sdaas_fast.wind import ServiceWind
 
 
 def line_skyway(n: int = 4, length: float = 800.0, wind: float = 9.35, pads: dict[int, int] | None = None,
@@ -28,13 +28,13 @@ def line_skyway(n: int = 4, length: float = 800.0, wind: float = 9.35, pads: dic
                                     charge_power_w=np.where(p > 0, power, np.nan))
     ns = sky.n_services
     sp = np.full(ns, wind)
-    sky.wind = ServiceWind(sp, np.zeros(ns, dtype=np.int8), sp.copy(), np.zeros(ns), "measured")
+    sky = sky.with_wind(ServiceWind(sp, np.zeros(ns, dtype=np.int8), sp.copy(), np.zeros(ns), "measured"))
     return sky
 
 
 def test_direct_route_in_calm_air() -> None:
     sky = line_skyway(wind=0.0)
-    sky.wind = None  # calm by default
+    sky = sky.with_wind(None)  # calm by default
     r = sf.compose(sky, 0, 3)
     assert r.feasible and r.status == "ok" and r.nodes == [0, 1, 2, 3]
     assert math.isclose(r.total_time_s, 3 * 800 / 15.6)
@@ -105,10 +105,10 @@ def test_bad_options_name_the_argument() -> None:
 
 def test_fixed_mode_uses_one_formation() -> None:
     sky = sf.datasets.copenhagen()
-    sky.paper_wind(seed=1)
+    sky = sky.paper_wind(seed=1)
     p = Planner(sky, mode="fixed", stations=Stations.random(sky, seed=1))
-    assert p.fixed_formation in sky.select(mode="fixed").formations
-    assert p.fixed_formation == sky.select(mode="fixed").fixed_formation_name
+    assert p.fixed_formation in sf.select(sky, mode="fixed").formations
+    assert p.fixed_formation == sf.select(sky, mode="fixed").fixed_formation_name
     r = p.route(sky.node_ids[0], sky.node_ids[900])
     assert r.feasible and set(r.formation) == {p.fixed_formation}
     r = sf.compose(sky, sky.node_ids[0], sky.node_ids[900], mode="fixed", formation="column")
@@ -117,7 +117,7 @@ def test_fixed_mode_uses_one_formation() -> None:
 
 def test_batch_matches_single_and_threads() -> None:
     sky = sf.datasets.copenhagen()
-    sky.paper_wind(seed=0)
+    sky = sky.paper_wind(seed=0)
     st = Stations.random(sky, seed=0)
     p = Planner(sky, stations=st)
     pairs = random_requests(sky.n_nodes, 60, seed=3)
@@ -135,7 +135,7 @@ def test_batch_matches_single_and_threads() -> None:
 
 def test_geojson_and_rows() -> None:
     sky = sf.datasets.copenhagen()
-    sky.paper_wind(seed=0)
+    sky = sky.paper_wind(seed=0)
     r = sf.compose(sky, 2189, 2311, stations=Stations.random(sky, seed=0))
     assert r.feasible and len(r.stops) >= 1
     g = r.geojson()
@@ -150,7 +150,7 @@ def test_geojson_and_rows() -> None:
 
 def test_baselines_never_beat_exact_and_serve_less() -> None:
     sky = sf.datasets.copenhagen()
-    sky.paper_wind(seed=0)
+    sky = sky.paper_wind(seed=0)
     res = compare(sky, n_requests=300, seed=1, stations=Stations.random(sky, seed=1))
     ms = res["methods"]
     assert ms["exact"]["served"] >= ms["dijkstra_check"]["served"]
@@ -162,7 +162,7 @@ def test_baselines_never_beat_exact_and_serve_less() -> None:
 
 def test_comparison_command_writes_json_and_plot(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     pytest.importorskip("matplotlib")
-    from sdaas_fast import baselines
+    from sdaas_fast.experiments import baselines
 
     js, png = tmp_path / "c.json", tmp_path / "c.png"
     assert baselines.main(["--requests", "60", "--json", str(js), "--plot", str(png)]) == 0

@@ -14,9 +14,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import sdaas_fast as sf
-from sdaas_fast.compose import Planner, Stations, charge_schedule
-from sdaas_fast.compose_reference import brute_force, makespan
-from sdaas_fast.wind_synth import ServiceWind
+from sdaas_fast.routing import Planner, Stations, charge_schedule
+from sdaas_fast.reference.routing import brute_force, makespan
+from sdaas_fast.wind import ServiceWind
 
 N_INSTANCES = int(os.environ.get("SDAAS_COMPOSE_INSTANCES", "520"))
 REL = 1e-9
@@ -43,7 +43,7 @@ def instance(seed: int) -> dict:
     direction = rng.integers(0, 3, ns).astype(np.int8)
     head = np.where(direction == 0, speed, 0.0)
     cross = np.where(direction == 1, speed, np.where(direction == 2, -speed, 0.0))
-    sky.wind = ServiceWind(speed, direction, head, cross, "measured")
+    sky = sky.with_wind(ServiceWind(speed, direction, head, cross, "measured"))
     level = rng.uniform(0.3, 1.0, n_drones)
     reserve = np.where(rng.random(n_drones) < 0.5, 0.0, 0.1 * level)
     swarm = sf.Swarm(n_drones=n_drones, battery_level=level, reserve=reserve,

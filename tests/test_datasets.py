@@ -67,13 +67,13 @@ def test_shipped_files_are_the_shared_data(stem: str) -> None:
 
 def test_main_job_on_the_embedded_default() -> None:
     sky = datasets.copenhagen()
-    sky.paper_wind(seed=0)
+    sky = sky.paper_wind(seed=0)
     for mode in ("adaptive", "fixed"):
-        r = sky.select(mode=mode)
+        r = sdaas_fast.select(sky, mode=mode)
         c = r.counts()
         assert c["total"] == 7488 and c["selected"] + c["battery"] + c["unsafe wind"] == 7488
         assert c["selected"] > 7000 and r.total_energy_j() > 0
     # Adaptive picks the best formation per service: never more energy than Fixed on a service both keep
-    a, f = sky.select(mode="adaptive"), sky.select(mode="fixed")
+    a, f = sdaas_fast.select(sky, mode="adaptive"), sdaas_fast.select(sky, mode="fixed")
     both = a.selected & f.selected
     assert (a.energy_j[both] <= f.energy_j[both] * (1 + 1e-12)).all()

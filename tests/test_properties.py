@@ -9,7 +9,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import sdaas_fast as sf
-from sdaas_fast import FormationTable, Swarm, reference, vectorized
+from sdaas_fast import FormationTable, Swarm, reference
+from sdaas_fast.reference import vectorized
 
 REL = 1e-9
 MODES = ["fixed", "adaptive"]

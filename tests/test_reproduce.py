@@ -13,7 +13,7 @@ import pytest
 pytest.importorskip("matplotlib")
 
 from sdaas_fast import datasets  # noqa: E402
-from sdaas_fast.reproduce import Settings, connected_subnetwork, reproduce  # noqa: E402
+from sdaas_fast.experiments.reproduce import Settings, connected_subnetwork, reproduce  # noqa: E402
 
 FIGURES = ["beaufort", "energy_by_distance", "energy_by_wind", "scaling"]
 CSVS = ["table3", "table4", "beaufort", "energy_by_distance", "energy_by_wind", "scaling", "fixed_vs_adaptive_sensitivity"]

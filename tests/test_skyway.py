@@ -56,7 +56,7 @@ def test_haversine_and_bearing_known_values() -> None:
 
 
 def test_square_services_lengths_headings_csr() -> None:
-    sky = Skyway.from_networkx(square())
+    sky = sdaas_fast.io.from_networkx(square())
     assert (sky.n_nodes, sky.n_roads, sky.n_services) == (4, 4, 8)
     assert sky.has_coordinates and sky.n_components == 1
     # service 2k is road k forward, 2k+1 backward
@@ -86,7 +86,7 @@ def test_lon_lat_attributes_and_numeric_strings() -> None:
     G.add_node("a", lon="12.5", lat="55.6")
     G.add_node("b", lon="12.5", lat="55.601")
     G.add_edge("a", "b", length="120.5")
-    sky = Skyway.from_networkx(G)
+    sky = sdaas_fast.io.from_networkx(G)
     assert sky.node_ids.dtype == object
     assert sky.length_m.tolist() == [120.5, 120.5]
     assert sky.heading_deg[0] == pytest.approx(0.0, abs=1e-9)
@@ -95,11 +95,11 @@ def test_lon_lat_attributes_and_numeric_strings() -> None:
 def test_lengths_without_coordinates() -> None:
     G = nx.path_graph(4)
     nx.set_edge_attributes(G, 50.0, "length")
-    sky = Skyway.from_networkx(G)
+    sky = sdaas_fast.io.from_networkx(G)
     assert sky.n_services == 6 and not sky.has_coordinates
     assert np.all(np.isnan(sky.heading_deg))
-    sky.paper_wind(seed=1)
-    assert sky.select().n_selected == 6
+    sky = sky.paper_wind(seed=1)
+    assert sdaas_fast.select(sky).n_selected == 6
     with pytest.raises(ValueError, match="coordinates"):
         sky.field_wind(speed_mps=5, from_bearing_deg=0, seed=0)
 
@@ -107,14 +107,14 @@ def test_lengths_without_coordinates() -> None:
 # ----------------------------------------------------------------------------- bad input
 def test_neither_coordinates_nor_lengths() -> None:
     with pytest.raises(ValueError, match="neither node coordinates .* nor edge lengths"):
-        Skyway.from_networkx(nx.path_graph(3))
+        sdaas_fast.io.from_networkx(nx.path_graph(3))
 
 
 def test_some_lengths_missing_and_no_coordinates() -> None:
     G = nx.path_graph(3)
     G.edges[0, 1]["length"] = 10.0
     with pytest.raises(ValueError, match=r"1 edges have no length .* edge \(1, 2\)"):
-        Skyway.from_networkx(G)
+        sdaas_fast.io.from_networkx(G)
 
 
 @pytest.mark.parametrize("bad", ["abc", [1, 2], {"m": 3}, True])
@@ -122,7 +122,7 @@ def test_non_numeric_length(bad: object) -> None:
     G = square()
     G.edges[2, 3]["length"] = bad
     with pytest.raises(ValueError, match=r"length: edge \(2, 3\) has a non-numeric"):
-        Skyway.from_networkx(G)
+        sdaas_fast.io.from_networkx(G)
 
 
 @pytest.mark.parametrize("bad", [-1.0, float("inf")])
@@ -130,13 +130,13 @@ def test_negative_or_infinite_length(bad: float) -> None:
     G = square()
     G.edges[3, 4]["length"] = bad
     with pytest.raises(ValueError, match=r"negative or infinite length .* edge \(3, 4\)"):
-        Skyway.from_networkx(G)
+        sdaas_fast.io.from_networkx(G)
 
 
 def test_nan_length_is_missing_and_computed() -> None:
     G = square()
     G.edges[1, 2]["length"] = float("nan")
-    sky = Skyway.from_networkx(G)
+    sky = sdaas_fast.io.from_networkx(G)
     assert sky.length_m[0] == pytest.approx(haversine_m(55.60, 12.50, 55.61, 12.50))
 
 
@@ -145,7 +145,7 @@ def test_self_loops_dropped_with_warning_and_record() -> None:
     G.add_edge(1, 1, length=5.0)
     G.add_edge(3, 3)
     with pytest.warns(SkywayWarning, match=r"dropped 2 self-loops .*\(1, 1, 5 m\)") as rec:
-        sky = Skyway.from_networkx(G)
+        sky = sdaas_fast.io.from_networkx(G)
     assert sky.n_roads == 4
     assert [x[:2] for x in sky.dropped["self_loops"]] == [(1, 1), (3, 3)]
     # the warning points at the caller, not into the package
@@ -157,12 +157,12 @@ def test_zero_length_segments_kept_with_warning() -> None:
     G.add_node(5, x=12.51, y=55.60)  # same place as node 4
     G.add_edge(4, 5)
     with pytest.warns(SkywayWarning, match=r"1 zero-length segments kept .*\(4, 5\)"):
-        sky = Skyway.from_networkx(G)
+        sky = sdaas_fast.io.from_networkx(G)
     assert sky.n_roads == 5
     assert sky.zero_length_roads.tolist() == [4]
     assert np.isnan(sky.heading_deg[8]) and sky.length_m[8] == 0.0
-    sky.paper_wind(seed=0)
-    r = sky.select()
+    sky = sky.paper_wind(seed=0)
+    r = sdaas_fast.select(sky)
     assert r.selected[8] and r.energy_j[8] == 0.0
 
 
@@ -171,7 +171,7 @@ def test_multigraph_duplicates_keep_the_shortest() -> None:
     G.add_edge(2, 1, length=500.0)
     G.add_edge(1, 2, length=7.0)
     with pytest.warns(SkywayWarning, match="merged 2 duplicate edges"):
-        sky = Skyway.from_networkx(G)
+        sky = sdaas_fast.io.from_networkx(G)
     assert sky.n_roads == 4 and sky.n_services == 8
     road = [k for k in range(4) if {sky.node_ids[sky.road_u[k]], sky.node_ids[sky.road_v[k]]} == {1, 2}][0]
     assert sky.length_m[2 * road] == sky.length_m[2 * road + 1] == 7.0
@@ -192,7 +192,7 @@ def test_digraph_directions_keep_their_own_length() -> None:
     G.add_edge("a", "b", length=100.0)
     G.add_edge("b", "a", length=110.0)  # the other direction of the same road
     G.add_edge("b", "c", length=50.0)  # one way: flown back at the same length
-    sky = Skyway.from_networkx(G)
+    sky = sdaas_fast.io.from_networkx(G)
     assert sky.n_roads == 2 and sky.n_services == 4 and sky.dropped == {}
     pairs = {(sky.node_ids[u], sky.node_ids[v]): float(ln) for u, v, ln in zip(sky.u, sky.v, sky.length_m)}
     assert pairs == {("a", "b"): 100.0, ("b", "a"): 110.0, ("b", "c"): 50.0, ("c", "b"): 50.0}
@@ -204,7 +204,7 @@ def test_multidigraph_parallels_in_one_direction() -> None:
     G.add_edge(1, 2, length=90.0)
     G.add_edge(2, 1, length=95.0)
     with pytest.warns(SkywayWarning, match="merged 1 duplicate edges .*same direction"):
-        sky = Skyway.from_networkx(G)
+        sky = sdaas_fast.io.from_networkx(G)
     assert sky.length_m.tolist() == [100.0 if False else 90.0, 95.0]
     assert sky.dropped["duplicate_edges"] == [(1, 2, 100.0)]
 
@@ -214,15 +214,15 @@ def test_mixed_node_id_types() -> None:
     G.add_edge(1, "2", length=3.0)
     G.add_edge("2", 3, length=3.0)
     with pytest.raises(TypeError, match=r"node ids of mixed types \(2 int .*; 1 str"):
-        Skyway.from_networkx(G)
+        sdaas_fast.io.from_networkx(G)
 
 
 def test_tuple_node_ids_of_one_type_are_fine() -> None:
     G = nx.grid_2d_graph(3, 3)
     nx.set_edge_attributes(G, 10.0, "length")
-    sky = Skyway.from_networkx(G)
+    sky = sdaas_fast.io.from_networkx(G)
     assert sky.n_roads == 12 and sky.node_ids[0] == (0, 0)
-    assert sky.to_networkx().number_of_edges() == 24
+    assert sdaas_fast.io.to_networkx(sky).number_of_edges() == 24
 
 
 def test_disconnected_graph_warns_and_keeps_working() -> None:
@@ -232,12 +232,12 @@ def test_disconnected_graph_warns_and_keeps_working() -> None:
     G.add_edge(10, 11)
     G.add_node(12, x=12.7, y=55.7)  # isolated
     with pytest.warns(SkywayWarning, match=r"disconnected: 3 components of sizes 4, 2, 1 nodes"):
-        sky = Skyway.from_networkx(G)
+        sky = sdaas_fast.io.from_networkx(G)
     assert sky.n_components == 3
     assert sky.component.tolist() == [0, 0, 0, 0, 1, 1, 2]
     assert sky.summary()["isolated_nodes"] == 1
-    sky.paper_wind(seed=3)
-    assert len(sky.select()) == 10
+    sky = sky.paper_wind(seed=3)
+    assert len(sdaas_fast.select(sky)) == 10
     big = sky.largest_component()
     assert (big.n_nodes, big.n_roads, big.n_components) == (4, 4, 1)
     assert [x[0] for x in big.dropped["outside_largest_component"]] == [10, 11, 12]
@@ -249,20 +249,20 @@ def test_partial_coordinates_and_projected_graphs() -> None:
     G = square()
     del G.nodes[3]["x"], G.nodes[3]["y"]
     with pytest.raises(ValueError, match=r"1 of 4 nodes have no coordinates .* 3"):
-        Skyway.from_networkx(G)
+        sdaas_fast.io.from_networkx(G)
     P = square()
     P.graph["crs"] = "EPSG:32633"
     with pytest.raises(ValueError, match="projected"):
-        Skyway.from_networkx(P)
+        sdaas_fast.io.from_networkx(P)
     Q = square()
     Q.nodes[1]["x"] = 500000.0
     with pytest.raises(ValueError, match="WGS84 degrees"):
-        Skyway.from_networkx(Q)
+        sdaas_fast.io.from_networkx(Q)
 
 
 def test_not_a_graph() -> None:
     with pytest.raises(TypeError, match="G: expected a networkx graph"):
-        Skyway.from_networkx({1: [2]})  # type: ignore[arg-type]
+        sdaas_fast.io.from_networkx({1: [2]})  # type: ignore[arg-type]
 
 
 def test_charging_station_attributes() -> None:
@@ -270,44 +270,45 @@ def test_charging_station_attributes() -> None:
     G.nodes[1]["pads"] = 3
     G.nodes[1]["charge_power_w"] = 80.0
     G.nodes[2]["charging_pads"] = "2"
-    sky = Skyway.from_networkx(G)
+    sky = sdaas_fast.io.from_networkx(G)
     assert sky.pads.tolist() == [3, 2, 0, 0]
     assert sky.charge_power_w[0] == 80.0 and np.isnan(sky.charge_power_w[1])
-    H = sky.to_networkx()
+    H = sdaas_fast.io.to_networkx(sky)
     assert H.nodes[1]["pads"] == 3 and H.nodes[1]["charge_power_w"] == 80.0
     assert "charge_power_w" not in H.nodes[2]
     G.nodes[3]["pads"] = 1.5
     with pytest.raises(ValueError, match="pads: node 3 has 1.5 pads"):
-        Skyway.from_networkx(G)
+        sdaas_fast.io.from_networkx(G)
     G.nodes[3]["pads"] = 1
     G.nodes[3]["charge_power_w"] = -5
     with pytest.raises(ValueError, match="charge_power_w: node 3"):
-        Skyway.from_networkx(G)
+        sdaas_fast.io.from_networkx(G)
 
 
 # ----------------------------------------------------------------------------- selection and outputs
 def test_select_matches_the_core_and_needs_wind() -> None:
-    sky = Skyway.from_networkx(square())
+    sky = sdaas_fast.io.from_networkx(square())
     with pytest.raises(ValueError, match="no wind"):
-        sky.select()
+        sdaas_fast.select(sky)
     w = sdaas_fast.paper_wind(sky, seed=7)
-    sky.wind = w
-    r = sky.select(mode="fixed", objective="reserve")
+    sky = sky.with_wind(w)
+    r = sdaas_fast.select(sky, mode="fixed", objective="reserve")
     ref = sdaas_fast.select(sky.length_m, w.speed_mps, w.direction, mode="fixed", objective="reserve")
     np.testing.assert_array_equal(r.selected, ref.selected)
     np.testing.assert_array_equal(r.formation, ref.formation)
     np.testing.assert_allclose(r.energy_j, ref.energy_j)
-    assert sky.result is r
+    with pytest.raises(AttributeError, match=r"result = sdaas_fast.select\(sky"):  # no stored result: the value is returned
+        sky.result  # noqa: B018
     with pytest.raises(ValueError, match="wind: has 3 services but the skyway has 8"):
-        sky.wind = sdaas_fast.paper_wind(3, seed=0)
+        sky.with_wind(sdaas_fast.paper_wind(3, seed=0))
     with pytest.raises(TypeError, match="wind: expected a ServiceWind"):
-        sky.wind = [1, 2]  # type: ignore[assignment]
+        sky.with_wind([1, 2])  # type: ignore[arg-type]
 
 
 def test_to_networkx_round_trip_with_results() -> None:
-    sky = Skyway.from_networkx(square()).paper_wind(seed=2)
-    res = sky.select()
-    H = sky.to_networkx()
+    sky = sdaas_fast.io.from_networkx(square()).paper_wind(seed=2)
+    res = sdaas_fast.select(sky)
+    H = sdaas_fast.io.to_networkx(sky, res)
     assert isinstance(H, nx.DiGraph) and H.number_of_edges() == 8 and H.graph["crs"] == "EPSG:4326"
     d = H.edges[1, 2]
     assert d["length"] == pytest.approx(sky.length_m[0])
@@ -315,43 +316,43 @@ def test_to_networkx_round_trip_with_results() -> None:
     assert d["energy_j"] == pytest.approx(res.energy_j[0]) and d["reason"] == "ok"
     assert d["wind_dir"] in ("front", "right", "left")
     assert H.nodes[1]["x"] == 12.5 and H.nodes[1]["y"] == 55.6
-    back = Skyway.from_networkx(H)
+    back = sdaas_fast.io.from_networkx(H)
     assert (back.n_roads, back.n_services) == (4, 8)
     np.testing.assert_allclose(np.sort(back.length_m), np.sort(sky.length_m))
 
 
 def test_write_csv_parquet_graphml(tmp_path: Path) -> None:
-    sky = Skyway.from_networkx(square()).paper_wind(seed=2)
-    res = sky.select()
-    p = sky.write(tmp_path / "s.csv")
+    sky = sdaas_fast.io.from_networkx(square()).paper_wind(seed=2)
+    res = sdaas_fast.select(sky)
+    p = sdaas_fast.io.write(tmp_path / "s.csv", sky, res)
     rows = list(csv.DictReader(p.open()))
     assert len(rows) == 8 and rows[0]["u"] == "1" and rows[0]["selected"] in ("true", "false")
     assert float(rows[3]["energy_j"]) == pytest.approx(res.energy_j[3])
-    gz = sky.write(tmp_path / "s.csv.gz")
+    gz = sdaas_fast.io.write(tmp_path / "s.csv.gz", sky, res)
     assert len(gzip.open(gz, "rt").read().splitlines()) == 9
-    g = sky.write(tmp_path / "s.graphml")
+    g = sdaas_fast.io.write(tmp_path / "s.graphml", sky, res)
     H = nx.read_graphml(g)
     assert H.number_of_edges() == 8 and H.is_directed()
     assert H.edges["1", "2"]["energy_j"] == pytest.approx(res.energy_j[0])
     assert H.edges["1", "2"]["selected"] is bool(res.selected[0])
-    again = Skyway.read_graphml(g)
+    again = sdaas_fast.io.read_graphml(g)
     assert again.node_ids.tolist() == [1, 2, 3, 4] and again.n_services == 8
     pq = pytest.importorskip("pyarrow.parquet")
-    t = pq.read_table(sky.write(tmp_path / "s.parquet"))
+    t = pq.read_table(sdaas_fast.io.write(tmp_path / "s.parquet", sky, res))
     assert t.num_rows == 8 and t.column("formation").to_pylist() == res.formation_names.tolist()
     with pytest.raises(ValueError, match="unknown format"):
-        sky.write(tmp_path / "s.txt")
+        sdaas_fast.io.write(tmp_path / "s.txt", sky, res)
     with pytest.raises(ValueError, match="format: expected one of"):
-        sky.write(tmp_path / "s.csv", format="xlsx")
+        sdaas_fast.io.write(tmp_path / "s.csv", sky, res, format="xlsx")
 
 
 def test_read_graphml_errors(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError):
-        Skyway.read_graphml(tmp_path / "missing.graphml")
+        sdaas_fast.io.read_graphml(tmp_path / "missing.graphml")
     bad = tmp_path / "bad.graphml"
     bad.write_text("<graphml><oops")
     with pytest.raises(ValueError, match="cannot be read as GraphML"):
-        Skyway.read_graphml(bad)
+        sdaas_fast.io.read_graphml(bad)
 
 
 # ----------------------------------------------------------------------------- CSV
@@ -363,41 +364,41 @@ def write_csv(path: Path, header: str, rows: list[str]) -> Path:
 def test_from_csv_hand_made(tmp_path: Path) -> None:
     nodes = write_csv(tmp_path / "n.csv", "id,lat,lon,pads", ["a,55.60,12.50,2", "b,55.61,12.50,", "c,55.61,12.51,"])
     edges = write_csv(tmp_path / "e.csv", "u,v,length_m,highway", ["a,b,1000,residential", "b,c,,primary", "c,a,1500,"])
-    sky = Skyway.from_csv(nodes, edges)
+    sky = sdaas_fast.io.read_csv(nodes, edges)
     assert sky.node_ids.tolist() == ["a", "b", "c"] and sky.n_services == 6
     assert sky.length_m[2] == pytest.approx(haversine_m(55.61, 12.50, 55.61, 12.51))  # empty = haversine
     assert sky.pads.tolist() == [2, 0, 0]
     assert sky.highway is not None and sky.highway.tolist() == ["residential", "primary", ""]
     # without a nodes file
-    sky2 = Skyway.from_csv(None, write_csv(tmp_path / "e2.csv", "u,v,length_m", ["1,2,5", "2,3,6"]))
+    sky2 = sdaas_fast.io.read_csv(None, write_csv(tmp_path / "e2.csv", "u,v,length_m", ["1,2,5", "2,3,6"]))
     assert sky2.node_ids.tolist() == [1, 2, 3] and not sky2.has_coordinates
 
 
 def test_from_csv_errors(tmp_path: Path) -> None:
     nodes = write_csv(tmp_path / "n.csv", "id,lat,lon", ["1,55.60,12.50", "2,55.61,12.50"])
     with pytest.raises(FileNotFoundError, match="no such file"):
-        Skyway.from_csv(nodes, tmp_path / "missing.csv")
+        sdaas_fast.io.read_csv(nodes, tmp_path / "missing.csv")
     e = write_csv(tmp_path / "e1.csv", "from_node,v,length_m", ["1,2,5"])
     with pytest.raises(ValueError, match=r"missing column 'u' .*columns are \['from_node', 'v', 'length_m'\]"):
-        Skyway.from_csv(nodes, e)
+        sdaas_fast.io.read_csv(nodes, e)
     e = write_csv(tmp_path / "e2.csv", "u,v,length_m", ["1,2,5", "2,1,abc"])
     with pytest.raises(ValueError, match=r"column 'length_m', row 2: 'abc' is not a number"):
-        Skyway.from_csv(nodes, e)
+        sdaas_fast.io.read_csv(nodes, e)
     e = write_csv(tmp_path / "e3.csv", "u,v,length_m", ["1,2,5", "2,7,5", "8,1,3"])
     with pytest.raises(ValueError, match=r"edges u: 1 edges refer to nodes that are not in the node list, e.g. 8 \(edge 2, counted from 0\)"):
-        Skyway.from_csv(nodes, e)
+        sdaas_fast.io.read_csv(nodes, e)
     e = write_csv(tmp_path / "e4.csv", "u,v,length_m", ["1,2,-5"])
     with pytest.raises(ValueError, match=r"negative or infinite length .*row 1 \(1, 2\) = -5"):
-        Skyway.from_csv(nodes, e)
+        sdaas_fast.io.read_csv(nodes, e)
     e = write_csv(tmp_path / "e5.csv", "u,v,length_m", [])
     with pytest.raises(ValueError, match="has no rows"):
-        Skyway.from_csv(nodes, e)
+        sdaas_fast.io.read_csv(nodes, e)
     dup = write_csv(tmp_path / "n2.csv", "id,lat,lon", ["1,55.60,12.50", "1,55.61,12.50"])
     with pytest.raises(ValueError, match="duplicate node id 1"):
-        Skyway.from_csv(dup, write_csv(tmp_path / "e6.csv", "u,v", ["1,1"]))
+        sdaas_fast.io.read_csv(dup, write_csv(tmp_path / "e6.csv", "u,v", ["1,1"]))
     e = write_csv(tmp_path / "e7.csv", "u,v,length_m", ["1,2,5", "1,2"])
     with pytest.raises(ValueError, match="cannot be read as CSV"):
-        Skyway.from_csv(nodes, e)
+        sdaas_fast.io.read_csv(nodes, e)
 
 
 def test_from_csv_duplicates_and_self_loops(tmp_path: Path) -> None:
@@ -405,7 +406,7 @@ def test_from_csv_duplicates_and_self_loops(tmp_path: Path) -> None:
     e = write_csv(tmp_path / "e.csv", "u,v,length_m", ["1,2,5", "2,2,1", "2,1,4", "2,3,9", "3,2,9"])
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
-        sky = Skyway.from_csv(nodes, e)
+        sky = sdaas_fast.io.read_csv(nodes, e)
     msgs = [str(w.message) for w in rec if issubclass(w.category, SkywayWarning)]
     assert any("dropped 1 self-loops" in m for m in msgs)
     assert any("merged 2 duplicate edges" in m for m in msgs)
@@ -418,7 +419,7 @@ def test_from_csv_duplicates_and_self_loops(tmp_path: Path) -> None:
 @pytest.mark.parametrize("stem,nodes,roads", [("copenhagen_drive_2732", 2732, 3744), ("copenhagen_drive", 4679, 6274)])
 def test_copenhagen_csv(stem: str, nodes: int, roads: int, tmp_path: Path) -> None:
     n, e = shared_pair(stem)
-    sky = Skyway.from_csv(n, e)
+    sky = sdaas_fast.io.read_csv(n, e)
     assert (sky.n_nodes, sky.n_roads, sky.n_services, sky.n_components) == (nodes, roads, 2 * roads, 1)
     assert sky.dropped == {}
     # lengths are the file's; headings are bearings in [0, 360)
@@ -430,13 +431,13 @@ def test_copenhagen_csv(stem: str, nodes: int, roads: int, tmp_path: Path) -> No
     # haversine between the endpoints never exceeds the length along the way (rounding slack)
     straight = haversine_m(sky.lat[sky.u], sky.lon[sky.u], sky.lat[sky.v], sky.lon[sky.v])
     assert np.all(straight <= sky.length_m + 0.006)  # the file rounds lengths to 1 cm
-    sky.paper_wind(seed=0)
-    res = sky.select()
+    sky = sky.paper_wind(seed=0)
+    res = sdaas_fast.select(sky)
     assert len(res) == 2 * roads
-    G = sky.to_networkx()
+    G = sdaas_fast.io.to_networkx(sky, res)
     assert G.number_of_nodes() == nodes and G.number_of_edges() == 2 * roads
-    out = sky.write(tmp_path / "s.graphml")
-    back = Skyway.read_graphml(out)
+    out = sdaas_fast.io.write(tmp_path / "s.graphml", sky, res)
+    back = sdaas_fast.io.read_graphml(out)
     assert (back.n_nodes, back.n_roads) == (nodes, roads)
 
 
@@ -445,21 +446,21 @@ def test_porto_csv_loads_fast_and_round_trips(tmp_path: Path) -> None:
     t = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SkywayWarning)  # Porto has one zero-length segment
-        sky = Skyway.from_csv(n, e)
+        sky = sdaas_fast.io.read_csv(n, e)
     elapsed = time.perf_counter() - t
     assert (sky.n_nodes, sky.n_roads, sky.n_services) == (62_764, 82_377, 164_754)
     assert elapsed < 3.0, f"from_csv took {elapsed:.2f} s"
     assert sky.n_components == 1 and sky.zero_length_roads.size == 1
-    sky.field_wind(speed_mps=9.0, from_bearing_deg=250.0, seed=1)
-    res = sky.select(mode="fixed")
+    sky = sky.field_wind(speed_mps=9.0, from_bearing_deg=250.0, seed=1)
+    res = sdaas_fast.select(sky, mode="fixed")
     assert len(res) == 164_754 and res.fixed_formation_name is not None
-    G = sky.to_networkx()
+    G = sdaas_fast.io.to_networkx(sky, res)
     assert G.number_of_edges() == 164_754
-    out = sky.write(tmp_path / "porto.csv")
+    out = sdaas_fast.io.write(tmp_path / "porto.csv", sky, res)
     with out.open() as f:
         assert sum(1 for _ in f) == 164_755
     pq = pytest.importorskip("pyarrow.parquet")
-    assert pq.read_metadata(sky.write(tmp_path / "porto.parquet")).num_rows == 164_754
+    assert pq.read_metadata(sdaas_fast.io.write(tmp_path / "porto.parquet", sky, res)).num_rows == 164_754
 
 
 def osmnx_graph() -> nx.MultiDiGraph:
@@ -493,7 +494,7 @@ def test_osmnx_west_oakland(tmp_path: Path) -> None:
     parallel = G.number_of_edges() - loops - len({(u, v) for u, v in G.edges() if u != v})
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
-        sky = Skyway.from_networkx(G)
+        sky = sdaas_fast.io.from_networkx(G)
     assert sky.n_nodes == G.number_of_nodes()
     assert sky.n_roads == len(pairs) and sky.n_services == 2 * len(pairs)
     assert len(sky.dropped.get("self_loops", [])) == loops
@@ -506,18 +507,18 @@ def test_osmnx_west_oakland(tmp_path: Path) -> None:
         u, v = sky.node_ids[sky.u[k]], sky.node_ids[sky.v[k]]
         if G.has_edge(u, v):
             assert sky.length_m[k] == pytest.approx(min(d["length"] for d in G[u][v].values()))
-    sky.field_wind(speed_mps=7.0, from_bearing_deg=290.0, seed=4)
-    res = sky.select()
+    sky = sky.field_wind(speed_mps=7.0, from_bearing_deg=290.0, seed=4)
+    res = sdaas_fast.select(sky)
     assert len(res) == sky.n_services
-    H = sky.to_networkx()
+    H = sdaas_fast.io.to_networkx(sky, res)
     assert H.number_of_edges() == sky.n_services
-    out = sky.write(tmp_path / "wo.graphml")
-    back = Skyway.read_graphml(out)
+    out = sdaas_fast.io.write(tmp_path / "wo.graphml", sky, res)
+    back = sdaas_fast.io.read_graphml(out)
     assert (back.n_nodes, back.n_roads) == (sky.n_nodes, sky.n_roads)
     ox = pytest.importorskip("osmnx")
     ox.save_graphml(G, tmp_path / "osmnx.graphml")  # osmnx's own GraphML: attributes as text
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SkywayWarning)
-        from_file = Skyway.read_graphml(tmp_path / "osmnx.graphml")
+        from_file = sdaas_fast.io.read_graphml(tmp_path / "osmnx.graphml")
     assert (from_file.n_nodes, from_file.n_roads) == (sky.n_nodes, sky.n_roads)
     np.testing.assert_allclose(np.sort(from_file.length_m), np.sort(sky.length_m))

@@ -13,7 +13,7 @@ import sdaas_fast
 from sdaas_fast import FormationTable, Skyway, WindField, field_wind, measured_wind, paper_wind
 from sdaas_fast.skyway import haversine_m
 from sdaas_fast.wind import BEAUFORT_UPPER_MPS, UNSAFE_WIND_MPS, beaufort
-from sdaas_fast.wind_synth import DIRECTIONS, relative_wind
+from sdaas_fast.wind import DIRECTIONS, relative_wind
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 
@@ -27,7 +27,7 @@ def star() -> Skyway:
     G.add_node(3, y=54.991, x=12.0)
     G.add_node(4, y=55.0, x=11.9843)
     G.add_edges_from([(0, 1), (0, 2), (0, 3), (0, 4)])
-    return Skyway.from_networkx(G)
+    return sdaas_fast.io.from_networkx(G)
 
 
 def copenhagen() -> Skyway:
@@ -100,8 +100,8 @@ def test_paper_wind_on_a_skyway_selects_like_the_core() -> None:
     sky = copenhagen()
     w = paper_wind(sky, seed=5)
     assert len(w) == sky.n_services == 7488
-    sky.wind = w
-    r = sky.select()
+    sky = sky.with_wind(w)
+    r = sdaas_fast.select(sky)
     ref = sdaas_fast.select(sky.length_m, w.speed_mps, w.direction)
     np.testing.assert_array_equal(r.formation, ref.formation)
     np.testing.assert_array_equal(r.energy_j, ref.energy_j)
@@ -153,7 +153,7 @@ def test_tail_wind_rule_and_unsafe_ambient_wind() -> None:
     w3 = measured_wind(sky, np.full(sky.n_roads, 15.0), from_bearing_deg=np.zeros(sky.n_roads))
     assert w3.drag_speed_mps[south] == pytest.approx(0.0, abs=1e-9)
     assert w3.select_speed_mps[south] == 15.0
-    r = sky.select(wind=w3)
+    r = sdaas_fast.select(sky.with_wind(w3))
     assert np.all(r.reason == 2) and r.n_selected == 0
 
 
@@ -220,7 +220,7 @@ def test_field_wind_unsafe_speeds_are_not_clamped() -> None:
     sky = copenhagen()
     w = field_wind(sky, speed_mps=13.5, from_bearing_deg=90.0, seed=0, speed_variation=0.2)
     assert w.speed_mps.max() > UNSAFE_WIND_MPS and w.n_unsafe > 0
-    r = sky.select(wind=w)
+    r = sdaas_fast.select(sky.with_wind(w))
     np.testing.assert_array_equal(r.reason == 2, w.speed_mps >= UNSAFE_WIND_MPS)
 
 
@@ -260,6 +260,6 @@ def test_codes_follow_the_table_direction_order() -> None:
     w = measured_wind(sky, [9.0] * 8, direction=["front", "right", "left", "front", "right", "left", "front", "left"])
     codes = w.codes_for(table)
     assert [table.directions[c] for c in codes] == [DIRECTIONS[c] for c in w.direction]
-    r_reordered = sky.select(wind=w, table=table)
-    r_paper = sky.select(wind=w)
+    r_reordered = sdaas_fast.select(sky.with_wind(w), table=table)
+    r_paper = sdaas_fast.select(sky.with_wind(w))
     np.testing.assert_allclose(r_reordered.energy_j, r_paper.energy_j)

@@ -4,6 +4,6 @@
 
 from __future__ import annotations
 
-from .main import build_parser, main
+from .parser import build_parser, main
 
 __all__ = ["build_parser", "main"]

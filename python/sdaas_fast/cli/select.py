@@ -15,7 +15,7 @@ from ..energy.formation import FormationTable
 from ..energy.swarm import Swarm
 from ..io.csv import write_csv
 from ..io.table import result_table
-from ..io.write import write
+from ..io.writer import write
 from ..selection import SelectionResult, select
 from ..skyway import Skyway
 from ..wind.synth import field_wind, paper_wind

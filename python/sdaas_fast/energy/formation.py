@@ -36,7 +36,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ..errors import InputError
-from ..wind.beaufort import Scaling, wind_factor
+from ..wind.scaling import Scaling, wind_factor
 
 MAX_DRONES = 64
 

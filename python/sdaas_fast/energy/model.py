@@ -17,7 +17,7 @@ import numpy as np
 from .. import _core
 from .._input import check_choice
 from ..errors import InputError
-from ..wind.beaufort import SCALINGS, Scaling
+from ..wind.scaling import SCALINGS, Scaling
 from .formation import FormationTable
 from .swarm import Swarm
 

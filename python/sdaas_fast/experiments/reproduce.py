@@ -42,7 +42,7 @@ from ..reference import selection as reference
 from ..reference import vectorized
 from ..selection import SelectionResult, select
 from ..skyway import Skyway
-from ..wind.beaufort import BEAUFORT_LOWER_MPS, BEAUFORT_UPPER_MPS, beaufort, wind_factor
+from ..wind.scaling import BEAUFORT_LOWER_MPS, BEAUFORT_UPPER_MPS, beaufort, wind_factor
 from ..wind.synth import paper_wind
 from .plotting import pyplot as _plt
 

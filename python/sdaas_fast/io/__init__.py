@@ -11,7 +11,7 @@ from .networkx import from_networkx, to_networkx
 from .osm import OSM_SUFFIXES, read_osm
 from .parquet import write_parquet
 from .table import result_table
-from .write import FORMATS, Format, format_from_name, write
+from .writer import FORMATS, Format, format_from_name, write
 
 __all__ = ["FORMATS", "Format", "OSM_SUFFIXES", "format_from_name", "from_networkx", "read_csv", "read_graphml", "read_osm",
            "read_wind_csv", "result_table", "to_networkx", "write", "write_csv", "write_graphml", "write_parquet"]

@@ -32,7 +32,7 @@ from ..routing.stations import resolve_stations
 from ..energy.formation import FormationTable
 from ..energy.model import resolve
 from ..energy.swarm import Swarm
-from ..wind.beaufort import Scaling, UNSAFE_WIND_MPS
+from ..wind.scaling import Scaling, UNSAFE_WIND_MPS
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..skyway import Skyway

@@ -25,9 +25,9 @@ from .._input import check_values
 from ..energy.formation import FormationTable
 from ..energy.model import Mode, Objective
 from ..selection.result import Reason, SelectionResult
-from ..selection.select import prepare
+from ..selection.selector import prepare
 from ..energy.swarm import Swarm
-from ..wind.beaufort import Scaling, UNSAFE_WIND_MPS, wind_factor
+from ..wind.scaling import Scaling, UNSAFE_WIND_MPS, wind_factor
 
 __all__ = ["select"]
 

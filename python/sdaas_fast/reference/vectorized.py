@@ -15,9 +15,9 @@ from .._input import check_values
 from ..energy.formation import FormationTable
 from ..energy.model import Mode, Objective
 from ..selection.result import Reason, SelectionResult
-from ..selection.select import prepare
+from ..selection.selector import prepare
 from ..energy.swarm import Swarm
-from ..wind.beaufort import BEAUFORT_LOWER_MPS, Scaling, UNSAFE_WIND_MPS, beaufort
+from ..wind.scaling import BEAUFORT_LOWER_MPS, Scaling, UNSAFE_WIND_MPS, beaufort
 
 __all__ = ["select"]
 

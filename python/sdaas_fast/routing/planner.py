@@ -30,7 +30,7 @@ from ..energy.model import MODES, OBJECTIVES, EnergyModel, Mode, Objective, inte
 from ..energy.swarm import Swarm
 from ..errors import InputError
 from ..skyway import Skyway
-from ..wind.beaufort import SCALINGS, Scaling
+from ..wind.scaling import SCALINGS, Scaling
 from ..wind.service import ServiceWind
 from .defaults import (
     DEFAULT_MAX_LABELS,

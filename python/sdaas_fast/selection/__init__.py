@@ -4,7 +4,7 @@ its result (:class:`SelectionResult`)."""
 from __future__ import annotations
 
 from .result import REASON_LABELS, Reason, SelectionResult
-from .select import DEFAULT_PARALLEL_THRESHOLD, MODES, OBJECTIVES, Mode, Objective, prepare, select
+from .selector import DEFAULT_PARALLEL_THRESHOLD, MODES, OBJECTIVES, Mode, Objective, prepare, select
 
 __all__ = ["DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "REASON_LABELS", "Mode", "Objective", "Reason",
            "SelectionResult", "prepare", "select"]

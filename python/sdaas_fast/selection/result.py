@@ -10,7 +10,7 @@ import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..energy.model import Mode, Objective
-    from ..wind.beaufort import Scaling
+    from ..wind.scaling import Scaling
 
 __all__ = ["REASON_LABELS", "Reason", "SelectionResult"]
 

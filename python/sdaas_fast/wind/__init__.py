@@ -1,5 +1,5 @@
 """Wind per directed service: Beaufort classes and the wind factor ``s(w)``
-(:mod:`~sdaas_fast.wind.beaufort`), the per-service wind :class:`ServiceWind`
+(:mod:`~sdaas_fast.wind.scaling`), the per-service wind :class:`ServiceWind`
 (:mod:`~sdaas_fast.wind.service`), the seeded synthesis (:mod:`~sdaas_fast.wind.synth`) and
 measured wind (:mod:`~sdaas_fast.wind.measured`).
 
@@ -33,7 +33,7 @@ whose ambient speed is >= 13.8 m/s stays unsafe whatever its direction
 
 from __future__ import annotations
 
-from .beaufort import (
+from .scaling import (
     BEAUFORT_LOWER_MPS,
     BEAUFORT_UPPER_MPS,
     SCALINGS,

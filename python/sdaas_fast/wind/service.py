@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError
-from .beaufort import UNSAFE_WIND_MPS
+from .scaling import UNSAFE_WIND_MPS
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..energy.formation import FormationTable

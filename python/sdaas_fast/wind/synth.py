@@ -16,7 +16,7 @@ import numpy as np
 
 from .._geo import EARTH_RADIUS_M
 from ..errors import InputError, warn
-from .beaufort import BEAUFORT_LOWER_MPS, BEAUFORT_UPPER_MPS
+from .scaling import BEAUFORT_LOWER_MPS, BEAUFORT_UPPER_MPS
 from .service import ServiceWind, components, readonly
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -23,7 +23,7 @@ from ..energy.model import (
 from ..energy.swarm import Swarm
 from ..errors import InputError
 from ..skyway import Skyway
-from ..wind.beaufort import SCALINGS, Scaling
+from ..wind.scaling import SCALINGS, Scaling
 from .result import SelectionResult
 
 __all__ = ["DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "Mode", "Objective", "model_for", "prepare", "resolve",
