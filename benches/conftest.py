@@ -5,12 +5,16 @@ from __future__ import annotations
 
 import csv
 import gzip
+import os
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "networks"
+
+if "SDAAS_NETWORKS" not in os.environ and SHARED.is_dir():  # Porto for datasets.resolve("porto")
+    os.environ["SDAAS_NETWORKS"] = str(SHARED)
 
 
 @cache

@@ -19,8 +19,8 @@ from functools import cache
 import numpy as np
 import pytest
 
-from sdaas_fast.baselines import load_network, random_requests
-from sdaas_fast.compose import Planner, Stations
+from sdaas_fast.experiments.baselines import load_network, random_requests
+from sdaas_fast.routing import Planner, Stations
 
 N_BATCH = 10_000
 N_PORTO = int(os.environ.get("SDAAS_BENCH_PORTO_REQUESTS", "200"))
@@ -34,7 +34,7 @@ def setup(network: str) -> tuple[Planner, np.ndarray]:
         pytest.skip(str(e))
     if sky.n_components > 1:
         sky = sky.largest_component()
-    sky.paper_wind(seed=0)
+    sky = sky.paper_wind(seed=0)
     p = Planner(sky, stations=Stations.random(sky, seed=0))
     p.prepare()  # the station graph (timed in test_station_graph_build)
     return p, random_requests(sky.n_nodes, N_BATCH, seed=0)

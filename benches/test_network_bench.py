@@ -15,7 +15,7 @@ import pytest
 
 import sdaas_fast as sf
 from conftest import SHARED
-from sdaas_fast.reproduce import connected_subnetwork
+from sdaas_fast.experiments.reproduce import connected_subnetwork
 
 PORTO = SHARED / "porto_drive_edges.csv.gz"
 NETWORKS = ["copenhagen[250]", "copenhagen[1000]", "copenhagen-2732", "copenhagen-full", "porto[10000]", "porto[30000]", "porto"]
@@ -26,7 +26,7 @@ def network(name: str) -> tuple[sf.Skyway, tuple]:
     if name.startswith("porto"):
         if not PORTO.is_file():
             pytest.skip("Porto is not in ../shared")
-        base = sf.Skyway.from_csv(SHARED / "porto_drive_nodes.csv.gz", PORTO, name="porto")
+        base = sf.io.read_csv(SHARED / "porto_drive_nodes.csv.gz", PORTO, name="porto")
     else:
         base = sf.datasets.copenhagen("2732" if name == "copenhagen-2732" else "full")
     sky = connected_subnetwork(base, int(name.split("[")[1][:-1]), name=name) if "[" in name else base
@@ -34,7 +34,7 @@ def network(name: str) -> tuple[sf.Skyway, tuple]:
     return sky, (sky.length_m, w.select_speed_mps, w.codes_for(sf.FormationTable.paper()))
 
 
-IMPLS = {"rust": sf.select, "numpy": sf.vectorized.select, "reference": sf.reference.select}
+IMPLS = {"rust": sf.select, "numpy": sf.reference.vectorized.select, "reference": sf.reference.select}
 
 
 @pytest.mark.parametrize("name", NETWORKS)

@@ -29,7 +29,7 @@ def _rounds(n: int, slow: bool) -> dict:
 IMPLS = {
     "rust": lambda L, W, D, mode: sf.select(L, W, D, mode=mode),
     "rust-1thread": lambda L, W, D, mode: sf.select(L, W, D, mode=mode, threads=1),
-    "numpy": lambda L, W, D, mode: sf.vectorized.select(L, W, D, mode=mode),
+    "numpy": lambda L, W, D, mode: sf.reference.vectorized.select(L, W, D, mode=mode),
     "reference": lambda L, W, D, mode: sf.reference.select(L, W, D, mode=mode),
 }
 
