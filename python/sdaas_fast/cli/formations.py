@@ -34,7 +34,7 @@ def run(a: argparse.Namespace) -> int:
     table = FormationTable.load(a.table) if a.table else FormationTable.paper()
     ws = a.wind_speed if a.wind_speed is not None else table.reference_wind_speed_mps
     if not (ws >= 0 and np.isfinite(ws)):
-        raise UserError(f"--wind-speed: must be a finite number >= 0 (m/s), got {ws}")
+        raise UserError(f"--wind-speed: must be a finite number >= 0 (m/s), got {ws}", arg="--wind-speed")
     mean = table.power_table(ws, scaling=a.wind_scaling)
     worst = np.array([[float(np.max(table.drone_power(f, d, ws, scaling=a.wind_scaling))) for d in table.directions]
                       for f in table.formations])

@@ -44,9 +44,9 @@ def run(a: argparse.Namespace) -> int:
     else:
         porto = Path(a.porto)
         if not porto.is_file():
-            raise UserError(f"--porto: {porto}: no such file")
+            raise UserError(f"--porto: {porto}: no such file", arg="--porto")
     if a.max_services < 1:
-        raise UserError("--max-services must be >= 1")
+        raise UserError("--max-services must be >= 1", arg="--max-services")
     base = Settings.quick() if a.quick else Settings()
     sizes = tuple(n for n in base.synthetic_sizes if n <= a.max_services)
     st = Settings(**{**base.__dict__, "seed": a.seed, "porto": None if a.quick else porto,

@@ -114,7 +114,7 @@ def run(a: argparse.Namespace) -> int:
     swarm = Swarm(**swarm_kw)
     if a.wind_file and a.wind != "measured":
         if a.wind_explicit:
-            raise UserError("--wind-file gives measured wind; use it with --wind measured (or leave --wind out)")
+            raise UserError("--wind-file gives measured wind; use it with --wind measured (or leave --wind out)", arg="--wind-file")
         a.wind = "measured"
     if a.wind == "paper":
         sky = sky.with_wind(paper_wind(sky, seed=a.seed, weights=a.beaufort_weights, direction_weights=a.direction_weights))
@@ -124,7 +124,7 @@ def run(a: argparse.Namespace) -> int:
                               length_scale_m=a.length_scale))
     else:
         if not a.wind_file:
-            raise UserError("--wind measured needs --wind-file FILE (CSV with speed_mps and direction or from_bearing_deg)")
+            raise UserError("--wind measured needs --wind-file FILE (CSV with speed_mps and direction or from_bearing_deg)", arg="--wind")
         sky = sky.with_wind(read_wind_csv(sky, a.wind_file))
     with _Stage("selecting", progress):
         res = select(sky, mode=a.mode, objective=a.objective, swarm=swarm, table=table, wind_scaling=a.wind_scaling)
@@ -135,7 +135,7 @@ def run(a: argparse.Namespace) -> int:
         fmt = a.format
         if to_stdout:
             if fmt not in (None, "csv"):
-                raise UserError("--output -: only CSV can be written to standard output")
+                raise UserError("--output -: only CSV can be written to standard output", arg="--output")
             update, close = _counter("writing CSV", sky.n_services, progress)
             try:
                 write_csv(sys.stdout, result_table(sky, res), progress=update)  # type: ignore[arg-type]

@@ -151,7 +151,7 @@ class FormationTable:
             raise InputError(
                 f"upwash_w[{formations[f]!r}]: drone {i} in wind {directions[d]!r} has aerodynamic power "
                 f"drag x speed + upwash = {aero[f, d, i]:.6g} W < 0; the model scales this term with wind "
-                "speed, so it must be >= 0")
+                "speed, so it must be >= 0", arg="upwash_w")
         drag.setflags(write=False)
         up.setflags(write=False)
         object.__setattr__(self, "drag_n", drag)
