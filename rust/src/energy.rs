@@ -14,8 +14,8 @@
 
 use nalgebra::DVector;
 
-use crate::error::{bad_param, CoreError};
-use crate::formation::FormationTable;
+use crate::error::{bad_element, bad_param, CoreError};
+use crate::formation::{FormationTable, MAX_DRONES};
 use crate::wind::{self, Scaling};
 
 /// The swarm: one drone type, per-drone payload, battery level and reserve.
@@ -40,26 +40,92 @@ pub struct Swarm {
 }
 
 impl Swarm {
+    /// A checked swarm: every field in its domain and the three per-drone vectors of one length
+    /// (1 to [`MAX_DRONES`] drones). [`EnergyModel::new`] checks it again against the table.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        speed_mps: f64,
+        battery_mah: f64,
+        voltage_v: f64,
+        drone_mass_kg: f64,
+        base_power_w: f64,
+        payload_kg: &[f64],
+        battery_level: &[f64],
+        reserve: &[f64],
+    ) -> Result<Swarm, CoreError> {
+        let n = payload_kg.len();
+        for (arg, len) in [
+            ("swarm.battery_level", battery_level.len()),
+            ("swarm.reserve", reserve.len()),
+        ] {
+            if len != n {
+                return Err(CoreError::LengthMismatch {
+                    arg,
+                    len,
+                    expected: n,
+                    other: "swarm.payload_kg",
+                });
+            }
+        }
+        if n == 0 || n > MAX_DRONES {
+            return Err(bad_param(
+                "swarm.payload_kg",
+                format!("needs 1 to {MAX_DRONES} drones, got {n}"),
+            ));
+        }
+        let s = Swarm {
+            speed_mps,
+            battery_mah,
+            voltage_v,
+            drone_mass_kg,
+            base_power_w,
+            payload_kg: DVector::from_column_slice(payload_kg),
+            battery_level: DVector::from_column_slice(battery_level),
+            reserve: DVector::from_column_slice(reserve),
+        };
+        s.validate(n)?;
+        Ok(s)
+    }
+
+    /// The paper's swarm of `n_drones` DJI Phantom 3 drones: 15.6 m/s, 4480 mAh at 15.2 V
+    /// (245,145.6 J), 1.28 kg, base power 245,145.6 J over 23 min (177.64 W), no payload, full
+    /// batteries, no reserve. The same numbers as the Python `sdaas_fast` `PHANTOM3`.
+    pub fn phantom3(n_drones: usize) -> Swarm {
+        Swarm {
+            speed_mps: 15.6,
+            battery_mah: 4480.0,
+            voltage_v: 15.2,
+            drone_mass_kg: 1.28,
+            base_power_w: 245_145.6 / 1380.0,
+            payload_kg: DVector::zeros(n_drones),
+            battery_level: DVector::from_element(n_drones, 1.0),
+            reserve: DVector::zeros(n_drones),
+        }
+    }
+
+    /// Number of drones (the length of the per-drone vectors).
+    pub fn n_drones(&self) -> usize {
+        self.payload_kg.len()
+    }
+
     /// Battery capacity of one drone in J: `mAh * 3.6 * V`.
     pub fn capacity_j(&self) -> f64 {
         self.battery_mah * 3.6 * self.voltage_v
     }
 
+    /// Checks every field, and that the swarm has `n_drones` drones (the table's).
     pub fn validate(&self, n_drones: usize) -> Result<(), CoreError> {
-        let pos = |name: &str, v: f64| -> Result<(), CoreError> {
+        let pos = |name: &'static str, v: f64| -> Result<(), CoreError> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(bad_param(
-                    format!("swarm.{name}"),
-                    format!("must be finite and > 0, got {v}"),
-                ))
+                Err(bad_param(name, format!("must be finite and > 0, got {v}")))
             }
         };
-        pos("speed_mps", self.speed_mps)?;
-        pos("battery_mah", self.battery_mah)?;
-        pos("voltage_v", self.voltage_v)?;
-        pos("drone_mass_kg", self.drone_mass_kg)?;
+        pos("swarm.speed_mps", self.speed_mps)?;
+        pos("swarm.battery_mah", self.battery_mah)?;
+        pos("swarm.voltage_v", self.voltage_v)?;
+        pos("swarm.drone_mass_kg", self.drone_mass_kg)?;
         if !(self.base_power_w.is_finite() && self.base_power_w >= 0.0) {
             return Err(bad_param(
                 "swarm.base_power_w",
@@ -67,13 +133,13 @@ impl Swarm {
             ));
         }
         for (name, v) in [
-            ("payload_kg", &self.payload_kg),
-            ("battery_level", &self.battery_level),
-            ("reserve", &self.reserve),
+            ("swarm.payload_kg", &self.payload_kg),
+            ("swarm.battery_level", &self.battery_level),
+            ("swarm.reserve", &self.reserve),
         ] {
             if v.len() != n_drones {
                 return Err(bad_param(
-                    format!("swarm.{name}"),
+                    name,
                     format!("has {} values but the table has {n_drones} drones", v.len()),
                 ));
             }
@@ -81,22 +147,25 @@ impl Swarm {
         for i in 0..n_drones {
             let p = self.payload_kg[i];
             if !(p.is_finite() && p >= 0.0) {
-                return Err(bad_param(
-                    format!("swarm.payload_kg[{i}]"),
+                return Err(bad_element(
+                    "swarm.payload_kg",
+                    i,
                     format!("must be finite and >= 0, got {p}"),
                 ));
             }
             let b = self.battery_level[i];
             if !(b.is_finite() && b > 0.0 && b <= 1.0) {
-                return Err(bad_param(
-                    format!("swarm.battery_level[{i}]"),
+                return Err(bad_element(
+                    "swarm.battery_level",
+                    i,
                     format!("must be in (0, 1], got {b}"),
                 ));
             }
             let r = self.reserve[i];
             if !(r.is_finite() && r >= 0.0 && r < b) {
-                return Err(bad_param(
-                    format!("swarm.reserve[{i}]"),
+                return Err(bad_element(
+                    "swarm.reserve",
+                    i,
                     format!("must be in [0, battery_level[{i}]) = [0, {b}), got {r}"),
                 ));
             }
@@ -105,31 +174,35 @@ impl Swarm {
     }
 }
 
-/// Everything the selection loops need, precomputed once per (table, swarm, scaling).
+/// Everything the selection loops and the composer need, precomputed once per (table, swarm,
+/// scaling): ONE model serves selection and routing. It keeps the table and swarm it was built
+/// from ([`EnergyModel::table`], [`EnergyModel::swarm`]).
 #[derive(Debug, Clone)]
 pub struct EnergyModel {
-    pub n_formations: usize,
-    pub n_directions: usize,
-    pub n_drones: usize,
+    pub(crate) table: FormationTable,
+    pub(crate) swarm: Swarm,
+    pub(crate) n_formations: usize,
+    pub(crate) n_directions: usize,
+    pub(crate) n_drones: usize,
     /// `P_a` per `[formation][direction][drone]` (W).
-    pub aero_w: Vec<f64>,
+    pub(crate) aero_w: Vec<f64>,
     /// `sum_i P_a` per `[formation][direction]` (W), summed in drone order.
-    pub aero_sum_w: Vec<f64>,
+    pub(crate) aero_sum_w: Vec<f64>,
     /// `P_fr` per drone (W).
-    pub base_w: Vec<f64>,
+    pub(crate) base_w: Vec<f64>,
     /// `sum_i P_fr` (W), summed in drone order.
-    pub base_sum_w: f64,
+    pub(crate) base_sum_w: f64,
     /// Energy each drone may spend: `(b_i - r_i) * C` (J).
-    pub available_j: Vec<f64>,
-    pub capacity_j: f64,
-    pub speed_mps: f64,
-    pub scaling: Scaling,
-    pub ref_wind_mps: f64,
-    pub ref_beaufort: i32,
+    pub(crate) available_j: Vec<f64>,
+    pub(crate) capacity_j: f64,
+    pub(crate) speed_mps: f64,
+    pub(crate) scaling: Scaling,
+    pub(crate) ref_wind_mps: f64,
+    pub(crate) ref_beaufort: i32,
     /// `s` per Beaufort number 0..=6 under the paper's scaling.
-    pub paper_factor: [f64; 7],
+    pub(crate) paper_factor: [f64; 7],
     /// `1 / available_i`, for the worst drone's fraction.
-    pub inv_available: Vec<f64>,
+    pub(crate) inv_available: Vec<f64>,
 }
 
 /// The lowest wind speed of Beaufort class `b`.
@@ -167,6 +240,8 @@ impl EnergyModel {
         let capacity_j = swarm.capacity_j();
         let available: DVector<f64> = (&swarm.battery_level - &swarm.reserve) * capacity_j;
         Ok(EnergyModel {
+            table: table.clone(),
+            swarm: swarm.clone(),
             n_formations: nf,
             n_directions: nd,
             n_drones: n,
@@ -190,6 +265,48 @@ impl EnergyModel {
             }),
             inv_available: available.iter().map(|a| 1.0 / a).collect(),
         })
+    }
+
+    /// The formation table the model was built from.
+    pub fn table(&self) -> &FormationTable {
+        &self.table
+    }
+    /// The swarm the model was built from.
+    pub fn swarm(&self) -> &Swarm {
+        &self.swarm
+    }
+    pub fn n_formations(&self) -> usize {
+        self.n_formations
+    }
+    pub fn n_directions(&self) -> usize {
+        self.n_directions
+    }
+    pub fn n_drones(&self) -> usize {
+        self.n_drones
+    }
+    pub fn scaling(&self) -> Scaling {
+        self.scaling
+    }
+    /// Battery capacity of one drone (J).
+    pub fn capacity_j(&self) -> f64 {
+        self.capacity_j
+    }
+    /// Energy each drone may spend before its reserve, `(b_i - r_i) C` (J).
+    pub fn available_j(&self) -> &[f64] {
+        &self.available_j
+    }
+    /// Base flight power per drone with its payload, `P_fr` (W).
+    pub fn base_power_w(&self) -> &[f64] {
+        &self.base_w
+    }
+    /// Air speed of the swarm (m/s).
+    pub fn speed_mps(&self) -> f64 {
+        self.speed_mps
+    }
+    /// Mean aerodynamic power per drone (W) of formation `f` with the wind from direction `d`
+    /// at the reference wind speed (the paper's Table 4).
+    pub fn mean_aero_power_w(&self, f: usize, d: usize) -> f64 {
+        self.aero_sum_w[f * self.n_directions + d] / self.n_drones as f64
     }
 
     /// The wind factor `s(w)`.
@@ -269,21 +386,11 @@ impl EnergyModel {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-    use crate::formation::tests::paper_table;
-
-    pub fn phantom3() -> Swarm {
-        Swarm {
-            speed_mps: 15.6,
-            battery_mah: 4480.0,
-            voltage_v: 15.2,
-            drone_mass_kg: 1.28,
-            base_power_w: 245_145.6 / 1380.0,
-            payload_kg: DVector::zeros(5),
-            battery_level: DVector::from_element(5, 1.0),
-            reserve: DVector::zeros(5),
-        }
+    
+    fn phantom3() -> Swarm {
+        Swarm::phantom3(5)
     }
 
     #[test]
@@ -293,7 +400,7 @@ pub(crate) mod tests {
 
     #[test]
     fn energy_grows_with_payload_and_length() {
-        let t = paper_table();
+        let t = FormationTable::paper();
         let mut s = phantom3();
         let m0 = EnergyModel::new(&t, &s, Scaling::Paper).unwrap();
         s.payload_kg = DVector::from_element(5, 0.5);
@@ -306,7 +413,26 @@ pub(crate) mod tests {
     fn rejects_reserve_above_level() {
         let mut s = phantom3();
         s.reserve[2] = 1.0;
-        let e = EnergyModel::new(&paper_table(), &s, Scaling::Paper).unwrap_err();
+        let e = EnergyModel::new(&FormationTable::paper(), &s, Scaling::Paper).unwrap_err();
         assert!(e.to_string().contains("swarm.reserve[2]"), "{e}");
+    }
+
+    #[test]
+    fn swarm_new_checks_fields() {
+        let ok = Swarm::new(15.6, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0; 5], &[0.0; 5]);
+        assert_eq!(ok.unwrap().n_drones(), 5);
+        let e = Swarm::new(-1.0, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0; 5], &[0.0; 5])
+            .unwrap_err();
+        assert_eq!(e.to_string(), "swarm.speed_mps: must be finite and > 0, got -1");
+        let e = Swarm::new(15.6, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0, 1.0, 2.0, 1.0, 1.0], &[0.0; 5])
+            .unwrap_err();
+        assert_eq!((e.arg(), e.index()), ("swarm.battery_level", Some(2)));
+        assert_eq!(e.to_string(), "swarm.battery_level[2]: must be in (0, 1], got 2");
+        let e = Swarm::new(15.6, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0; 4], &[0.0; 5])
+            .unwrap_err();
+        assert!(matches!(e, CoreError::LengthMismatch { arg: "swarm.battery_level", .. }));
+        let e = EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(4), Scaling::Paper)
+            .unwrap_err();
+        assert_eq!(e.to_string(), "swarm.payload_kg: has 4 values but the table has 5 drones");
     }
 }

@@ -1,34 +1,116 @@
-//! Errors of the pure core. The bindings map every variant to a Python `ValueError` subclass.
+//! Errors of the pure core. The bindings map every variant to the pure-Python
+//! `sdaas_fast.errors.InputError` (a `ValueError`), with [`CoreError::arg`] and
+//! [`CoreError::index`] as its `arg` and `index`.
 
 use std::fmt;
 
-/// Everything the core can reject. Each variant names the argument and, for arrays, the first
-/// offending index, so the user can find the bad row.
+/// Everything the core can reject. Each variant names the argument ([`CoreError::arg`]) and, for
+/// arrays, the first offending index ([`CoreError::index`]), so the user can find the bad row.
+/// The `Display` text is the message users see (and tests match on).
 #[derive(Debug, Clone, PartialEq)]
 pub enum CoreError {
-    /// A per-service array value is out of its domain (`arg[index] = value`).
+    /// A per-element array value is out of its domain: `arg[index] = value: rule`.
     BadValue {
         arg: &'static str,
         index: usize,
         value: f64,
         rule: &'static str,
     },
-    /// A direction code outside `0..n_directions`.
+    /// A direction code outside `0..n`: `arg[index] = code: direction codes must be in 0..n ...`.
     BadCode {
         arg: &'static str,
         index: usize,
         code: i64,
         n: usize,
     },
-    /// Arrays that must have the same length do not.
+    /// Arrays that must have the same length do not: `arg` has `len`, `other` has `expected`.
     LengthMismatch {
         arg: &'static str,
         len: usize,
         expected: usize,
         other: &'static str,
     },
-    /// A scalar or table parameter is invalid.
-    BadParameter { arg: String, message: String },
+    /// A node index outside `0..n_nodes`: element `index` of the array `arg` (`u`, `v`), or the
+    /// scalar `arg` (`source`, `target`) when `index` is None.
+    BadNode {
+        arg: &'static str,
+        index: Option<usize>,
+        node: i64,
+        n_nodes: usize,
+    },
+    /// Request `index` of a batch (`pairs`, i.e. `sources[index]`, `targets[index]`) has a node
+    /// index outside `0..n_nodes`.
+    BadPair {
+        index: usize,
+        source: i64,
+        target: i64,
+        n_nodes: usize,
+    },
+    /// A string option that is not one of its choices: `arg: expected <expected>, got "got"`.
+    BadOption {
+        arg: &'static str,
+        /// The choices, as shown: `'fixed' or 'adaptive'`.
+        expected: &'static str,
+        got: String,
+    },
+    /// A count that must be at least `min`: `arg: must be >= min` (`or None` when `or_none`).
+    TooSmall {
+        arg: &'static str,
+        min: usize,
+        or_none: bool,
+    },
+    /// An array the core reads in place is not C-contiguous.
+    NotContiguous { arg: &'static str },
+    /// A scalar or table parameter is invalid, in free form: `arg[index]: message`
+    /// (`arg: message` without an index).
+    BadParameter {
+        arg: &'static str,
+        index: Option<usize>,
+        message: String,
+    },
+}
+
+impl CoreError {
+    /// The argument the error is about (`"length_m"`, `"swarm.reserve"`, `"pairs"`, ...).
+    pub fn arg(&self) -> &'static str {
+        match self {
+            CoreError::BadValue { arg, .. }
+            | CoreError::BadCode { arg, .. }
+            | CoreError::LengthMismatch { arg, .. }
+            | CoreError::BadNode { arg, .. }
+            | CoreError::BadOption { arg, .. }
+            | CoreError::TooSmall { arg, .. }
+            | CoreError::NotContiguous { arg }
+            | CoreError::BadParameter { arg, .. } => arg,
+            CoreError::BadPair { .. } => "pairs",
+        }
+    }
+
+    /// The first offending element of the argument, where there is one.
+    pub fn index(&self) -> Option<usize> {
+        match self {
+            CoreError::BadValue { index, .. }
+            | CoreError::BadCode { index, .. }
+            | CoreError::BadPair { index, .. } => Some(*index),
+            CoreError::BadNode { index, .. } | CoreError::BadParameter { index, .. } => *index,
+            CoreError::LengthMismatch { .. }
+            | CoreError::BadOption { .. }
+            | CoreError::TooSmall { .. }
+            | CoreError::NotContiguous { .. } => None,
+        }
+    }
+
+    /// The same error about argument `arg` (e.g. `objective` parsed for `formation_objective`).
+    pub(crate) fn for_arg(self, name: &'static str) -> CoreError {
+        match self {
+            CoreError::BadOption { expected, got, .. } => CoreError::BadOption {
+                arg: name,
+                expected,
+                got,
+            },
+            other => other,
+        }
+    }
 }
 
 impl fmt::Display for CoreError {
@@ -53,16 +135,122 @@ impl fmt::Display for CoreError {
                 f,
                 "{arg} has length {len} but {other} has length {expected}; they must match"
             ),
-            CoreError::BadParameter { arg, message } => write!(f, "{arg}: {message}"),
+            CoreError::BadNode {
+                arg,
+                index: Some(i),
+                node,
+                n_nodes,
+            } => write!(f, "{arg}[{i}]: = {node}: node indices must be in 0..{n_nodes}"),
+            CoreError::BadNode {
+                arg,
+                index: None,
+                node,
+                n_nodes,
+            } => write!(f, "{arg}: node index {node} out of range 0..{n_nodes}"),
+            CoreError::BadPair {
+                index,
+                source,
+                target,
+                n_nodes,
+            } => write!(
+                f,
+                "pairs[{index}]: ({source}, {target}): node indices must be in 0..{n_nodes}"
+            ),
+            CoreError::BadOption { arg, expected, got } => {
+                write!(f, "{arg}: expected {expected}, got {got:?}")
+            }
+            CoreError::TooSmall { arg, min, or_none } => {
+                write!(f, "{arg}: must be >= {min}")?;
+                if *or_none {
+                    write!(f, " or None")?;
+                }
+                Ok(())
+            }
+            CoreError::NotContiguous { arg } => write!(f, "{arg}: array must be C-contiguous"),
+            CoreError::BadParameter {
+                arg,
+                index: Some(i),
+                message,
+            } => write!(f, "{arg}[{i}]: {message}"),
+            CoreError::BadParameter {
+                arg,
+                index: None,
+                message,
+            } => write!(f, "{arg}: {message}"),
         }
     }
 }
 
 impl std::error::Error for CoreError {}
 
-pub(crate) fn bad_param(arg: impl Into<String>, message: impl Into<String>) -> CoreError {
+/// A free-form [`CoreError::BadParameter`] about the whole argument `arg`.
+pub(crate) fn bad_param(arg: &'static str, message: impl Into<String>) -> CoreError {
     CoreError::BadParameter {
-        arg: arg.into(),
+        arg,
+        index: None,
         message: message.into(),
+    }
+}
+
+/// A free-form [`CoreError::BadParameter`] about element `index` of the argument `arg`.
+pub(crate) fn bad_element(arg: &'static str, index: usize, message: impl Into<String>) -> CoreError {
+    CoreError::BadParameter {
+        arg,
+        index: Some(index),
+        message: message.into(),
+    }
+}
+
+/// Checks a thread count: `None` (rayon's global pool) or at least 1.
+pub fn check_threads(threads: Option<usize>) -> Result<Option<usize>, CoreError> {
+    match threads {
+        Some(0) => Err(CoreError::TooSmall {
+            arg: "threads",
+            min: 1,
+            or_none: true,
+        }),
+        t => Ok(t),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_and_arg_index() {
+        let e = CoreError::BadNode {
+            arg: "u",
+            index: Some(3),
+            node: 7,
+            n_nodes: 4,
+        };
+        assert_eq!(e.to_string(), "u[3]: = 7: node indices must be in 0..4");
+        assert_eq!((e.arg(), e.index()), ("u", Some(3)));
+        let e = CoreError::BadNode {
+            arg: "target",
+            index: None,
+            node: 9,
+            n_nodes: 4,
+        };
+        assert_eq!(e.to_string(), "target: node index 9 out of range 0..4");
+        let e = CoreError::BadPair {
+            index: 1,
+            source: 7,
+            target: 0,
+            n_nodes: 4,
+        };
+        assert_eq!(e.to_string(), "pairs[1]: (7, 0): node indices must be in 0..4");
+        assert_eq!((e.arg(), e.index()), ("pairs", Some(1)));
+        let e = CoreError::BadOption {
+            arg: "mode",
+            expected: "'fixed' or 'adaptive'",
+            got: "x".into(),
+        };
+        assert_eq!(e.to_string(), "mode: expected 'fixed' or 'adaptive', got \"x\"");
+        assert_eq!(check_threads(Some(0)).unwrap_err().to_string(), "threads: must be >= 1 or None");
+        let e = bad_element("swarm.reserve", 2, "must be in [0, 1)");
+        assert_eq!(e.to_string(), "swarm.reserve[2]: must be in [0, 1)");
+        assert_eq!((e.arg(), e.index()), ("swarm.reserve", Some(2)));
     }
 }

@@ -113,6 +113,50 @@ impl FormationTable {
         })
     }
 
+    /// The paper's table (Alkouz & Bouguettaya 2020): Table 3's drag (N) of the five Phantom 3
+    /// drones per formation (column, front, echelon, vee, diamond) and wind direction (front,
+    /// right, left) at 9.35 m/s, and the upwash terms derived from Table 4 (least squares,
+    /// 0.01 W), for a drone speed of 15.6 m/s. The same numbers as
+    /// `python/sdaas_fast/data/alkouz2020.json` (a unit test compares them).
+    pub fn paper() -> FormationTable {
+        #[rustfmt::skip]
+        let drag = [
+            134.4, 93.88, 90.39, 81.4, 79.29,  187.38, 171.58, 167.57, 184.36, 209.68,  188.68, 169.28, 168.24, 184.45, 210.54,
+            187.4, 171.58, 166.77, 183.86, 210.23,  79.93, 82.22, 90.55, 93.83, 133.78,  134.22, 94.26, 92.45, 80.83, 79.21,
+            178.64, 187.39, 178.07, 165.74, 136.22,  135.12, 165.74, 179.1, 187.39, 179.64,  179.64, 187.45, 178.07, 165.74, 135.94,
+            184.41, 133.87, 131.27, 152.18, 167.81,  379.84, 115.35, 330.57, 160.51, 354.92,  378.4, 332.57, 114.45, 354.83, 164.19,
+            180.9, 196.5, 91.67, 182.85, 68.98,  180.52, 68.65, 91.09, 184.65, 195.3,  182.24, 193.0, 92.13, 67.56, 181.85,
+        ];
+        let u = [363.16, 0.0, -1063.27, -1063.28, -881.71];
+        let upwash: Vec<f64> = u
+            .iter()
+            .flat_map(|x| std::iter::repeat(*x).take(5))
+            .collect();
+        FormationTable::from_flat(5, 3, 5, &drag, &upwash, 9.35, 15.6)
+            .expect("the paper's table is valid")
+    }
+
+
+    /// The drag (N) as a flat row-major `[formation][direction][drone]` array (as passed to
+    /// [`FormationTable::from_flat`]).
+    pub fn drag_flat(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.n_formations() * self.n_directions() * self.n_drones());
+        for m in &self.drag_n {
+            for d in 0..m.nrows() {
+                out.extend(m.row(d).iter().copied());
+            }
+        }
+        out
+    }
+
+    /// The upwash/downwash power (W) as a flat row-major `[formation][drone]` array.
+    pub fn upwash_flat(&self) -> Vec<f64> {
+        let u = &self.upwash_w;
+        (0..u.nrows())
+            .flat_map(|f| u.row(f).iter().copied().collect::<Vec<_>>())
+            .collect()
+    }
+
     pub fn n_formations(&self) -> usize {
         self.drag_n.len()
     }
@@ -136,30 +180,12 @@ impl FormationTable {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-
-    /// The paper's Table 3 (N) and the upwash terms derived from Table 4 (least squares, 0.01 W).
-    pub fn paper_table() -> FormationTable {
-        #[rustfmt::skip]
-        let drag = [
-            134.4, 93.88, 90.39, 81.4, 79.29,  187.38, 171.58, 167.57, 184.36, 209.68,  188.68, 169.28, 168.24, 184.45, 210.54,
-            187.4, 171.58, 166.77, 183.86, 210.23,  79.93, 82.22, 90.55, 93.83, 133.78,  134.22, 94.26, 92.45, 80.83, 79.21,
-            178.64, 187.39, 178.07, 165.74, 136.22,  135.12, 165.74, 179.1, 187.39, 179.64,  179.64, 187.45, 178.07, 165.74, 135.94,
-            184.41, 133.87, 131.27, 152.18, 167.81,  379.84, 115.35, 330.57, 160.51, 354.92,  378.4, 332.57, 114.45, 354.83, 164.19,
-            180.9, 196.5, 91.67, 182.85, 68.98,  180.52, 68.65, 91.09, 184.65, 195.3,  182.24, 193.0, 92.13, 67.56, 181.85,
-        ];
-        let u = [363.16, 0.0, -1063.27, -1063.28, -881.71];
-        let upwash: Vec<f64> = u
-            .iter()
-            .flat_map(|x| std::iter::repeat(*x).take(5))
-            .collect();
-        FormationTable::from_flat(5, 3, 5, &drag, &upwash, 9.35, 15.6).unwrap()
-    }
 
     #[test]
     fn table4_from_table3_and_upwash() {
-        let t = paper_table();
+        let t = FormationTable::paper();
         let table4 = [
             [1858.78, 3235.33, 3237.27],
             [2869.90, 1498.56, 1500.64],
@@ -185,5 +211,33 @@ pub(crate) mod tests {
         let e =
             FormationTable::from_flat(1, 1, 65, &[0.0; 65], &[0.0; 65], 9.35, 15.6).unwrap_err();
         assert!(e.to_string().contains("swarm_size"));
+    }
+
+    /// The Rust constants equal the Python-side source of truth, `alkouz2020.json`.
+    #[test]
+    fn paper_table_equals_the_json() {
+        let json = include_str!("../../python/sdaas_fast/data/alkouz2020.json");
+        let section = |key: &str, end: &str| -> Vec<f64> {
+            let a = json.find(key).unwrap_or_else(|| panic!("{key}"));
+            let rest = &json[a..];
+            let rest = &rest[rest.find("\"values\"").unwrap()..];
+            let b = rest.find(end).unwrap_or(rest.len());
+            rest[..b]
+                .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+                .filter(|w| !w.is_empty() && w.chars().any(|c| c.is_ascii_digit()))
+                .map(|w| w.parse().unwrap())
+                .collect()
+        };
+        let t = FormationTable::paper();
+        assert_eq!(section("\"drag_newton\"", "\"avg_drag_newton_as_printed\""), t.drag_flat());
+        let up: Vec<f64> = (0..5).map(|f| t.upwash_w[(f, 0)]).collect();
+        assert_eq!(section("\"upwash_watt\"", "}"), up);
+        assert!(json.contains("\"reference_wind_speed_mps\": 9.35"));
+        assert!(json.contains("\"drone_speed_mps\": 15.6"));
+        assert!(json.contains("\"swarm_size\": 5"));
+        assert_eq!((t.ref_wind_mps, t.ref_drone_speed_mps, t.n_drones()), (9.35, 15.6, 5));
+        let flat = t.upwash_flat();
+        assert_eq!(flat.len(), 25);
+        assert!(flat.chunks(5).zip(&up).all(|(row, u)| row.iter().all(|x| x == u)));
     }
 }

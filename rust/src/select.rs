@@ -21,10 +21,62 @@ pub enum Mode {
     Adaptive,
 }
 
+impl Mode {
+    /// `"fixed"` or `"adaptive"` (the argument `mode`).
+    pub fn parse(s: &str) -> Result<Mode, CoreError> {
+        match s {
+            "fixed" => Ok(Mode::Fixed),
+            "adaptive" => Ok(Mode::Adaptive),
+            other => Err(CoreError::BadOption {
+                arg: "mode",
+                expected: "'fixed' or 'adaptive'",
+                got: other.to_string(),
+            }),
+        }
+    }
+
+    /// The option's name, as [`Mode::parse`] reads it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Fixed => "fixed",
+            Mode::Adaptive => "adaptive",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Objective {
     Energy,
     Reserve,
+}
+
+impl Objective {
+    /// `"energy"` or `"reserve"` (the argument `objective`).
+    pub fn parse(s: &str) -> Result<Objective, CoreError> {
+        Objective::parse_as("objective", s)
+    }
+
+    /// [`Objective::parse`] for an argument of another name (`formation_objective`).
+    pub fn parse_as(arg: &'static str, s: &str) -> Result<Objective, CoreError> {
+        match s {
+            "energy" => Ok(Objective::Energy),
+            "reserve" => Ok(Objective::Reserve),
+            other => Err(CoreError::BadOption {
+                arg: "objective",
+                expected: "'energy' or 'reserve'",
+                got: other.to_string(),
+            }
+            .for_arg(arg)),
+        }
+    }
+
+    /// The option's name, as [`Objective::parse`] reads it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Energy => "energy",
+            Objective::Reserve => "reserve",
+        }
+    }
 }
 
 /// Why a service was or was not selected.
@@ -429,12 +481,12 @@ pub fn select(model: &EnergyModel, s: &Services, opts: &Options) -> Result<Selec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::energy::tests::phantom3;
-    use crate::formation::tests::paper_table;
+    use crate::energy::Swarm;
+    use crate::formation::FormationTable;
     use crate::wind::Scaling;
 
     fn model() -> EnergyModel {
-        EnergyModel::new(&paper_table(), &phantom3(), Scaling::Paper).unwrap()
+        EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(5), Scaling::Paper).unwrap()
     }
 
     fn opts(mode: Mode, objective: Objective) -> Options {
@@ -579,6 +631,22 @@ mod tests {
     }
 
     #[test]
+    fn options_parse_with_todays_messages() {
+        assert_eq!(Mode::parse("fixed").unwrap(), Mode::Fixed);
+        assert_eq!(
+            Mode::parse("x").unwrap_err().to_string(),
+            "mode: expected 'fixed' or 'adaptive', got \"x\""
+        );
+        let e = Objective::parse_as("formation_objective", "time").unwrap_err();
+        assert_eq!(e.arg(), "formation_objective");
+        assert_eq!(
+            e.to_string(),
+            "formation_objective: expected 'energy' or 'reserve', got \"time\""
+        );
+        assert_eq!(Objective::parse("reserve").unwrap().name(), "reserve");
+    }
+
+    #[test]
     fn empty_input_gives_empty_result() {
         let m = model();
         let s = Services {
@@ -595,8 +663,8 @@ mod tests {
 #[cfg(test)]
 mod timing {
     use super::*;
-    use crate::energy::tests::phantom3;
-    use crate::formation::tests::paper_table;
+    use crate::energy::Swarm;
+    use crate::formation::FormationTable;
     use crate::wind::Scaling;
 
     /// A timing probe, not a test: `SDAAS_TIME_N=10000000 SDAAS_TIME_PAR=0 cargo test --release
@@ -604,7 +672,7 @@ mod timing {
     #[test]
     #[ignore]
     fn time_kernel() {
-        let m = EnergyModel::new(&paper_table(), &phantom3(), Scaling::Paper).unwrap();
+        let m = EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(5), Scaling::Paper).unwrap();
         let n: usize = std::env::var("SDAAS_TIME_N")
             .ok()
             .and_then(|x| x.parse().ok())

@@ -3,6 +3,8 @@
 //! The formation table is measured at one reference wind speed (the paper: Beaufort 5,
 //! 9.35 m/s). The whole aerodynamic term (drag and upwash/downwash) is multiplied by `s(w)`.
 
+use crate::error::CoreError;
+
 /// Wind at or above this speed (m/s) is unsafe: such a service is never selected.
 pub const UNSAFE_WIND_MPS: f64 = 13.8;
 
@@ -22,11 +24,24 @@ pub enum Scaling {
 }
 
 impl Scaling {
-    pub fn parse(name: &str) -> Option<Scaling> {
+    /// `"paper"` or `"quadratic"` (the argument `wind_scaling`).
+    pub fn parse(name: &str) -> Result<Scaling, CoreError> {
         match name {
-            "paper" => Some(Scaling::Paper),
-            "quadratic" => Some(Scaling::Quadratic),
-            _ => None,
+            "paper" => Ok(Scaling::Paper),
+            "quadratic" => Ok(Scaling::Quadratic),
+            _ => Err(CoreError::BadOption {
+                arg: "wind_scaling",
+                expected: "'paper' or 'quadratic'",
+                got: name.to_string(),
+            }),
+        }
+    }
+
+    /// The option's name, as [`Scaling::parse`] reads it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scaling::Paper => "paper",
+            Scaling::Quadratic => "quadratic",
         }
     }
 }

@@ -23,17 +23,19 @@
 //! many stops the trip needs. A label at node `x` that must still charge then costs at least
 //! `min_S' (leg bound (x, S') + h_S(S'))` over the stations in reach of `x`.
 
+use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 use std::sync::OnceLock;
 
 use rayon::prelude::*;
 
-use super::*;
+use super::labels::{Key1, NONE};
+use super::network::Composer;
 
 /// A lower bound on the optimal makespan of `jobs` (s) on `pads` identical pads, cheap enough to
 /// evaluate per label: the largest job; the total over the pads; the `k`-th plus `(k+1)`-th
 /// largest (two of the `k+1` largest share a pad); and the sum of the `ceil(m / k)` smallest of
-/// the `m` non-zero jobs (some pad takes at least that many). Never above [`makespan`].
+/// the `m` non-zero jobs (some pad takes at least that many). Never above [`makespan`](super::makespan).
 pub fn makespan_lb(jobs: &[f64], pads: usize) -> f64 {
     let k = pads.max(1);
     let mut buf = [0.0f64; 16];
@@ -95,7 +97,7 @@ pub(crate) struct StationGraph {
     pub(crate) n_legs: usize,
     /// Whether `comb2` holds bounds (every drone spends energy on every service of length > 0).
     pub(crate) smallest_ok: bool,
-    /// False when the graph went over `Composer::station_graph_max_entries` (then it is empty
+    /// False when the graph went over `Options::station_graph_max_entries` (then it is empty
     /// and the search uses the other bounds only).
     pub(crate) enabled: bool,
 }
@@ -319,7 +321,7 @@ impl Composer {
             }
             // a memory budget: past it the graph is dropped and the bounds are not used
             let used = AtomicUsize::new(0);
-            let budget = self.station_graph_max_entries;
+            let budget = self.options.station_graph_max_entries();
             let per: Vec<Region> = stations
                 .par_iter()
                 .map_init(

@@ -1,0 +1,181 @@
+//! The options of composition: what a route minimises, how it is found, and [`Options`], the
+//! formation rule and search budgets, checked once at construction.
+
+use crate::error::CoreError;
+use crate::select::{Mode, Objective};
+
+use super::{DEFAULT_MAX_LABELS, DEFAULT_STATION_GRAPH_MAX_ENTRIES};
+
+/// What the route minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RouteObjective {
+    /// Least delivery time: travel + charging + waiting for a pad.
+    Time,
+    /// Least total flight energy of the swarm; ties go to the least time.
+    Energy,
+}
+
+impl RouteObjective {
+    /// `"time"` or `"energy"` (the argument `objective`).
+    pub fn parse(s: &str) -> Result<Self, CoreError> {
+        match s {
+            "time" => Ok(Self::Time),
+            "energy" => Ok(Self::Energy),
+            _ => Err(CoreError::BadOption {
+                arg: "objective",
+                expected: "'time' or 'energy'",
+                got: s.to_string(),
+            }),
+        }
+    }
+
+    /// The option's name, as [`RouteObjective::parse`] reads it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Time => "time",
+            Self::Energy => "energy",
+        }
+    }
+}
+
+/// The route-finding method: the exact label setting, or one of the two baselines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Exact multi-criteria label setting.
+    Exact,
+    /// Baseline: Dijkstra on travel time (battery ignored); then the path is flown, charging to
+    /// full at a station on the path only when the drones could not otherwise reach the next
+    /// station on the path (or the target). Fails when a drone would go below its reserve.
+    DijkstraThenCheck,
+    /// Baseline: Dijkstra on travel time plus node time, one label (the earliest) per node,
+    /// carrying the battery; a service that cannot be flown with the current battery is flown
+    /// after charging to full at its start node when that node is a station.
+    DijkstraNodeTime,
+}
+
+impl Method {
+    /// `"exact"`, `"dijkstra_check"` or `"dijkstra_node_time"` (the argument `method`).
+    pub fn parse(s: &str) -> Result<Self, CoreError> {
+        match s {
+            "exact" => Ok(Self::Exact),
+            "dijkstra_check" => Ok(Self::DijkstraThenCheck),
+            "dijkstra_node_time" => Ok(Self::DijkstraNodeTime),
+            _ => Err(CoreError::BadOption {
+                arg: "method",
+                expected: "'exact', 'dijkstra_check' or 'dijkstra_node_time'",
+                got: s.to_string(),
+            }),
+        }
+    }
+
+    /// The option's name, as [`Method::parse`] reads it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Exact => "exact",
+            Self::DijkstraThenCheck => "dijkstra_check",
+            Self::DijkstraNodeTime => "dijkstra_node_time",
+        }
+    }
+}
+
+/// How the formation of each service is chosen, and the search budgets: everything a
+/// [`Composer`](super::Composer) is built with besides the model, network and stations. Checked
+/// once by [`Options::new`] (the fixed formation's range against the table by `Composer::new`);
+/// read-only afterwards.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    mode: Mode,
+    formation_objective: Objective,
+    fixed_formation: Option<usize>,
+    max_labels: usize,
+    station_graph_max_entries: usize,
+}
+
+impl Default for Options {
+    /// Adaptive, energy objective, the default budgets.
+    fn default() -> Self {
+        Options {
+            mode: Mode::Adaptive,
+            formation_objective: Objective::Energy,
+            fixed_formation: None,
+            max_labels: DEFAULT_MAX_LABELS,
+            station_graph_max_entries: DEFAULT_STATION_GRAPH_MAX_ENTRIES,
+        }
+    }
+}
+
+impl Options {
+    /// * `mode`: Adaptive (per service, the best formation for its own wind) or Fixed (one
+    ///   formation for the whole trip);
+    /// * `formation_objective`: the selection objective that picks formations (the core's
+    ///   `best_formation`);
+    /// * `fixed_formation`: Fixed only, use this formation instead of the core's `fixed_choice`;
+    /// * `max_labels` (>= 1): cap on the labels one query may create (then `LabelLimit`, or the
+    ///   best baseline route, not proven optimal);
+    /// * `station_graph_max_entries`: memory budget of the station graph in (station, node in
+    ///   reach) entries, about 20 bytes each; over it the graph is not kept and the search runs
+    ///   with the other bounds (still exact, slower on multi-stop trips).
+    pub fn new(
+        mode: Mode,
+        formation_objective: Objective,
+        fixed_formation: Option<usize>,
+        max_labels: usize,
+        station_graph_max_entries: usize,
+    ) -> Result<Options, CoreError> {
+        if max_labels == 0 {
+            return Err(CoreError::TooSmall {
+                arg: "max_labels",
+                min: 1,
+                or_none: false,
+            });
+        }
+        if fixed_formation.is_some() && mode != Mode::Fixed {
+            return Err(CoreError::BadParameter {
+                arg: "fixed_formation",
+                index: None,
+                message: "only with mode='fixed' (Adaptive chooses per service)".into(),
+            });
+        }
+        Ok(Options {
+            mode,
+            formation_objective,
+            fixed_formation,
+            max_labels,
+            station_graph_max_entries,
+        })
+    }
+
+    /// [`Options::new`] from the option names (`mode`: `"adaptive"` / `"fixed"`,
+    /// `formation_objective`: `"energy"` / `"reserve"`).
+    pub fn parse(
+        mode: &str,
+        formation_objective: &str,
+        fixed_formation: Option<usize>,
+        max_labels: usize,
+        station_graph_max_entries: usize,
+    ) -> Result<Options, CoreError> {
+        Options::new(
+            Mode::parse(mode)?,
+            Objective::parse_as("formation_objective", formation_objective)?,
+            fixed_formation,
+            max_labels,
+            station_graph_max_entries,
+        )
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+    pub fn formation_objective(&self) -> Objective {
+        self.formation_objective
+    }
+    pub fn fixed_formation(&self) -> Option<usize> {
+        self.fixed_formation
+    }
+    pub fn max_labels(&self) -> usize {
+        self.max_labels
+    }
+    pub fn station_graph_max_entries(&self) -> usize {
+        self.station_graph_max_entries
+    }
+}

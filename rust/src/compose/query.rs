@@ -1,0 +1,138 @@
+//! The public queries of a [`Composer`]: one route, or many in parallel.
+
+use rayon::prelude::*;
+
+use crate::error::CoreError;
+
+use super::network::Composer;
+use super::options::{Method, RouteObjective};
+use super::route::{Route, Status};
+
+impl Composer {
+    pub(super) fn check_node(&self, arg: &'static str, node: usize) -> Result<(), CoreError> {
+        if node >= self.n_nodes {
+            return Err(CoreError::BadNode {
+                arg,
+                index: None,
+                node: node as i64,
+                n_nodes: self.n_nodes,
+            });
+        }
+        Ok(())
+    }
+
+    /// The (source, target) pairs of a batch from two arrays of node indices, checked: equal
+    /// lengths, every index in `0..n_nodes`.
+    pub fn pairs(&self, sources: &[i64], targets: &[i64]) -> Result<Vec<(usize, usize)>, CoreError> {
+        if sources.len() != targets.len() {
+            return Err(CoreError::LengthMismatch {
+                arg: "targets",
+                len: targets.len(),
+                expected: sources.len(),
+                other: "sources",
+            });
+        }
+        let nn = self.n_nodes as i64;
+        let ok = |x: i64| (0..nn).contains(&x);
+        sources
+            .iter()
+            .zip(targets)
+            .enumerate()
+            .map(|(k, (&s, &t))| {
+                if ok(s) && ok(t) {
+                    Ok((s as usize, t as usize))
+                } else {
+                    Err(CoreError::BadPair {
+                        index: k,
+                        source: s,
+                        target: t,
+                        n_nodes: self.n_nodes,
+                    })
+                }
+            })
+            .collect()
+    }
+
+    /// Whether `target` can be reached from `source` over services with safe wind.
+    pub(super) fn reachable(&self, source: usize, target: usize) -> bool {
+        let mut seen = vec![false; self.n_nodes];
+        let mut stack = vec![source];
+        seen[source] = true;
+        while let Some(x) = stack.pop() {
+            if x == target {
+                return true;
+            }
+            for &s in &self.adj[self.indptr[x]..self.indptr[x + 1]] {
+                let s = s as usize;
+                let y = self.v[s] as usize;
+                if self.safe[s] && !seen[y] {
+                    seen[y] = true;
+                    stack.push(y);
+                }
+            }
+        }
+        false
+    }
+
+    pub(super) fn failure(&self, source: usize, target: usize, labels: usize) -> Route {
+        let st = if self.reachable(source, target) {
+            Status::Battery
+        } else {
+            Status::Unreachable
+        };
+        Route::failed(st, labels)
+    }
+
+    /// One query with the given method.
+    pub fn route(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        method: Method,
+    ) -> Result<Route, CoreError> {
+        self.check_node("source", source)?;
+        self.check_node("target", target)?;
+        Ok(self.run(source, target, objective, method))
+    }
+
+    pub(super) fn run(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        method: Method,
+    ) -> Route {
+        let mut r = match method {
+            Method::Exact => return self.exact(source, target, objective),
+            Method::DijkstraThenCheck => self.dijkstra_then_check(source, target),
+            Method::DijkstraNodeTime => self.dijkstra_node_time(source, target),
+        };
+        r.optimal = false;
+        r
+    }
+
+    /// Many queries in parallel (rayon); each result is independent of the thread count.
+    pub fn route_many(
+        &self,
+        pairs: &[(usize, usize)],
+        objective: RouteObjective,
+        method: Method,
+    ) -> Result<Vec<Route>, CoreError> {
+        for (k, &(s, t)) in pairs.iter().enumerate() {
+            if s >= self.n_nodes || t >= self.n_nodes {
+                return Err(CoreError::BadPair {
+                    index: k,
+                    source: s as i64,
+                    target: t as i64,
+                    n_nodes: self.n_nodes,
+                });
+            }
+        }
+        Ok(pairs
+            .par_iter()
+            .with_min_len(1)
+            .map(|&(s, t)| self.run(s, t, objective, method))
+            .collect())
+    }
+}

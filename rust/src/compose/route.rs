@@ -1,0 +1,166 @@
+//! The answer to a query ([`Route`], [`Stop`], [`Status`]) and its reconstruction from a label
+//! chain.
+
+use super::labels::{Arena, CHARGE, NONE};
+use super::network::Composer;
+use super::schedule::schedule;
+
+/// Outcome of one query.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Status {
+    Ok = 0,
+    /// No path from source to target over services with safe wind.
+    Unreachable = 1,
+    /// Paths exist, but on none of them can the swarm keep every drone above its reserve, even
+    /// charging at every station it passes.
+    Battery = 2,
+    /// The search created more labels than allowed (`max_labels`) and stopped; no answer.
+    LabelLimit = 3,
+}
+
+/// A stop at a node of the route.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stop {
+    /// Position in `Route::nodes`.
+    pub position: usize,
+    /// The longest single charge, `max_i c_i` (s).
+    pub charge_s: f64,
+    /// Node time minus the longest charge: time spent waiting for a free pad (s).
+    pub wait_s: f64,
+    /// Pad index per drone (-1: the drone was full and did not charge).
+    pub pad: Vec<i32>,
+    /// Start of each drone's charge, from the arrival at the node (s); NaN when it did not charge.
+    pub start_s: Vec<f64>,
+    /// Charge time of each drone, `(full_i - battery_i) / P` (s).
+    pub job_s: Vec<f64>,
+    /// Whether the node time is the proven optimal makespan (false: LPT, more than 8 jobs).
+    pub exact: bool,
+}
+
+/// The answer to one query.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Route {
+    pub status: Status,
+    /// Node indices, source first, target last (empty unless `Ok`).
+    pub nodes: Vec<usize>,
+    /// Service index of each hop (`nodes.len() - 1` of them).
+    pub services: Vec<usize>,
+    /// Formation of each hop.
+    pub formation: Vec<i8>,
+    /// Swarm energy of each hop (J).
+    pub energy_j: Vec<f64>,
+    /// Travel time of each hop (s).
+    pub travel_s: Vec<f64>,
+    /// Each drone's battery (J, absolute) on arrival after each hop: hops x drones, row-major.
+    pub battery_j: Vec<f64>,
+    /// Each drone's battery at the source before departure (J).
+    pub start_battery_j: Vec<f64>,
+    pub stops: Vec<Stop>,
+    pub total_time_s: f64,
+    pub total_energy_j: f64,
+    pub travel_time_s: f64,
+    /// Sum of node times (charge + wait) over the stops (s).
+    pub node_time_s: f64,
+    /// Labels created by the search (a measure of its work).
+    pub labels: usize,
+    /// The exact search proved this route optimal. False for the baselines, and for the exact
+    /// search when it reached its label cap and returned the best route it knew (a baseline's).
+    pub optimal: bool,
+}
+
+
+impl Route {
+    pub(super) fn failed(status: Status, labels: usize) -> Route {
+        Route {
+            status,
+            nodes: vec![],
+            services: vec![],
+            formation: vec![],
+            energy_j: vec![],
+            travel_s: vec![],
+            battery_j: vec![],
+            start_battery_j: vec![],
+            stops: vec![],
+            total_time_s: f64::NAN,
+            total_energy_j: f64::NAN,
+            travel_time_s: f64::NAN,
+            node_time_s: f64::NAN,
+            labels,
+            optimal: false,
+        }
+    }
+}
+
+impl Composer {
+    /// The route of the label chain ending in `last`.
+    pub(super) fn reconstruct(&self, ar: &Arena, last: u32) -> Route {
+        let n = self.n_drones;
+        let mut chain = vec![last];
+        let mut l = last;
+        while ar.labels[l as usize].pred != NONE {
+            l = ar.labels[l as usize].pred;
+            chain.push(l);
+        }
+        chain.reverse();
+        let first = chain[0];
+        let mut r = Route {
+            status: Status::Ok,
+            nodes: vec![ar.labels[first as usize].node as usize],
+            services: vec![],
+            formation: vec![],
+            energy_j: vec![],
+            travel_s: vec![],
+            battery_j: vec![],
+            start_battery_j: ar
+                .battery(first)
+                .iter()
+                .zip(&self.reserve_j)
+                .map(|(a, r)| a + r)
+                .collect(),
+            stops: vec![],
+            total_time_s: ar.labels[last as usize].t,
+            total_energy_j: ar.labels[last as usize].e,
+            travel_time_s: 0.0,
+            node_time_s: 0.0,
+            labels: ar.labels.len(),
+            optimal: true,
+        };
+        let mut buf = Vec::with_capacity(n);
+        for w in chain.windows(2) {
+            let (p, c) = (w[0], w[1]);
+            let lab = &ar.labels[c as usize];
+            if lab.via == CHARGE {
+                let node = lab.node as usize;
+                self.jobs(node, ar.battery(p), &mut buf);
+                let (span, pad, start, exact) = schedule(&buf, self.pads[node] as usize);
+                let longest = buf.iter().fold(0.0f64, |a, &b| a.max(b));
+                r.stops.push(Stop {
+                    position: r.nodes.len() - 1,
+                    charge_s: longest,
+                    wait_s: span - longest,
+                    pad,
+                    start_s: start,
+                    job_s: buf.clone(),
+                    exact,
+                });
+                r.node_time_s += span;
+            } else {
+                let s = lab.via as usize;
+                r.nodes.push(lab.node as usize);
+                r.services.push(s);
+                r.formation.push(self.formation[s]);
+                r.energy_j.push(self.energy_j[s]);
+                r.travel_s.push(self.time_s[s]);
+                r.travel_time_s += self.time_s[s];
+                r.battery_j.extend(
+                    ar.battery(c)
+                        .iter()
+                        .zip(&self.reserve_j)
+                        .map(|(a, r)| a + r),
+                );
+            }
+        }
+        r
+    }
+}

@@ -1,0 +1,341 @@
+//! The exact search: multi-criteria label setting in A* order over (node, battery vector), with
+//! an incumbent from the baselines, and the per-label lower bound (`docs/compose.md`, "Bounds").
+
+use std::cell::RefCell;
+use std::collections::BinaryHeap;
+
+use super::bounds::makespan_lb;
+use super::labels::{Arena, Entry, Key2, CHARGE, NONE};
+use super::network::Composer;
+use super::options::RouteObjective;
+use super::route::{Route, Status};
+use super::TIE_REL;
+
+/// Per-query lower bounds (see `Composer::lower_bound`).
+pub(super) struct Bounds {
+    /// Least travel time to the target (s).
+    h_t: Vec<f64>,
+    /// Least travel time to the target through some station (s).
+    g_t: Vec<f64>,
+    /// Least swarm energy to the target, and through some station (J); empty for `Time`.
+    h_e: Vec<f64>,
+    g_e: Vec<f64>,
+    /// Per node and drone: the least energy that drone needs to reach the target (J).
+    target_j: Vec<f64>,
+    /// The stop-aware bounds of `bounds.rs` (s): `h_S` per station index, and per node the four
+    /// of `Composer::node_stop_bounds`, computed when first needed (NaN: not yet); both empty
+    /// when not used (energy objective, no stations, or no charge needed from the start).
+    hs: Vec<f64>,
+    stop: RefCell<Vec<[f64; 4]>>,
+}
+
+impl Composer {
+    pub(super) fn exact(&self, source: usize, target: usize, objective: RouteObjective) -> Route {
+        let n = self.n_drones;
+        let tgt0 = [(target, 0.0)];
+        let h_t = self.reverse_multi(&tgt0, |s| self.time_s[s]);
+        if !h_t[source].is_finite() {
+            return self.failure(source, target, 0);
+        }
+        // An incumbent: the better feasible baseline route bounds the optimum from above, so a
+        // label whose lower bound exceeds it is pruned (sound), the search ends as soon as every
+        // remaining key exceeds it (the incumbent is then optimal), and at the label cap the
+        // incumbent is returned, marked not proven optimal.
+        let primary = |r: &Route| match objective {
+            RouteObjective::Time => r.total_time_s,
+            RouteObjective::Energy => r.total_energy_j,
+        };
+        let mut incumbent = [
+            self.dijkstra_then_check(source, target),
+            self.dijkstra_node_time(source, target),
+        ]
+        .into_iter()
+        .filter(|r| r.status == Status::Ok)
+        .min_by(|a, b| primary(a).total_cmp(&primary(b)));
+        // loose enough that a summation-order difference never prunes a route as good
+        let ub = incumbent
+            .as_ref()
+            .map_or(f64::INFINITY, |r| primary(r) * (1.0 + 1e-9) + 1e-9);
+        let h = Bounds {
+            g_t: self.reverse_multi(&self.station_init(&h_t), |s| self.time_s[s]),
+            h_e: match objective {
+                RouteObjective::Time => vec![],
+                RouteObjective::Energy => self.reverse_multi(&tgt0, |s| self.energy_j[s]),
+            },
+            g_e: vec![],
+            target_j: {
+                let mut d = vec![0.0; self.n_nodes * n];
+                for i in 0..n {
+                    let di = self.reverse_multi(&tgt0, |s| self.drone_j[s * n + i]);
+                    for x in 0..self.n_nodes {
+                        d[x * n + i] = di[x];
+                    }
+                }
+                d
+            },
+            hs: vec![],
+            stop: RefCell::new(vec![]),
+            h_t,
+        };
+        // the stop-aware bounds of the station graph (time objective; bounds.rs and
+        // docs/compose.md, "Bounds"); not used when the start battery could fly every drone's own
+        // least-energy path to the target: the route rarely charges then, and the other bounds
+        // stay admissible
+        let must_charge =
+            (0..n).any(|i| self.start_j[i] + 1e-9 * self.full_j[i] < h.target_j[source * n + i]);
+        let h = match objective {
+            RouteObjective::Time
+                if self.stop_bounds
+                    && self.max_pads > 0
+                    && must_charge
+                    && self.station_graph().enabled =>
+            {
+                let hs = self.station_bounds(&h.h_t, &h.target_j);
+                let stop = RefCell::new(vec![[f64::NAN; 4]; self.n_nodes]);
+                Bounds { hs, stop, ..h }
+            }
+            _ => h,
+        };
+        let h = match objective {
+            RouteObjective::Time => h,
+            RouteObjective::Energy => {
+                let g_e = self.reverse_multi(&self.station_init(&h.h_e), |s| self.energy_j[s]);
+                Bounds { g_e, ..h }
+            }
+        };
+        let mut ar = Arena::new(n);
+        let mut lists: Vec<Vec<Entry>> = vec![Vec::new(); self.n_nodes];
+        let mut heap: BinaryHeap<Key2> = BinaryHeap::new();
+        let key = |ar: &Arena, l: u32| -> Option<Key2> {
+            let lab = &ar.labels[l as usize];
+            self.lower_bound(
+                &h,
+                objective,
+                lab.node as usize,
+                lab.t,
+                lab.e,
+                ar.battery(l),
+            )
+            .map(|(a, b)| Key2(a, b, l))
+        };
+        let l0 = ar.push(source as u32, NONE, NONE, 0.0, 0.0, &self.start_j);
+        lists[source].push(Entry::new(&ar, l0));
+        match key(&ar, l0) {
+            Some(k) => heap.push(k),
+            None => return self.failure(source, target, 1),
+        }
+        let mut buf = Vec::with_capacity(n);
+        let mut nb = vec![0.0; n];
+        // The first target label popped is optimal in the primary criterion. Labels whose
+        // primary key is within TIE_REL of it are still popped, and the target label with the
+        // least secondary criterion among them wins: floating-point sums in a different order
+        // must not decide a tie (an energy tie is typical: charging costs no energy).
+        let mut found: Option<(u32, f64)> = None;
+        while let Some(Key2(k0, _, l)) = heap.pop() {
+            if let Some((f, bound)) = found {
+                if k0 > bound {
+                    return self.reconstruct(&ar, f);
+                }
+            } else if k0 > ub {
+                if let Some(mut r) = incumbent.take() {
+                    r.optimal = true; // every other completion costs more
+                    r.labels = ar.labels.len();
+                    return r;
+                }
+            }
+            let lab = ar.labels[l as usize];
+            if !lab.alive {
+                continue;
+            }
+            let node = lab.node as usize;
+            if node == target {
+                let (p, q) = match objective {
+                    RouteObjective::Time => (lab.t, lab.e),
+                    RouteObjective::Energy => (lab.e, lab.t),
+                };
+                match found {
+                    None => found = Some((l, p + TIE_REL * p.abs())),
+                    Some((f, bound)) => {
+                        let o = &ar.labels[f as usize];
+                        let oq = match objective {
+                            RouteObjective::Time => o.e,
+                            RouteObjective::Energy => o.t,
+                        };
+                        if q < oq {
+                            found = Some((l, bound));
+                        }
+                    }
+                }
+                continue;
+            }
+            if ar.labels.len() > self.options.max_labels() {
+                let labels = ar.labels.len();
+                return match incumbent.take() {
+                    Some(mut r) => {
+                        r.optimal = false;
+                        r.labels = labels;
+                        r
+                    }
+                    None => Route::failed(Status::LabelLimit, labels),
+                };
+            }
+            // charge to full at a station (never twice in a row)
+            if self.is_station(node) && lab.via != CHARGE {
+                let bat = ar.battery(l);
+                if bat.iter().zip(&self.full_j).any(|(b, f)| b < f) {
+                    let ct = self.node_time(node, bat, &mut buf);
+                    let full = self.full_j.clone();
+                    if self
+                        .lower_bound(&h, objective, node, lab.t + ct, lab.e, &full)
+                        .is_some_and(|(a, _)| a <= ub)
+                    {
+                        if let Some(c) = self.insert(
+                            &mut ar,
+                            &mut lists,
+                            objective,
+                            node,
+                            l,
+                            CHARGE,
+                            lab.t + ct,
+                            lab.e,
+                            &full,
+                        ) {
+                            heap.extend(key(&ar, c));
+                        }
+                    }
+                }
+            }
+            for &s in &self.adj[self.indptr[node]..self.indptr[node + 1]] {
+                let su = s as usize;
+                let y = self.v[su] as usize;
+                if !self.flyable[su] || !h.h_t[y].is_finite() {
+                    continue;
+                }
+                let e = self.e(su);
+                let bat = ar.battery(l);
+                let mut ok = true;
+                for i in 0..n {
+                    ok &= e[i] <= bat[i];
+                    nb[i] = bat[i] - e[i];
+                }
+                if !ok {
+                    continue;
+                }
+                let t = lab.t + self.time_s[su];
+                let en = lab.e + self.energy_j[su];
+                if !self
+                    .lower_bound(&h, objective, y, t, en, &nb)
+                    .is_some_and(|(a, _)| a <= ub)
+                {
+                    continue;
+                }
+                if let Some(c) = self.insert(&mut ar, &mut lists, objective, y, l, s, t, en, &nb) {
+                    heap.extend(key(&ar, c));
+                }
+            }
+        }
+        if let Some((f, _)) = found {
+            return self.reconstruct(&ar, f);
+        }
+        self.failure(source, target, ar.labels.len())
+    }
+
+    /// The A* key of a label: a lower bound on the (primary, secondary) cost of any completion
+    /// to the target, or None when no completion exists (see docs/compose.md, "Bounds").
+    ///
+    /// If some drone cannot reach the target even on its own least-energy path
+    /// (`battery_i < target_j[x][i]`), every completion charges: it must first reach a station
+    /// (None if some drone cannot: `battery_i < station_j[x][i]`), arrives there with at most
+    /// `battery_i - station_j[x][i]`, so each charge job is at least
+    /// `J_i = (full_i - battery_i + station_j[x][i]) / P_max` and the node time at least
+    /// `max(max_i J_i, sum_i J_i / k_max)`; and the travel is at least `g_t(x)`, the least travel
+    /// time to the target through some station. Otherwise the bound is the least travel time
+    /// `h_t(x)`. Energy: `g_e` / `h_e` likewise (charging costs no energy).
+    #[inline]
+    pub(super) fn lower_bound(
+        &self,
+        h: &Bounds,
+        objective: RouteObjective,
+        x: usize,
+        t: f64,
+        e: f64,
+        bat: &[f64],
+    ) -> Option<(f64, f64)> {
+        let n = self.n_drones;
+        let tj = &h.target_j[x * n..(x + 1) * n];
+        let eps = |i: usize| 1e-9 * self.full_j[i];
+        let needs = (0..n).any(|i| bat[i] + eps(i) < tj[i]);
+        let (bt, be) = if needs {
+            let sj = &self.station_j[x * n..(x + 1) * n];
+            if (0..n).any(|i| bat[i] + eps(i) < sj[i]) || !h.g_t[x].is_finite() {
+                return None;
+            }
+            // (1) the first charge: each job at least J_i (see above)
+            let mut jobs = [0.0f64; 16];
+            let mut jvec: Vec<f64>;
+            let jb: &mut [f64] = if n <= 16 {
+                &mut jobs[..n]
+            } else {
+                jvec = vec![0.0; n];
+                &mut jvec[..]
+            };
+            // (2) all charges together: drone i must take in at least its deficit
+            //     d_i = target_j - battery_i over the stops, at most P_max per pad, so the node
+            //     times sum to at least max(max_i d_i, sum_i d_i / k_max) / P_max (each stop's
+            //     makespan is >= its largest job and >= the sum of its jobs / its pads)
+            let mut dmax = 0.0f64;
+            let mut dsum = 0.0;
+            for i in 0..n {
+                jb[i] = ((self.full_j[i] - bat[i] + sj[i] - eps(i)).max(0.0)) / self.max_power_w;
+                let d = ((tj[i] - bat[i] - eps(i)).max(0.0)) / self.max_power_w;
+                dmax = dmax.max(d);
+                dsum += d;
+            }
+            let k = self.max_pads as f64;
+            let first = makespan_lb(jb, self.max_pads);
+            let mut bt = h.g_t[x] + first.max(dmax.max(dsum / k));
+            // (3) the stop-aware bounds: a first stop S' in reach, then at least h_S(S'); at a
+            //     station, at least h_S of a full departure there (bounds.rs)
+            if !h.hs.is_empty() {
+                let [hn, hr, hc, hc2] = {
+                    let mut cache = h.stop.borrow_mut();
+                    if cache[x][0].is_nan() {
+                        cache[x] = self.node_stop_bounds(&h.hs, x);
+                    }
+                    cache[x]
+                };
+                if !hn.is_finite() {
+                    return None;
+                }
+                // the label's own deficits (jb is free again: reuse it)
+                for i in 0..n {
+                    jb[i] = (self.full_j[i] - bat[i]).max(0.0);
+                }
+                let deficit: f64 = jb.iter().sum();
+                let kp = self.max_pads as f64 * self.max_power_w;
+                bt = bt
+                    .max(hn)
+                    .max(hr + first)
+                    .max(hc + deficit / kp * (1.0 - 1e-10));
+                if hc2.is_finite() {
+                    // the ceil(n / k_max) smallest deficits
+                    jb.sort_unstable_by(f64::total_cmp);
+                    let c = n.div_ceil(self.max_pads.max(1));
+                    let small: f64 = jb[..c].iter().sum();
+                    bt = bt.max(hc2 + small / self.max_power_w * (1.0 - 1e-10));
+                }
+                if self.is_station(x) {
+                    bt = bt.max(self.station_hs(&h.hs, x));
+                }
+            }
+            let ge = if h.g_e.is_empty() { 0.0 } else { h.g_e[x] };
+            (bt, ge)
+        } else {
+            (h.h_t[x], if h.h_e.is_empty() { 0.0 } else { h.h_e[x] })
+        };
+        Some(match objective {
+            RouteObjective::Time => (t + bt, e),
+            RouteObjective::Energy => (e + be, t + bt),
+        })
+    }
+}
