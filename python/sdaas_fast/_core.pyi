@@ -1,22 +1,51 @@
-"""Type stubs for the compiled module ``sdaas_fast._core`` (hand-written; checked by mypy.stubtest)."""
+"""Type stubs for the compiled module ``sdaas_fast._core`` (hand-written; checked by mypy.stubtest).
 
-from typing import Any, Final, final
+Every bad input raises ``sdaas_fast.errors.InputError`` (a ``ValueError``) with ``.arg`` and
+``.index``.
+"""
+
+from typing import Final, final
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["beaufort", "charge_schedule", "Composer", "EnergyModel", "InputError", "UNSAFE_WIND_MPS", "BEAUFORT_LOWER_MPS", "DEFAULT_PARALLEL_THRESHOLD"]
+from ._types import (
+    ComposerServices,
+    Method,
+    Mode,
+    Objective,
+    RouteArrays,
+    RouteBatchArrays,
+    RouteObjective,
+    SelectionArrays,
+    WindScaling,
+)
+
+__all__ = [
+    "BEAUFORT_LOWER_MPS",
+    "DEFAULT_MAX_LABELS",
+    "DEFAULT_PARALLEL_THRESHOLD",
+    "DEFAULT_STATION_GRAPH_MAX_ENTRIES",
+    "UNSAFE_WIND_MPS",
+    "ComposeOptions",
+    "Composer",
+    "EnergyModel",
+    "FormationTable",
+    "Swarm",
+    "beaufort",
+    "charge_schedule",
+]
 
 UNSAFE_WIND_MPS: Final[float]
 BEAUFORT_LOWER_MPS: Final[list[float]]
 DEFAULT_PARALLEL_THRESHOLD: Final[int]
-
-class InputError(ValueError):
-    """Bad input: the message names the argument and the first offending index."""
+DEFAULT_MAX_LABELS: Final[int]
+DEFAULT_STATION_GRAPH_MAX_ENTRIES: Final[int]
 
 @final
-class EnergyModel:
-    """The energy model for one formation table, swarm and wind scaling, checked once."""
+class FormationTable:
+    """A formation table: drag (N) per formation, wind direction and drone at a reference wind
+    speed, and upwash/downwash power (W) per formation and drone; checked in Rust."""
 
     def __new__(
         cls,
@@ -27,6 +56,33 @@ class EnergyModel:
         n_drones: int,
         ref_wind_mps: float,
         ref_drone_speed_mps: float,
+    ) -> FormationTable: ...
+    @staticmethod
+    def paper() -> FormationTable:
+        """The paper's Tables 3/4 (Alkouz & Bouguettaya 2020), from the Rust constants."""
+    @property
+    def n_formations(self) -> int: ...
+    @property
+    def n_directions(self) -> int: ...
+    @property
+    def n_drones(self) -> int: ...
+    @property
+    def drag(self) -> npt.NDArray[np.float64]:
+        """Drag (N), flat `[formation][direction][drone]`."""
+    @property
+    def upwash(self) -> npt.NDArray[np.float64]:
+        """Upwash/downwash power (W), flat `[formation][drone]`."""
+    @property
+    def ref_wind_mps(self) -> float: ...
+    @property
+    def ref_drone_speed_mps(self) -> float: ...
+
+@final
+class Swarm:
+    """The swarm: one drone type, per-drone payload, battery level and reserve; checked in Rust."""
+
+    def __new__(
+        cls,
         speed_mps: float,
         battery_mah: float,
         voltage_v: float,
@@ -35,8 +91,35 @@ class EnergyModel:
         payload_kg: npt.NDArray[np.float64],
         battery_level: npt.NDArray[np.float64],
         reserve: npt.NDArray[np.float64],
-        scaling: str,
-    ) -> EnergyModel: ...
+    ) -> Swarm: ...
+    @staticmethod
+    def phantom3(n_drones: int = 5) -> Swarm:
+        """The paper's swarm of `n_drones` DJI Phantom 3 drones (full, no payload, no reserve)."""
+    @property
+    def n_drones(self) -> int: ...
+    @property
+    def speed_mps(self) -> float: ...
+    @property
+    def battery_mah(self) -> float: ...
+    @property
+    def voltage_v(self) -> float: ...
+    @property
+    def drone_mass_kg(self) -> float: ...
+    @property
+    def base_power_w(self) -> float: ...
+    @property
+    def payload_kg(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def battery_level(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def reserve(self) -> npt.NDArray[np.float64]: ...
+
+@final
+class EnergyModel:
+    """The energy model for one formation table, swarm and wind scaling, checked once; used by
+    `select` and by `Composer`."""
+
+    def __new__(cls, table: FormationTable, swarm: Swarm, scaling: WindScaling) -> EnergyModel: ...
     @property
     def capacity_j(self) -> float:
         """Battery capacity of one drone (J)."""
@@ -46,6 +129,12 @@ class EnergyModel:
     @property
     def base_power_w(self) -> npt.NDArray[np.float64]:
         """Base flight power per drone, with its payload (W)."""
+    @property
+    def n_drones(self) -> int: ...
+    @property
+    def n_formations(self) -> int: ...
+    @property
+    def n_directions(self) -> int: ...
     def wind_factor(self, wind_mps: float) -> float:
         """The wind factor s(w) for a wind speed (m/s)."""
     def select(
@@ -53,40 +142,48 @@ class EnergyModel:
         length_m: npt.NDArray[np.float64],
         wind_speed: npt.NDArray[np.float64],
         wind_dir: npt.NDArray[np.int64],
-        mode: str,
-        objective: str,
+        mode: Mode,
+        objective: Objective,
         drone_energy: bool = False,
         parallel_threshold: int = ...,
         threads: int | None = None,
-    ) -> dict[str, Any]:
+    ) -> SelectionArrays:
         """Runs Fixed or Adaptive selection; returns a dict of numpy arrays."""
 
 def beaufort(wind_mps: float) -> int:
     """Beaufort number (0..=6) of a wind speed (m/s); >= 10.8 m/s is 6."""
 
 @final
-class Composer:
-    """A skyway, its wind, charging stations, a swarm and a formation rule, prepared once for many
-    route queries."""
+class ComposeOptions:
+    """The options of composition: formation rule and search budgets, all checked here."""
 
     def __new__(
         cls,
-        drag: npt.NDArray[np.float64],
-        upwash: npt.NDArray[np.float64],
-        n_formations: int,
-        n_directions: int,
-        n_drones: int,
-        ref_wind_mps: float,
-        ref_drone_speed_mps: float,
-        speed_mps: float,
-        battery_mah: float,
-        voltage_v: float,
-        drone_mass_kg: float,
-        base_power_w: float,
-        payload_kg: npt.NDArray[np.float64],
-        battery_level: npt.NDArray[np.float64],
-        reserve: npt.NDArray[np.float64],
-        scaling: str,
+        mode: Mode = "adaptive",
+        formation_objective: Objective = "energy",
+        fixed_formation: int | None = None,
+        max_labels: int = ...,
+        station_graph_max_entries: int = ...,
+    ) -> ComposeOptions: ...
+    @property
+    def mode(self) -> Mode: ...
+    @property
+    def formation_objective(self) -> Objective: ...
+    @property
+    def fixed_formation(self) -> int | None: ...
+    @property
+    def max_labels(self) -> int: ...
+    @property
+    def station_graph_max_entries(self) -> int: ...
+
+@final
+class Composer:
+    """A skyway, its wind, charging stations, an energy model and the options, prepared once for
+    many route queries."""
+
+    def __new__(
+        cls,
+        model: EnergyModel,
         n_nodes: int,
         u: npt.NDArray[np.int64],
         v: npt.NDArray[np.int64],
@@ -95,11 +192,7 @@ class Composer:
         wind_dir: npt.NDArray[np.int64],
         pads: npt.NDArray[np.int64],
         charge_power_w: npt.NDArray[np.float64],
-        mode: str,
-        formation_objective: str,
-        fixed_formation: int | None = None,
-        max_labels: int = ...,
-        station_graph_max_entries: int = ...,
+        options: ComposeOptions,
     ) -> Composer: ...
     @property
     def n_nodes(self) -> int: ...
@@ -108,22 +201,24 @@ class Composer:
     @property
     def fixed_formation(self) -> int:
         """The formation Fixed chose for the whole trip (-1: Adaptive, or no service with safe wind)."""
-    def services(self) -> dict[str, Any]:
+    def services(self) -> ComposerServices:
         """Per-service arrays: formation, energy_j, travel_s, safe, flyable, drone_energy_j."""
     def station_graph_legs(self) -> int:
-        """Builds (once) the station graph of lower-bound legs behind the exact search's
-        stop-aware bounds; returns its number of station-to-station legs."""
-    def route(self, source: int, target: int, objective: str = "time", method: str = "exact") -> dict[str, Any]:
+        """Builds (on first use; later calls are free) the station graph of lower-bound legs that
+        the exact search's bounds use, and returns its number of station-to-station legs."""
+    def route(
+        self, source: int, target: int, objective: RouteObjective = "time", method: Method = "exact"
+    ) -> RouteArrays:
         """One route (node indices); returns a dict (see `sdaas_fast.compose.Route`)."""
     def route_many(
         self,
         sources: npt.NDArray[np.int64],
         targets: npt.NDArray[np.int64],
-        objective: str = "time",
-        method: str = "exact",
+        objective: RouteObjective = "time",
+        method: Method = "exact",
         full: bool = True,
         threads: int | None = None,
-    ) -> dict[str, Any]:
+    ) -> RouteBatchArrays:
         """Many routes in parallel (rayon, GIL released)."""
 
 def charge_schedule(

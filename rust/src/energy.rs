@@ -388,7 +388,7 @@ impl EnergyModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    
+
     fn phantom3() -> Swarm {
         Swarm::phantom3(5)
     }
@@ -419,20 +419,54 @@ mod tests {
 
     #[test]
     fn swarm_new_checks_fields() {
-        let ok = Swarm::new(15.6, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0; 5], &[0.0; 5]);
+        let ok = Swarm::new(
+            15.6, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0; 5], &[0.0; 5],
+        );
         assert_eq!(ok.unwrap().n_drones(), 5);
-        let e = Swarm::new(-1.0, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0; 5], &[0.0; 5])
-            .unwrap_err();
-        assert_eq!(e.to_string(), "swarm.speed_mps: must be finite and > 0, got -1");
-        let e = Swarm::new(15.6, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0, 1.0, 2.0, 1.0, 1.0], &[0.0; 5])
-            .unwrap_err();
+        let e = Swarm::new(
+            -1.0, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0; 5], &[0.0; 5],
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "swarm.speed_mps: must be finite and > 0, got -1"
+        );
+        let e = Swarm::new(
+            15.6,
+            4480.0,
+            15.2,
+            1.28,
+            177.0,
+            &[0.0; 5],
+            &[1.0, 1.0, 2.0, 1.0, 1.0],
+            &[0.0; 5],
+        )
+        .unwrap_err();
         assert_eq!((e.arg(), e.index()), ("swarm.battery_level", Some(2)));
-        assert_eq!(e.to_string(), "swarm.battery_level[2]: must be in (0, 1], got 2");
-        let e = Swarm::new(15.6, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0; 4], &[0.0; 5])
-            .unwrap_err();
-        assert!(matches!(e, CoreError::LengthMismatch { arg: "swarm.battery_level", .. }));
-        let e = EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(4), Scaling::Paper)
-            .unwrap_err();
-        assert_eq!(e.to_string(), "swarm.payload_kg: has 4 values but the table has 5 drones");
+        assert_eq!(
+            e.to_string(),
+            "swarm.battery_level[2]: must be in (0, 1], got 2"
+        );
+        let e = Swarm::new(
+            15.6, 4480.0, 15.2, 1.28, 177.0, &[0.0; 5], &[1.0; 4], &[0.0; 5],
+        )
+        .unwrap_err();
+        assert!(matches!(
+            e,
+            CoreError::LengthMismatch {
+                arg: "swarm.battery_level",
+                ..
+            }
+        ));
+        let e = EnergyModel::new(
+            &FormationTable::paper(),
+            &Swarm::phantom3(4),
+            Scaling::Paper,
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "swarm.payload_kg: has 4 values but the table has 5 drones"
+        );
     }
 }

@@ -193,7 +193,11 @@ pub(crate) fn bad_param(arg: &'static str, message: impl Into<String>) -> CoreEr
 }
 
 /// A free-form [`CoreError::BadParameter`] about element `index` of the argument `arg`.
-pub(crate) fn bad_element(arg: &'static str, index: usize, message: impl Into<String>) -> CoreError {
+pub(crate) fn bad_element(
+    arg: &'static str,
+    index: usize,
+    message: impl Into<String>,
+) -> CoreError {
     CoreError::BadParameter {
         arg,
         index: Some(index),
@@ -240,15 +244,24 @@ mod tests {
             target: 0,
             n_nodes: 4,
         };
-        assert_eq!(e.to_string(), "pairs[1]: (7, 0): node indices must be in 0..4");
+        assert_eq!(
+            e.to_string(),
+            "pairs[1]: (7, 0): node indices must be in 0..4"
+        );
         assert_eq!((e.arg(), e.index()), ("pairs", Some(1)));
         let e = CoreError::BadOption {
             arg: "mode",
             expected: "'fixed' or 'adaptive'",
             got: "x".into(),
         };
-        assert_eq!(e.to_string(), "mode: expected 'fixed' or 'adaptive', got \"x\"");
-        assert_eq!(check_threads(Some(0)).unwrap_err().to_string(), "threads: must be >= 1 or None");
+        assert_eq!(
+            e.to_string(),
+            "mode: expected 'fixed' or 'adaptive', got \"x\""
+        );
+        assert_eq!(
+            check_threads(Some(0)).unwrap_err().to_string(),
+            "threads: must be >= 1 or None"
+        );
         let e = bad_element("swarm.reserve", 2, "must be in [0, 1)");
         assert_eq!(e.to_string(), "swarm.reserve[2]: must be in [0, 1)");
         assert_eq!((e.arg(), e.index()), ("swarm.reserve", Some(2)));

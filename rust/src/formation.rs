@@ -136,11 +136,11 @@ impl FormationTable {
             .expect("the paper's table is valid")
     }
 
-
     /// The drag (N) as a flat row-major `[formation][direction][drone]` array (as passed to
     /// [`FormationTable::from_flat`]).
     pub fn drag_flat(&self) -> Vec<f64> {
-        let mut out = Vec::with_capacity(self.n_formations() * self.n_directions() * self.n_drones());
+        let mut out =
+            Vec::with_capacity(self.n_formations() * self.n_directions() * self.n_drones());
         for m in &self.drag_n {
             for d in 0..m.nrows() {
                 out.extend(m.row(d).iter().copied());
@@ -229,15 +229,24 @@ mod tests {
                 .collect()
         };
         let t = FormationTable::paper();
-        assert_eq!(section("\"drag_newton\"", "\"avg_drag_newton_as_printed\""), t.drag_flat());
+        assert_eq!(
+            section("\"drag_newton\"", "\"avg_drag_newton_as_printed\""),
+            t.drag_flat()
+        );
         let up: Vec<f64> = (0..5).map(|f| t.upwash_w[(f, 0)]).collect();
         assert_eq!(section("\"upwash_watt\"", "}"), up);
         assert!(json.contains("\"reference_wind_speed_mps\": 9.35"));
         assert!(json.contains("\"drone_speed_mps\": 15.6"));
         assert!(json.contains("\"swarm_size\": 5"));
-        assert_eq!((t.ref_wind_mps, t.ref_drone_speed_mps, t.n_drones()), (9.35, 15.6, 5));
+        assert_eq!(
+            (t.ref_wind_mps, t.ref_drone_speed_mps, t.n_drones()),
+            (9.35, 15.6, 5)
+        );
         let flat = t.upwash_flat();
         assert_eq!(flat.len(), 25);
-        assert!(flat.chunks(5).zip(&up).all(|(row, u)| row.iter().all(|x| x == u)));
+        assert!(flat
+            .chunks(5)
+            .zip(&up)
+            .all(|(row, u)| row.iter().all(|x| x == u)));
     }
 }

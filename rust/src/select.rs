@@ -486,7 +486,12 @@ mod tests {
     use crate::wind::Scaling;
 
     fn model() -> EnergyModel {
-        EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(5), Scaling::Paper).unwrap()
+        EnergyModel::new(
+            &FormationTable::paper(),
+            &Swarm::phantom3(5),
+            Scaling::Paper,
+        )
+        .unwrap()
     }
 
     fn opts(mode: Mode, objective: Objective) -> Options {
@@ -672,7 +677,12 @@ mod timing {
     #[test]
     #[ignore]
     fn time_kernel() {
-        let m = EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(5), Scaling::Paper).unwrap();
+        let m = EnergyModel::new(
+            &FormationTable::paper(),
+            &Swarm::phantom3(5),
+            Scaling::Paper,
+        )
+        .unwrap();
         let n: usize = std::env::var("SDAAS_TIME_N")
             .ok()
             .and_then(|x| x.parse().ok())

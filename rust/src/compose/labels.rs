@@ -104,7 +104,15 @@ impl Arena {
         }
     }
 
-    pub(super) fn push(&mut self, node: u32, pred: u32, via: u32, t: f64, e: f64, bat: &[f64]) -> u32 {
+    pub(super) fn push(
+        &mut self,
+        node: u32,
+        pred: u32,
+        via: u32,
+        t: f64,
+        e: f64,
+        bat: &[f64],
+    ) -> u32 {
         let id = self.labels.len() as u32;
         self.labels.push(Label {
             node,

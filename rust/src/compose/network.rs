@@ -268,7 +268,13 @@ impl Composer {
                 Some(f) => f as usize,
                 None => {
                     let d = net.wind_dir[k] as usize;
-                    best_formation(model, rule.formation_objective(), d, t, model.wind_factor(w))
+                    best_formation(
+                        model,
+                        rule.formation_objective(),
+                        d,
+                        t,
+                        model.wind_factor(w),
+                    )
                 }
             };
             let d = net.wind_dir[k] as usize;
@@ -397,7 +403,11 @@ impl Composer {
 
     /// Reverse Dijkstra over flyable services: `dist[x] = min over sources z (init[z] + path
     /// weight x -> z)`, the weight of service `s` being `w(s)`. `init` holds (node, start value).
-    pub(super) fn reverse_multi(&self, init: &[(usize, f64)], w: impl Fn(usize) -> f64) -> Vec<f64> {
+    pub(super) fn reverse_multi(
+        &self,
+        init: &[(usize, f64)],
+        w: impl Fn(usize) -> f64,
+    ) -> Vec<f64> {
         let mut sc = Scratch::new(self.n_nodes);
         self.reverse_limited(&mut sc, init, f64::INFINITY, w, |_| true);
         sc.dist

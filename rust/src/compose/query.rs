@@ -23,7 +23,11 @@ impl Composer {
 
     /// The (source, target) pairs of a batch from two arrays of node indices, checked: equal
     /// lengths, every index in `0..n_nodes`.
-    pub fn pairs(&self, sources: &[i64], targets: &[i64]) -> Result<Vec<(usize, usize)>, CoreError> {
+    pub fn pairs(
+        &self,
+        sources: &[i64],
+        targets: &[i64],
+    ) -> Result<Vec<(usize, usize)>, CoreError> {
         if sources.len() != targets.len() {
             return Err(CoreError::LengthMismatch {
                 arg: "targets",

@@ -69,7 +69,6 @@ pub struct Route {
     pub optimal: bool,
 }
 
-
 impl Route {
     pub(super) fn failed(status: Status, labels: usize) -> Route {
         Route {

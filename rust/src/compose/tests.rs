@@ -639,7 +639,10 @@ fn options_are_checked_at_construction() {
     let e = Options::new(Mode::Adaptive, Objective::Energy, Some(1), 10, 10).unwrap_err();
     assert_eq!(e.arg(), "fixed_formation");
     let e = Options::parse("greedy", "energy", None, 10, 10).unwrap_err();
-    assert_eq!(e.to_string(), "mode: expected 'fixed' or 'adaptive', got \"greedy\"");
+    assert_eq!(
+        e.to_string(),
+        "mode: expected 'fixed' or 'adaptive', got \"greedy\""
+    );
     let e = Options::parse("fixed", "time", None, 10, 10).unwrap_err();
     assert_eq!(
         e.to_string(),
@@ -647,7 +650,13 @@ fn options_are_checked_at_construction() {
     );
     let o = Options::parse("fixed", "reserve", Some(2), 7, 9).unwrap();
     assert_eq!(
-        (o.mode(), o.formation_objective(), o.fixed_formation(), o.max_labels(), o.station_graph_max_entries()),
+        (
+            o.mode(),
+            o.formation_objective(),
+            o.fixed_formation(),
+            o.max_labels(),
+            o.station_graph_max_entries()
+        ),
         (Mode::Fixed, Objective::Reserve, Some(2), 7, 9)
     );
     // the fixed formation's range is checked against the table
@@ -711,8 +720,12 @@ fn station_graph_budget_is_honoured() {
     assert!(!small.station_graph().enabled);
     assert!(big.station_graph().enabled);
     assert_eq!(small.station_graph_legs(), 0);
-    let a = small.route(0, 3, RouteObjective::Time, Method::Exact).unwrap();
-    let b = big.route(0, 3, RouteObjective::Time, Method::Exact).unwrap();
+    let a = small
+        .route(0, 3, RouteObjective::Time, Method::Exact)
+        .unwrap();
+    let b = big
+        .route(0, 3, RouteObjective::Time, Method::Exact)
+        .unwrap();
     assert_eq!(a.status, Status::Ok);
     assert!((a.total_time_s - b.total_time_s).abs() <= 1e-9 * b.total_time_s);
 }
@@ -720,7 +733,10 @@ fn station_graph_budget_is_honoured() {
 #[test]
 fn checked_schedule_and_pairs() {
     let e = super::charge_schedule(&[1.0, -1.0], 2).unwrap_err();
-    assert_eq!(e.to_string(), "jobs[1] = -1: charge times must be finite and >= 0 (s)");
+    assert_eq!(
+        e.to_string(),
+        "jobs[1] = -1: charge times must be finite and >= 0 (s)"
+    );
     assert_eq!((e.arg(), e.index()), ("jobs", Some(1)));
     let e = super::charge_schedule(&[1.0], 0).unwrap_err();
     assert_eq!(e.to_string(), "pads: must be >= 1");
@@ -734,9 +750,14 @@ fn checked_schedule_and_pairs() {
         "targets has length 1 but sources has length 2; they must match"
     );
     let e = c.pairs(&[0, -1], &[3, 2]).unwrap_err();
-    assert_eq!(e.to_string(), "pairs[1]: (-1, 2): node indices must be in 0..4");
+    assert_eq!(
+        e.to_string(),
+        "pairs[1]: (-1, 2): node indices must be in 0..4"
+    );
     assert_eq!((e.arg(), e.index()), ("pairs", Some(1)));
-    let e = c.route(7, 0, RouteObjective::Time, Method::Exact).unwrap_err();
+    let e = c
+        .route(7, 0, RouteObjective::Time, Method::Exact)
+        .unwrap_err();
     assert_eq!(e.to_string(), "source: node index 7 out of range 0..4");
     assert_eq!((e.arg(), e.index()), ("source", None));
 }

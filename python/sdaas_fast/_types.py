@@ -1,0 +1,110 @@
+"""Types of the values that cross the boundary to the compiled core ``sdaas_fast._core``.
+
+The dicts its functions return (``TypedDict``s) and the ``Literal`` options they take. Imports
+nothing from the package, so every layer may import it.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, NotRequired, TypedDict
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "Mode",
+    "Objective",
+    "WindScaling",
+    "RouteObjective",
+    "Method",
+    "SelectionArrays",
+    "StopArrays",
+    "RouteArrays",
+    "RouteBatchArrays",
+    "ComposerServices",
+]
+
+Mode = Literal["adaptive", "fixed"]
+"""Selection mode: per service the best formation (Adaptive) or one for all (Fixed)."""
+Objective = Literal["energy", "reserve"]
+"""What picks a formation: least swarm energy, or largest worst-drone reserve."""
+WindScaling = Literal["paper", "quadratic"]
+"""How the aerodynamic power scales with wind speed."""
+RouteObjective = Literal["time", "energy"]
+"""What a route minimises."""
+Method = Literal["exact", "dijkstra_check", "dijkstra_node_time"]
+"""How a route is found: the exact search or one of the two baselines."""
+
+
+class SelectionArrays(TypedDict):
+    """``EnergyModel.select``: one entry per service; the ``fixed_*`` keys only for Fixed."""
+
+    selected: npt.NDArray[np.bool_]
+    formation: npt.NDArray[np.int8]
+    energy_j: npt.NDArray[np.float64]
+    reason: npt.NDArray[np.uint8]
+    worst_fraction: npt.NDArray[np.float64]
+    min_reserve_j: npt.NDArray[np.float64]
+    drone_energy_j: NotRequired[npt.NDArray[np.float64]]
+    fixed_formation: NotRequired[int]
+    fixed_wind_speed: NotRequired[float]
+    fixed_wind_dir: NotRequired[int]
+    fixed_length_m: NotRequired[float]
+
+
+class StopArrays(TypedDict):
+    """A charging stop of a route."""
+
+    position: int
+    charge_s: float
+    wait_s: float
+    pad: npt.NDArray[np.int32]
+    start_s: npt.NDArray[np.float64]
+    job_s: npt.NDArray[np.float64]
+    exact: bool
+
+
+class RouteArrays(TypedDict):
+    """``Composer.route``: one route (node and service indices)."""
+
+    status: int
+    optimal: bool
+    nodes: npt.NDArray[np.int64]
+    services: npt.NDArray[np.int64]
+    formation: npt.NDArray[np.int8]
+    energy_j: npt.NDArray[np.float64]
+    travel_s: npt.NDArray[np.float64]
+    battery_j: npt.NDArray[np.float64]
+    start_battery_j: npt.NDArray[np.float64]
+    stops: list[StopArrays]
+    total_time_s: float
+    total_energy_j: float
+    travel_time_s: float
+    node_time_s: float
+    labels: int
+
+
+class RouteBatchArrays(TypedDict):
+    """``Composer.route_many``: one entry per request; ``routes`` only when ``full``."""
+
+    status: npt.NDArray[np.uint8]
+    total_time_s: npt.NDArray[np.float64]
+    total_energy_j: npt.NDArray[np.float64]
+    travel_time_s: npt.NDArray[np.float64]
+    node_time_s: npt.NDArray[np.float64]
+    n_stops: npt.NDArray[np.int64]
+    n_hops: npt.NDArray[np.int64]
+    labels: npt.NDArray[np.int64]
+    optimal: npt.NDArray[np.bool_]
+    routes: NotRequired[list[RouteArrays]]
+
+
+class ComposerServices(TypedDict):
+    """``Composer.services``: one entry per service."""
+
+    formation: npt.NDArray[np.int8]
+    energy_j: npt.NDArray[np.float64]
+    travel_s: npt.NDArray[np.float64]
+    safe: npt.NDArray[np.bool_]
+    flyable: npt.NDArray[np.bool_]
+    drone_energy_j: npt.NDArray[np.float64]

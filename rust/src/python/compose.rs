@@ -1,0 +1,307 @@
+//! `ComposeOptions`, `Composer` and `charge_schedule`. All checks live in `compose/` (options at
+//! construction, network and stations in `Composer::new`, queries in `route`/`pairs`); this file
+//! converts arrays, releases the GIL around construction and searches, and builds the dicts.
+
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use super::errors::{slice, OrRaise};
+use super::model::PyEnergyModel;
+use super::thread_pool;
+use crate::compose::{self, Composer, Method, Network, Options, Route, RouteObjective, Stations};
+use crate::error::check_threads;
+
+fn route_dict<'py>(py: Python<'py>, r: Route, n_drones: usize) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("status", r.status as u8)?;
+    d.set_item("optimal", r.optimal)?;
+    let hops = r.services.len();
+    d.set_item(
+        "nodes",
+        r.nodes
+            .into_iter()
+            .map(|x| x as i64)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "services",
+        r.services
+            .into_iter()
+            .map(|x| x as i64)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item("formation", r.formation.into_pyarray(py))?;
+    d.set_item("energy_j", r.energy_j.into_pyarray(py))?;
+    d.set_item("travel_s", r.travel_s.into_pyarray(py))?;
+    d.set_item(
+        "battery_j",
+        r.battery_j.into_pyarray(py).reshape([hops, n_drones])?,
+    )?;
+    d.set_item("start_battery_j", r.start_battery_j.into_pyarray(py))?;
+    let stops = PyList::empty(py);
+    for s in r.stops {
+        let sd = PyDict::new(py);
+        sd.set_item("position", s.position)?;
+        sd.set_item("charge_s", s.charge_s)?;
+        sd.set_item("wait_s", s.wait_s)?;
+        sd.set_item("pad", s.pad.into_pyarray(py))?;
+        sd.set_item("start_s", s.start_s.into_pyarray(py))?;
+        sd.set_item("job_s", s.job_s.into_pyarray(py))?;
+        sd.set_item("exact", s.exact)?;
+        stops.append(sd)?;
+    }
+    d.set_item("stops", stops)?;
+    d.set_item("total_time_s", r.total_time_s)?;
+    d.set_item("total_energy_j", r.total_energy_j)?;
+    d.set_item("travel_time_s", r.travel_time_s)?;
+    d.set_item("node_time_s", r.node_time_s)?;
+    d.set_item("labels", r.labels)?;
+    Ok(d)
+}
+
+/// One array per request: `f` of each route.
+fn column<'py, T: numpy::Element>(
+    py: Python<'py>,
+    res: &[Route],
+    f: impl Fn(&Route) -> T,
+) -> Bound<'py, PyArray1<T>> {
+    res.iter().map(f).collect::<Vec<_>>().into_pyarray(py)
+}
+
+/// The options of composition: formation rule and search budgets, all checked here.
+#[pyclass(frozen, name = "ComposeOptions", module = "sdaas_fast._core")]
+pub struct PyComposeOptions {
+    inner: Options,
+}
+
+#[pymethods]
+impl PyComposeOptions {
+    #[new]
+    #[pyo3(signature = (mode="adaptive", formation_objective="energy", fixed_formation=None,
+                        max_labels=compose::DEFAULT_MAX_LABELS,
+                        station_graph_max_entries=compose::DEFAULT_STATION_GRAPH_MAX_ENTRIES))]
+    fn new(
+        py: Python<'_>,
+        mode: &str,
+        formation_objective: &str,
+        fixed_formation: Option<usize>,
+        max_labels: usize,
+        station_graph_max_entries: usize,
+    ) -> PyResult<Self> {
+        let inner = Options::parse(
+            mode,
+            formation_objective,
+            fixed_formation,
+            max_labels,
+            station_graph_max_entries,
+        )
+        .or_raise(py)?;
+        Ok(PyComposeOptions { inner })
+    }
+
+    #[getter]
+    fn mode(&self) -> &'static str {
+        self.inner.mode().name()
+    }
+    #[getter]
+    fn formation_objective(&self) -> &'static str {
+        self.inner.formation_objective().name()
+    }
+    #[getter]
+    fn fixed_formation(&self) -> Option<usize> {
+        self.inner.fixed_formation()
+    }
+    #[getter]
+    fn max_labels(&self) -> usize {
+        self.inner.max_labels()
+    }
+    #[getter]
+    fn station_graph_max_entries(&self) -> usize {
+        self.inner.station_graph_max_entries()
+    }
+}
+
+/// A skyway, its wind, charging stations, an energy model and the options, prepared once for
+/// many route queries.
+#[pyclass(frozen, name = "Composer", module = "sdaas_fast._core")]
+pub struct PyComposer {
+    inner: Composer,
+}
+
+#[pymethods]
+impl PyComposer {
+    #[new]
+    #[pyo3(signature = (model, n_nodes, u, v, length_m, wind_speed, wind_dir, pads, charge_power_w, options))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        model: &Bound<'_, PyEnergyModel>,
+        n_nodes: usize,
+        u: PyReadonlyArray1<'_, i64>,
+        v: PyReadonlyArray1<'_, i64>,
+        length_m: PyReadonlyArray1<'_, f64>,
+        wind_speed: PyReadonlyArray1<'_, f64>,
+        wind_dir: PyReadonlyArray1<'_, i64>,
+        pads: PyReadonlyArray1<'_, i64>,
+        charge_power_w: PyReadonlyArray1<'_, f64>,
+        options: &Bound<'_, PyComposeOptions>,
+    ) -> PyResult<Self> {
+        let net = Network {
+            n_nodes,
+            u: slice(py, "u", &u)?,
+            v: slice(py, "v", &v)?,
+            length_m: slice(py, "length_m", &length_m)?,
+            wind_mps: slice(py, "wind_speed", &wind_speed)?,
+            wind_dir: slice(py, "wind_dir", &wind_dir)?,
+        };
+        let st = Stations {
+            pads: slice(py, "stations.pads", &pads)?,
+            power_w: slice(py, "stations.charge_power_w", &charge_power_w)?,
+        };
+        let model = &*model.get().inner;
+        let opts = options.get().inner;
+        let inner = py
+            .detach(|| Composer::new(model, &net, &st, opts))
+            .or_raise(py)?;
+        Ok(PyComposer { inner })
+    }
+
+    #[getter]
+    fn n_nodes(&self) -> usize {
+        self.inner.n_nodes()
+    }
+
+    #[getter]
+    fn n_drones(&self) -> usize {
+        self.inner.n_drones()
+    }
+
+    /// The formation Fixed chose for the whole trip (-1: Adaptive, or no service with safe wind).
+    #[getter]
+    fn fixed_formation(&self) -> i64 {
+        self.inner.fixed_formation()
+    }
+
+    /// Per-service arrays: formation, energy_j, travel_s, safe, flyable, drone_energy_j.
+    fn services<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = &self.inner;
+        let s = c.services();
+        let d = PyDict::new(py);
+        d.set_item("formation", s.formation.to_vec().into_pyarray(py))?;
+        d.set_item("energy_j", s.energy_j.to_vec().into_pyarray(py))?;
+        d.set_item("travel_s", s.travel_s.to_vec().into_pyarray(py))?;
+        d.set_item("safe", s.safe.to_vec().into_pyarray(py))?;
+        d.set_item("flyable", s.flyable.to_vec().into_pyarray(py))?;
+        d.set_item(
+            "drone_energy_j",
+            s.drone_energy_j
+                .to_vec()
+                .into_pyarray(py)
+                .reshape([c.n_services(), c.n_drones()])?,
+        )?;
+        Ok(d)
+    }
+
+    /// Builds (on first use; later calls are free) the station graph of lower-bound legs that
+    /// the exact search's bounds use, and returns its number of station-to-station legs.
+    fn station_graph_legs(&self, py: Python<'_>) -> usize {
+        let c = &self.inner;
+        py.detach(|| c.station_graph_legs())
+    }
+
+    /// One route (node indices); returns a dict (see `sdaas_fast.compose.Route`).
+    #[pyo3(signature = (source, target, objective="time", method="exact"))]
+    fn route<'py>(
+        &self,
+        py: Python<'py>,
+        source: usize,
+        target: usize,
+        objective: &str,
+        method: &str,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let o = RouteObjective::parse(objective).or_raise(py)?;
+        let m = Method::parse(method).or_raise(py)?;
+        let c = &self.inner;
+        let r = py.detach(|| c.route(source, target, o, m)).or_raise(py)?;
+        route_dict(py, r, c.n_drones())
+    }
+
+    /// Many routes in parallel (rayon, GIL released). Returns a dict of per-request arrays
+    /// (status, total_time_s, total_energy_j, travel_time_s, node_time_s, n_stops, n_hops,
+    /// labels, optimal) and, when `full`, `routes`: a list of route dicts.
+    #[pyo3(signature = (sources, targets, objective="time", method="exact", full=true, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn route_many<'py>(
+        &self,
+        py: Python<'py>,
+        sources: PyReadonlyArray1<'py, i64>,
+        targets: PyReadonlyArray1<'py, i64>,
+        objective: &str,
+        method: &str,
+        full: bool,
+        threads: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let o = RouteObjective::parse(objective).or_raise(py)?;
+        let m = Method::parse(method).or_raise(py)?;
+        let c = &self.inner;
+        let pairs = c
+            .pairs(
+                slice(py, "sources", &sources)?,
+                slice(py, "targets", &targets)?,
+            )
+            .or_raise(py)?;
+        let pool = match check_threads(threads).or_raise(py)? {
+            Some(k) => Some(thread_pool(py, k)?),
+            None => None,
+        };
+        let res = py
+            .detach(|| match &pool {
+                Some(p) => p.install(|| c.route_many(&pairs, o, m)),
+                None => c.route_many(&pairs, o, m),
+            })
+            .or_raise(py)?;
+        let out = PyDict::new(py);
+        out.set_item("status", column(py, &res, |r| r.status as u8))?;
+        out.set_item("total_time_s", column(py, &res, |r| r.total_time_s))?;
+        out.set_item("total_energy_j", column(py, &res, |r| r.total_energy_j))?;
+        out.set_item("travel_time_s", column(py, &res, |r| r.travel_time_s))?;
+        out.set_item("node_time_s", column(py, &res, |r| r.node_time_s))?;
+        out.set_item("n_stops", column(py, &res, |r| r.stops.len() as i64))?;
+        out.set_item("n_hops", column(py, &res, |r| r.services.len() as i64))?;
+        out.set_item("labels", column(py, &res, |r| r.labels as i64))?;
+        out.set_item("optimal", column(py, &res, |r| r.optimal))?;
+        if full {
+            let routes = PyList::empty(py);
+            for r in res {
+                routes.append(route_dict(py, r, c.n_drones())?)?;
+            }
+            out.set_item("routes", routes)?;
+        }
+        Ok(out)
+    }
+}
+
+/// Node time (s) of charge jobs (s) on `pads` identical pads: the optimal makespan (exact up to
+/// 8 non-empty jobs, LPT beyond). Returns (makespan, pad per job or -1, start per job, exact).
+#[pyfunction]
+pub fn charge_schedule<'py>(
+    py: Python<'py>,
+    jobs: PyReadonlyArray1<'py, f64>,
+    pads: usize,
+) -> PyResult<(
+    f64,
+    Bound<'py, PyArray1<i32>>,
+    Bound<'py, PyArray1<f64>>,
+    bool,
+)> {
+    let s = compose::charge_schedule(slice(py, "jobs", &jobs)?, pads).or_raise(py)?;
+    Ok((
+        s.makespan_s,
+        s.pad.into_pyarray(py),
+        s.start_s.into_pyarray(py),
+        s.exact,
+    ))
+}
