@@ -344,6 +344,7 @@ impl EnergyModel {
 
     /// The worst drone's reserve after the flight: `min_i (available_i - E_i)` (J).
     #[inline]
+    #[allow(clippy::needless_range_loop)] // the indexed loop is the measured hot path
     pub fn min_reserve(&self, f: usize, d: usize, t: f64, s: f64) -> f64 {
         let a = self.aero(f, d);
         let mut worst = f64::INFINITY;

@@ -128,10 +128,7 @@ impl FormationTable {
             180.9, 196.5, 91.67, 182.85, 68.98,  180.52, 68.65, 91.09, 184.65, 195.3,  182.24, 193.0, 92.13, 67.56, 181.85,
         ];
         let u = [363.16, 0.0, -1063.27, -1063.28, -881.71];
-        let upwash: Vec<f64> = u
-            .iter()
-            .flat_map(|x| std::iter::repeat(*x).take(5))
-            .collect();
+        let upwash: Vec<f64> = u.iter().flat_map(|x| std::iter::repeat_n(*x, 5)).collect();
         FormationTable::from_flat(5, 3, 5, &drag, &upwash, 9.35, 15.6)
             .expect("the paper's table is valid")
     }

@@ -439,7 +439,7 @@ fn brute(c: &Composer, src: usize, tgt: usize, obj: RouteObjective) -> Option<(f
         e: f64,
         seg: &mut Vec<bool>,
         used: &mut Vec<bool>,
-        stations: &[usize],
+        _stations: &[usize],
         found: &mut dyn FnMut(f64, f64),
     ) {
         if x == tgt {
@@ -462,7 +462,7 @@ fn brute(c: &Composer, src: usize, tgt: usize, obj: RouteObjective) -> Option<(f
                 e,
                 &mut seg2,
                 used,
-                stations,
+                _stations,
                 &mut *found,
             );
             used[x] = false;
@@ -488,7 +488,7 @@ fn brute(c: &Composer, src: usize, tgt: usize, obj: RouteObjective) -> Option<(f
                 e + c.energy_j[s],
                 seg,
                 used,
-                stations,
+                _stations,
                 found,
             );
             seg[y] = false;

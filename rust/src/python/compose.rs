@@ -284,6 +284,14 @@ impl PyComposer {
     }
 }
 
+/// `(makespan, pad per job, start per job, exact)`.
+type ScheduleTuple<'py> = (
+    f64,
+    Bound<'py, PyArray1<i32>>,
+    Bound<'py, PyArray1<f64>>,
+    bool,
+);
+
 /// Node time (s) of charge jobs (s) on `pads` identical pads: the optimal makespan (exact up to
 /// 8 non-empty jobs, LPT beyond). Returns (makespan, pad per job or -1, start per job, exact).
 #[pyfunction]
@@ -291,12 +299,7 @@ pub fn charge_schedule<'py>(
     py: Python<'py>,
     jobs: PyReadonlyArray1<'py, f64>,
     pads: usize,
-) -> PyResult<(
-    f64,
-    Bound<'py, PyArray1<i32>>,
-    Bound<'py, PyArray1<f64>>,
-    bool,
-)> {
+) -> PyResult<ScheduleTuple<'py>> {
     let s = compose::charge_schedule(slice(py, "jobs", &jobs)?, pads).or_raise(py)?;
     Ok((
         s.makespan_s,
