@@ -14,10 +14,6 @@ import sdaas_fast as sf
 from sdaas_fast import InputError, reference
 from sdaas_fast.reference import vectorized
 
-# INTERIM: the 0.1 compiled core raises its own _core.InputError when called directly; the new
-# bindings raise sdaas_fast.InputError (and take the model objects, not 16 flat arguments).
-CORE_INPUT_ERROR = getattr(sf._core, "InputError", InputError)
-
 IMPLS = [sf.select, reference.select, vectorized.select]
 L = np.array([100.0, 200.0, 300.0])
 W = np.array([5.0, 9.35, 12.0])
@@ -190,8 +186,16 @@ def test_core_rejects_bad_calls_without_panicking() -> None:
         m.select(L, W, D, **ok, threads=0)
     with pytest.raises(OverflowError):
         m.select(L, W, D, **ok, parallel_threshold=-1)
+    # The compiled core takes a table, a swarm and a scaling (one model handle); each is checked
+    # where it is built, and the model checks that they fit together.
     args = [np.ones(75), np.zeros(25), 5, 3, 5, 9.35, 15.6, 15.6, 4480.0, 15.2, 1.28, 177.0, np.zeros(5), np.ones(5), np.zeros(5), "paper"]
-    sf._core.EnergyModel(*args)
+
+    def build(a: list[object]) -> object:
+        table = sf._core.FormationTable(*a[:7])  # type: ignore[arg-type]
+        swarm = sf._core.Swarm(*a[7:15])  # type: ignore[arg-type]
+        return sf._core.EnergyModel(table, swarm, a[15])  # type: ignore[arg-type]
+
+    build(args)
     for i, value, message in [
         (0, np.ones(74), "table.drag: expected 75 values"),
         (0, -np.ones(75), "table.drag: value -1 at flat index 0"),
@@ -200,14 +204,16 @@ def test_core_rejects_bad_calls_without_panicking() -> None:
         (5, math.nan, "table.reference_wind_speed_mps"),
         (7, -1.0, "swarm.speed_mps: must be finite and > 0"),
         (11, math.inf, "swarm.base_power_w"),
-        (12, np.zeros(4), "swarm.payload_kg: has 4 values but the table has 5 drones"),
+        ((12, 13, 14), (np.zeros(4), np.ones(4), np.zeros(4)), "swarm.payload_kg: has 4 values but the table has 5 drones"),
+        (12, np.zeros(4), "battery_level has length 5 but swarm.payload_kg has length 4"),
         (13, np.full(5, 2.0), r"swarm.battery_level\[0\]: must be in \(0, 1\]"),
         (15, "cubic", "wind_scaling: expected 'paper' or 'quadratic'"),
     ]:
         bad = list(args)
-        bad[i] = value
-        with pytest.raises(CORE_INPUT_ERROR, match=message):
-            sf._core.EnergyModel(*bad)
+        for k, v in zip(*((i, value) if isinstance(i, tuple) else ((i,), (value,)))):
+            bad[k] = v
+        with pytest.raises(InputError, match=message):
+            build(bad)
 
 
 finite_or_not = st.floats(allow_nan=True, allow_infinity=True, width=64)

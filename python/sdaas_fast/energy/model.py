@@ -8,13 +8,12 @@ only places that call the compiled core ``sdaas_fast._core``.
 from __future__ import annotations
 
 import functools
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any, Literal, final
 
 import numpy as np
 
 from .. import _core
+from .._types import SelectionArrays
 from .._input import check_choice
 from ..errors import InputError
 from ..wind.scaling import SCALINGS, Scaling
@@ -35,43 +34,22 @@ MODES: tuple[Mode, ...] = ("adaptive", "fixed")
 OBJECTIVES: tuple[Objective, ...] = ("energy", "reserve")
 
 
-# INTERIM: until the new bindings land, the compiled core raises its own _core.InputError (not
-# a subclass of sdaas_fast.errors.InputError) and takes the table and swarm as 16 flat
-# arguments. These two helpers are the only bridge; the new core raises errors.InputError itself.
-@contextmanager
-def interim_core_errors() -> Iterator[None]:
-    """INTERIM: re-raises the core's own InputError as :class:`sdaas_fast.errors.InputError`."""
-    try:
-        yield
-    except _core.InputError as e:
-        raise InputError(str(e)) from None
-
-
-_F = float
-_A = np.ndarray
-InterimArgs = tuple[_A, _A, int, int, int, _F, _F, _F, _F, _F, _F, _F, _A, _A, _A, str]
-
-
-def interim_core_args(table: FormationTable, swarm: Swarm, scaling: str) -> InterimArgs:
-    """INTERIM: the table, swarm and scaling as the 16 flat arguments of the 0.1 core."""
-    return (
+def core_table(table: FormationTable) -> _core.FormationTable:
+    """The formation table as the compiled core's value (checked there)."""
+    return _core.FormationTable(
         np.ascontiguousarray(table.drag_n, dtype=np.float64).ravel(),
         np.ascontiguousarray(table.upwash_w, dtype=np.float64).ravel(),
-        len(table.formations),
-        len(table.directions),
-        table.n_drones,
-        table.reference_wind_speed_mps,
-        table.drone_speed_mps,
-        swarm.speed_mps,
-        swarm.battery_mah,
-        swarm.voltage_v,
-        swarm.drone_mass_kg,
-        swarm.base_power_w,
+        len(table.formations), len(table.directions), table.n_drones,
+        table.reference_wind_speed_mps, table.drone_speed_mps)
+
+
+def core_swarm(swarm: Swarm) -> _core.Swarm:
+    """The swarm as the compiled core's value (checked there)."""
+    return _core.Swarm(
+        swarm.speed_mps, swarm.battery_mah, swarm.voltage_v, swarm.drone_mass_kg, swarm.base_power_w,
         np.ascontiguousarray(swarm.payload_kg, dtype=np.float64),
         np.ascontiguousarray(swarm.battery_level, dtype=np.float64),
-        np.ascontiguousarray(swarm.reserve, dtype=np.float64),
-        scaling,
-    )
+        np.ascontiguousarray(swarm.reserve, dtype=np.float64))
 
 
 @functools.cache
@@ -117,8 +95,7 @@ class EnergyModel:
                  wind_scaling: Scaling = "paper") -> None:
         check_choice("wind_scaling", wind_scaling, SCALINGS)
         swarm, table = resolve(swarm, table)
-        with interim_core_errors():
-            handle = _core.EnergyModel(*interim_core_args(table, swarm, wind_scaling))
+        handle = _core.EnergyModel(core_table(table), core_swarm(swarm), wind_scaling)
         object.__setattr__(self, "_table", table)
         object.__setattr__(self, "_swarm", swarm)
         object.__setattr__(self, "_wind_scaling", wind_scaling)
@@ -179,12 +156,16 @@ class EnergyModel:
 
     def select(self, length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, mode: Mode,
                objective: Objective, drone_energy: bool = False,
-               parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD, threads: int | None = None) -> dict[str, Any]:
+               parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD, threads: int | None = None) -> SelectionArrays:
         """The core's selection on C-contiguous float64 lengths (m) and wind speeds (m/s) and int64
         direction codes; a dict of numpy arrays (use :func:`sdaas_fast.select` for a result)."""
-        with interim_core_errors():
-            return self._handle.select(length_m, wind_speed, wind_dir, mode, objective, drone_energy,
-                                       parallel_threshold, threads)
+        return self._handle.select(length_m, wind_speed, wind_dir, mode, objective, drone_energy,
+                                   parallel_threshold, threads)
+
+    @property
+    def handle(self) -> _core.EnergyModel:
+        """The compiled model (``sdaas_fast._core.EnergyModel``) that selection and routing share."""
+        return self._handle
 
 
 def energy_model(swarm: Swarm | None = None, table: FormationTable | None = None, *,

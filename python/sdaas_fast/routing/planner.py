@@ -24,9 +24,10 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from .._types import ComposerServices, RouteArrays
 from .._input import check_choice
 from ..energy.formation import FormationTable
-from ..energy.model import MODES, OBJECTIVES, EnergyModel, Mode, Objective, interim_core_args, interim_core_errors, resolve
+from ..energy.model import MODES, OBJECTIVES, EnergyModel, Mode, Objective, resolve
 from ..energy.swarm import Swarm
 from ..errors import InputError
 from ..skyway import Skyway
@@ -114,16 +115,15 @@ class Planner:
         self.formation_objective: Objective = formation_objective
         self.wind_scaling: Scaling = model.wind_scaling
         self.capacity_j = float(swarm.capacity_j)
-        # INTERIM: the 0.1 core takes the model as 16 flat arguments; the new one takes model's handle
-        with interim_core_errors():
-            self._core = _core.Composer(
-                *interim_core_args(table, swarm, model.wind_scaling),
-                skyway.n_nodes,
-                np.ascontiguousarray(skyway.u, dtype=np.int64), np.ascontiguousarray(skyway.v, dtype=np.int64),
-                np.ascontiguousarray(skyway.length_m, dtype=np.float64), speed, codes,
-                np.ascontiguousarray(st.pads, dtype=np.int64), np.ascontiguousarray(st.charge_power_w, dtype=np.float64),
-                mode, formation_objective, fixed, int(max_labels), int(station_graph_max_entries),
-            )
+        self.options = _core.ComposeOptions(mode, formation_objective, fixed, int(max_labels),
+                                            int(station_graph_max_entries))
+        self._core = _core.Composer(
+            model.handle, skyway.n_nodes,
+            np.ascontiguousarray(skyway.u, dtype=np.int64), np.ascontiguousarray(skyway.v, dtype=np.int64),
+            np.ascontiguousarray(skyway.length_m, dtype=np.float64), speed, codes,
+            np.ascontiguousarray(st.pads, dtype=np.int64), np.ascontiguousarray(st.charge_power_w, dtype=np.float64),
+            self.options,
+        )
 
     @property
     def fixed_formation(self) -> str | None:
@@ -131,10 +131,9 @@ class Planner:
         f = self._core.fixed_formation
         return None if f < 0 else self.table.formations[f]
 
-    def services(self) -> dict[str, np.ndarray]:
+    def services(self) -> ComposerServices:
         """Per-service formation code, energy_j, travel_s, safe, flyable, drone_energy_j."""
-        with interim_core_errors():
-            return self._core.services()
+        return self._core.services()
 
     def index(self, arg: str, node: Any) -> int:
         try:
@@ -142,7 +141,7 @@ class Planner:
         except KeyError:
             raise KeyError(f"{arg}: node {node!r} is not in this skyway") from None
 
-    def _route(self, d: dict[str, Any], source: Any, target: Any, objective: RouteObjective, method: Method) -> Route:
+    def _route(self, d: RouteArrays, source: Any, target: Any, objective: RouteObjective, method: Method) -> Route:
         sky = self.skyway
         status = int(d["status"])
         idx = np.asarray(d["nodes"], dtype=np.int64)
@@ -172,16 +171,14 @@ class Planner:
         station-to-station lower-bound legs: 0 when the graph would exceed
         ``station_graph_max_entries`` (the search then uses its other bounds: still exact, slower
         on trips with several stops)."""
-        with interim_core_errors():
-            return int(self._core.station_graph_legs())
+        return int(self._core.station_graph_legs())
 
     def route(self, source: Any, target: Any, *, objective: RouteObjective = "time", method: Method = "exact") -> Route:
         """One route between two node ids."""
         check_choice("objective", objective, ROUTE_OBJECTIVES)
         check_choice("method", method, METHODS)
         s, t = self.index("source", source), self.index("target", target)
-        with interim_core_errors():
-            d = self._core.route(s, t, objective, method)
+        d = self._core.route(s, t, objective, method)
         return self._route(d, source, target, objective, method)
 
     def route_many(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, *, objective: RouteObjective = "time", method: Method = "exact",
@@ -208,8 +205,7 @@ class Planner:
                     raise TypeError(f"pairs[{k}]: expected a (source, target) pair, got {p!r}")
             src = np.array([self.index(f"pairs[{k}] source", p[0]) for k, p in enumerate(plist)], dtype=np.int64)
             tgt = np.array([self.index(f"pairs[{k}] target", p[1]) for k, p in enumerate(plist)], dtype=np.int64)
-        with interim_core_errors():
-            out = self._core.route_many(src, tgt, objective, method, bool(full), threads)
+        out = self._core.route_many(src, tgt, objective, method, bool(full), threads)
         routes = None
         if full:
             sky = self.skyway

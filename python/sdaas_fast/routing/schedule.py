@@ -8,7 +8,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from .. import _core
-from ..energy.model import interim_core_errors
 from ..errors import InputError
 
 __all__ = ["charge_schedule"]
@@ -24,6 +23,5 @@ def charge_schedule(jobs: Sequence[float] | np.ndarray, pads: int) -> tuple[floa
     """
     if isinstance(pads, bool) or not isinstance(pads, (int, np.integer)) or pads < 1:
         raise InputError(f"pads: expected an integer >= 1, got {pads!r}", arg="pads")
-    with interim_core_errors():  # INTERIM: until the core raises errors.InputError itself
-        return _core.charge_schedule(np.ascontiguousarray(jobs, dtype=np.float64), int(pads))
+    return _core.charge_schedule(np.ascontiguousarray(jobs, dtype=np.float64), int(pads))
 
