@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._atomic import write_text
 from .._geo import haversine_m
 from ..energy.swarm import Swarm
 from ..errors import InputError
@@ -139,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
                          f"{source!r} -> {target!r}, objective {args.objective}, mode {args.mode}, method {args.method}\n")
         sys.stdout.write(r.table() + "\n")
     if args.geojson:
-        Path(args.geojson).write_text(json.dumps(r.geojson()))
+        write_text(args.geojson, json.dumps(r.geojson()))
         sys.stderr.write(f"wrote {args.geojson}\n")
     return 0 if r.feasible else 1
 

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import datasets
+from .._atomic import write_text
 from .._geo import haversine_m
 from ..routing import (
     DEFAULT_CHARGE_POWER_W,
@@ -45,7 +46,7 @@ from ..routing import (
 )
 from ..routing.defaults import Method, RouteObjective
 from ..energy.model import Mode
-from .plotting import pyplot
+from .plotting import pyplot, savefig
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..skyway import Skyway
@@ -192,7 +193,7 @@ def plot_comparison(res: dict[str, Any], path: str | Path) -> Path:
     fig.suptitle(f"{res['network']}: {res['requests']} requests, {res['stations']} stations, objective {res['objective']}")
     fig.tight_layout()
     out = Path(path)
-    fig.savefig(out, dpi=120)
+    savefig(fig, out, dpi=120)
     plt.close(fig)
     return out
 
@@ -273,7 +274,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"\nwind: {res['wind']}; stations: {a.station_share:.0%} of nodes, {a.pads} pads of {a.charge_power:g} W; "
           f"status codes {STATUS}")
     if a.json is not None:
-        a.json.write_text(json.dumps(res, indent=2, default=float))
+        write_text(a.json, json.dumps(res, indent=2, default=float))
     if a.plot is not None:
         print(f"wrote {plot_comparison(res, a.plot)}")
     return 0

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from .. import datasets
+from .._atomic import atomic_open, write_text
 from .._version import __version__
 from ..energy.formation import FormationTable
 from ..energy.model import Mode, Objective, energy_model
@@ -45,6 +46,7 @@ from ..skyway import Skyway
 from ..wind.scaling import BEAUFORT_LOWER_MPS, BEAUFORT_UPPER_MPS, beaufort, wind_factor
 from ..wind.synth import paper_wind
 from .plotting import pyplot as _plt
+from .plotting import savefig
 
 __all__ = ["Settings", "reproduce", "connected_subnetwork", "find_porto"]
 
@@ -98,7 +100,7 @@ def find_porto() -> Path | None:
 
 
 def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
-    with path.open("w", newline="", encoding="utf-8") as f:
+    with atomic_open(path, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(header)
         for r in rows:
@@ -211,7 +213,7 @@ def _beaufort(out: Path, table: FormationTable, rep: _Report) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(out / "beaufort.png", dpi=130)
+    savefig(fig, out / "beaufort.png", dpi=130)
     plt.close(fig)
     q = curves[("quadratic", table.directions[0])]
     ratios = [q[b + 1] / q[b] for b in range(2, 6)]
@@ -276,7 +278,7 @@ def _energy(out: Path, sky: Skyway, rep: _Report) -> dict[str, Any]:
             ax.grid(True, axis="y", alpha=0.3)
         fig.suptitle(f"{sky.name}: energy of selected services, Fixed vs Adaptive")
         fig.tight_layout()
-        fig.savefig(out / f"{name}.png", dpi=130)
+        savefig(fig, out / f"{name}.png", dpi=130)
         plt.close(fig)
         _write_csv(out / f"{name}.csv", ["objective", "mode", "bin", "selected_services", "mean_aero_energy_J",
                                          "mean_total_energy_J"], rows)
@@ -444,7 +446,7 @@ def _scaling(out: Path, st: Settings, full: Skyway, piece: Skyway, prog: _Progre
     axes[0].set_title("Fixed vs Adaptive against network size")
     axes[1].set_title("against number of services")
     fig.tight_layout()
-    fig.savefig(out / "scaling.png", dpi=130)
+    savefig(fig, out / "scaling.png", dpi=130)
     plt.close(fig)
 
     def t(kind: str, label: str, impl: str, m: str) -> float:
@@ -554,7 +556,7 @@ def _map(out: Path, sky: Skyway, rep: _Report) -> None:
     fig.legend(handles=handles, loc="lower center", ncol=6)
     fig.suptitle(f"{sky.name}: formation per directed service (paper wind); {datasets.ATTRIBUTION}", fontsize=9)
     fig.tight_layout(rect=(0, 0.04, 1, 0.97))
-    fig.savefig(out / "map.png", dpi=130)
+    savefig(fig, out / "map.png", dpi=130)
     plt.close(fig)
     rep.add(f"""
 ## 5. Map of the selected services
@@ -612,5 +614,5 @@ from 100,000 services up (fitted), and on {timing['largest_net']} it is
 {timing['speedup_reference']:.0f}x faster than the literal algorithm.
 """
     report = outdir / "report.md"
-    report.write_text(head + "\n" + "\n".join(rep.sections), encoding="utf-8")
+    write_text(report, head + "\n" + "\n".join(rep.sections))
     return report

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._atomic import atomic_open
 from ..errors import InputError
 from ..skyway import Skyway
 from ..skyway.build import PADS_KEYS, POWER_KEYS, build, lookup, node_id, stations_arrays
@@ -153,7 +154,7 @@ def read_csv(nodes: str | os.PathLike[str] | None, edges: str | os.PathLike[str]
 def write_csv(path: str | os.PathLike[str] | io.TextIOBase, cols: Mapping[str, np.ndarray], *,
               progress: Progress | None = None, chunk: int = 50_000, gzipped: bool | None = None) -> None:
     """Writes columns to CSV (gzipped when ``gzipped``, by default when the name ends in .gz);
-    booleans as true/false."""
+    booleans as true/false. A path is written atomically (a temporary file, then a rename)."""
     names = list(cols)
     n = len(next(iter(cols.values()))) if cols else 0
 
@@ -178,12 +179,9 @@ def write_csv(path: str | os.PathLike[str] | io.TextIOBase, cols: Mapping[str, n
         emit(path)
         return
     p = Path(path)
-    if p.name.lower().endswith(".gz") if gzipped is None else gzipped:
-        with gzip.open(p, "wt", encoding="utf-8", newline="") as f:
-            emit(f)
-    else:
-        with open(p, "w", encoding="utf-8", newline="") as f:
-            emit(f)
+    gz = p.name.lower().endswith(".gz") if gzipped is None else bool(gzipped)
+    with atomic_open(p, "w", encoding="utf-8", newline="", gzipped=gz) as f:
+        emit(f)
 
 
 def read_wind_csv(sky: Skyway, path: str | os.PathLike[str]) -> ServiceWind:

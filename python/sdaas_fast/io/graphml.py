@@ -3,7 +3,6 @@ services with their wind and selection results as a typed, streamed directed Gra
 
 from __future__ import annotations
 
-import gzip
 import os
 import re
 from pathlib import Path
@@ -11,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._atomic import atomic_open
 from ..errors import InputError
 from ..skyway import Skyway
 from .csv import Progress
@@ -130,9 +130,6 @@ def write_graphml(path: str | os.PathLike[str], sky: Skyway, result: SelectionRe
         f.write("</graph>\n</graphml>\n")
 
     p = Path(path)
-    if p.name.lower().endswith(".gz") if gzipped is None else gzipped:
-        with gzip.open(p, "wt", encoding="utf-8") as f:
-            emit(f)
-    else:
-        with open(p, "w", encoding="utf-8") as f:
-            emit(f)
+    gz = p.name.lower().endswith(".gz") if gzipped is None else bool(gzipped)
+    with atomic_open(p, "w", encoding="utf-8", gzipped=gz) as f:
+        emit(f)

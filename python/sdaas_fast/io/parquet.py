@@ -7,13 +7,14 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .._atomic import atomic_path
 from ..errors import InputError
 
 __all__ = ["write_parquet"]
 
 
 def write_parquet(path: str | os.PathLike[str], cols: Mapping[str, np.ndarray]) -> None:
-    """Writes columns to Parquet (needs pyarrow: ``pip install 'sdaas-fast[io]'``)."""
+    """Writes columns to Parquet (needs pyarrow: ``pip install 'sdaas-fast[io]'``), atomically."""
     try:
         import pyarrow as pa  # type: ignore[import-untyped, unused-ignore]
         import pyarrow.parquet as pq  # type: ignore[import-untyped, unused-ignore]
@@ -24,4 +25,6 @@ def write_parquet(path: str | os.PathLike[str], cols: Mapping[str, np.ndarray]) 
     for k, a in cols.items():
         arr = np.asarray(a)
         arrays[k] = pa.array(arr.tolist()) if arr.dtype == object else pa.array(arr)
-    pq.write_table(pa.table(arrays), str(path))
+    table = pa.table(arrays)
+    with atomic_path(path) as tmp:
+        pq.write_table(table, str(tmp))

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
@@ -55,22 +54,15 @@ def write(path: str | os.PathLike[str], sky: Skyway, result: SelectionResult | N
     check_choice("format", fmt, FORMATS)
     table = result_table(sky, result, wind) if fmt != "graphml" else None
     gz = p.name.lower().endswith(".gz")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
-        if fmt == "csv":
-            assert table is not None
-            write_csv(tmp, table, progress=progress, gzipped=gz)
-        elif fmt == "parquet":
-            assert table is not None
-            write_parquet(tmp, table)
-            if progress is not None:
-                progress(sky.n_services)
-        else:
-            write_graphml(tmp, sky, result, wind=wind, progress=progress, gzipped=gz)
-        os.replace(tmp, p)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    # each writer is atomic itself (sdaas_fast._atomic: a temporary file beside p, then os.replace)
+    if fmt == "csv":
+        assert table is not None
+        write_csv(p, table, progress=progress, gzipped=gz)
+    elif fmt == "parquet":
+        assert table is not None
+        write_parquet(p, table)
+        if progress is not None:
+            progress(sky.n_services)
+    else:
+        write_graphml(p, sky, result, wind=wind, progress=progress, gzipped=gz)
     return p
