@@ -126,6 +126,18 @@ impl Swarm {
         pos("swarm.battery_mah", self.battery_mah)?;
         pos("swarm.voltage_v", self.voltage_v)?;
         pos("swarm.drone_mass_kg", self.drone_mass_kg)?;
+        // derived: the capacity mAh * 3.6 * V (J), finite and > 0 (1e308 mAh at 1e308 V is inf)
+        let cap = self.capacity_j();
+        if !(cap.is_finite() && cap > 0.0) {
+            return Err(bad_param(
+                "swarm.battery_mah",
+                format!(
+                    "battery_mah x 3.6 x voltage_v = {} x 3.6 x {} = {cap} J: the capacity must be \
+                     finite and > 0",
+                    self.battery_mah, self.voltage_v
+                ),
+            ));
+        }
         if !(self.base_power_w.is_finite() && self.base_power_w >= 0.0) {
             return Err(bad_param(
                 "swarm.base_power_w",
@@ -167,6 +179,17 @@ impl Swarm {
                     "swarm.reserve",
                     i,
                     format!("must be in [0, battery_level[{i}]) = [0, {b}), got {r}"),
+                ));
+            }
+        }
+        for i in 0..n_drones {
+            // derived: the energy above the reserve, (b_i - r_i) C, and its inverse
+            let a = (self.battery_level[i] - self.reserve[i]) * cap;
+            if !(a.is_finite() && a > 0.0 && (1.0 / a).is_finite()) {
+                return Err(bad_element(
+                    "swarm.reserve",
+                    i,
+                    format!("leaves (battery_level - reserve) x capacity = {a} J to spend; must be finite and > 0"),
                 ));
             }
         }
@@ -237,6 +260,61 @@ impl EnergyModel {
         let base: DVector<f64> = swarm
             .payload_kg
             .map(|p| swarm.base_power_w * ((m + p) / m).powf(1.5));
+        // derived: the base power with payload, per drone and summed over the swarm, and the
+        // aerodynamic power summed over the swarm (checked per table too), must be finite
+        let mut sum = 0.0;
+        for (i, &b) in base.iter().enumerate() {
+            sum += b;
+            if !b.is_finite() || !sum.is_finite() {
+                return Err(bad_element(
+                    "swarm.payload_kg",
+                    i,
+                    format!(
+                        "gives a base power {} W (base_power_w x ((mass + payload) / mass)^1.5{}) \
+                         that is not finite",
+                        if b.is_finite() { sum } else { b },
+                        if b.is_finite() { ", summed over the swarm" } else { "" }
+                    ),
+                ));
+            }
+        }
+        // ... and so must the power at the strongest safe wind, per drone and for the swarm
+        // (else a service gives inf energy, and NaN when it has length 0)
+        let s_max = match scaling {
+            Scaling::Paper => wind::factor(
+                Scaling::Paper,
+                wind::UNSAFE_WIND_MPS,
+                table.ref_wind_mps,
+                table.ref_beaufort(),
+            ),
+            Scaling::Quadratic => wind::factor(
+                Scaling::Quadratic,
+                wind::UNSAFE_WIND_MPS,
+                table.ref_wind_mps,
+                table.ref_beaufort(),
+            ),
+        };
+        let base_sum = ordered_sum(base.iter().copied());
+        for (k, &a) in aero_sum_w.iter().enumerate() {
+            let per_drone = &aero_w[k * n..(k + 1) * n];
+            let finite = (base_sum + s_max * a).is_finite()
+                && per_drone
+                    .iter()
+                    .zip(base.iter())
+                    .all(|(&p, &b)| (b + s_max * p).is_finite());
+            if !finite {
+                return Err(bad_param(
+                    "table.drag",
+                    format!(
+                        "formation {} direction {}: the power at the strongest safe wind (wind \
+                         factor {s_max} x {a} W aerodynamic + {base_sum} W base, over the swarm) \
+                         is not finite",
+                        k / nd,
+                        k % nd,
+                    ),
+                ));
+            }
+        }
         let capacity_j = swarm.capacity_j();
         let available: DVector<f64> = (&swarm.battery_level - &swarm.reserve) * capacity_j;
         Ok(EnergyModel {
@@ -416,6 +494,41 @@ mod tests {
         s.reserve[2] = 1.0;
         let e = EnergyModel::new(&FormationTable::paper(), &s, Scaling::Paper).unwrap_err();
         assert!(e.to_string().contains("swarm.reserve[2]"), "{e}");
+    }
+
+    #[test]
+    fn rejects_infinite_derived_values() {
+        // an infinite capacity from finite inputs
+        let e = Swarm::new(
+            15.6, 1e308, 1e308, 1.28, 177.0, &[0.0; 5], &[1.0; 5], &[0.0; 5],
+        )
+        .unwrap_err();
+        assert_eq!(e.arg(), "swarm.battery_mah");
+        assert!(e.to_string().contains("= inf J"), "{e}");
+        // a capacity that underflows to 0
+        let e = Swarm::new(
+            15.6, 1e-200, 1e-200, 1.28, 177.0, &[0.0; 5], &[1.0; 5], &[0.0; 5],
+        )
+        .unwrap_err();
+        assert_eq!(e.arg(), "swarm.battery_mah");
+        // a payload that makes the base power infinite
+        let mut s = phantom3();
+        s.payload_kg[3] = 1e300;
+        let e = EnergyModel::new(&FormationTable::paper(), &s, Scaling::Paper).unwrap_err();
+        assert_eq!((e.arg(), e.index()), ("swarm.payload_kg", Some(3)));
+        // drag whose power is finite at the reference wind but not at the strongest safe wind
+        let t = FormationTable::from_flat(1, 1, 5, &[1e307; 5], &[0.0; 5], 9.35, 2.0).unwrap();
+        let e = EnergyModel::new(&t, &phantom3(), Scaling::Paper).unwrap_err();
+        assert_eq!(e.arg(), "table.drag");
+        assert!(e.to_string().contains("strongest safe wind"), "{e}");
+        let e = EnergyModel::new(&t, &phantom3(), Scaling::Quadratic).unwrap_err();
+        assert_eq!(e.arg(), "table.drag");
+        // the same through EnergyModel::new for a swarm built field by field
+        let mut s = phantom3();
+        s.battery_mah = 1e308;
+        s.voltage_v = 1e308;
+        let e = EnergyModel::new(&FormationTable::paper(), &s, Scaling::Paper).unwrap_err();
+        assert_eq!(e.arg(), "swarm.battery_mah");
     }
 
     #[test]

@@ -42,8 +42,9 @@ pub enum CoreError {
     /// index outside `0..n_nodes`.
     BadPair {
         index: usize,
-        source: i64,
-        target: i64,
+        /// As the user gave them (wide enough for any `i64` or `usize` input).
+        source: i128,
+        target: i128,
         n_nodes: usize,
     },
     /// A string option that is not one of its choices: `arg: expected <expected>, got "got"`.
@@ -59,6 +60,16 @@ pub enum CoreError {
         min: usize,
         or_none: bool,
     },
+    /// An integer argument above its documented maximum: `arg: must be <= max, got got`
+    /// (`got` None: an integer too large to show, beyond 2^127).
+    TooLarge {
+        arg: &'static str,
+        max: u128,
+        got: Option<i128>,
+    },
+    /// The call was cancelled through its [`Cancel`] token (the bindings raise
+    /// `KeyboardInterrupt`); nothing of its work is kept.
+    Cancelled,
     /// An array the core reads in place is not C-contiguous.
     NotContiguous { arg: &'static str },
     /// A scalar or table parameter is invalid, in free form: `arg[index]: message`
@@ -80,9 +91,11 @@ impl CoreError {
             | CoreError::BadNode { arg, .. }
             | CoreError::BadOption { arg, .. }
             | CoreError::TooSmall { arg, .. }
+            | CoreError::TooLarge { arg, .. }
             | CoreError::NotContiguous { arg }
             | CoreError::BadParameter { arg, .. } => arg,
             CoreError::BadPair { .. } => "pairs",
+            CoreError::Cancelled => "",
         }
     }
 
@@ -96,6 +109,8 @@ impl CoreError {
             CoreError::LengthMismatch { .. }
             | CoreError::BadOption { .. }
             | CoreError::TooSmall { .. }
+            | CoreError::TooLarge { .. }
+            | CoreError::Cancelled
             | CoreError::NotContiguous { .. } => None,
         }
     }
@@ -166,6 +181,11 @@ impl fmt::Display for CoreError {
                 }
                 Ok(())
             }
+            CoreError::TooLarge { arg, max, got } => match got {
+                Some(g) => write!(f, "{arg}: must be <= {max}, got {g}"),
+                None => write!(f, "{arg}: must be <= {max}, got a larger integer"),
+            },
+            CoreError::Cancelled => write!(f, "cancelled"),
             CoreError::NotContiguous { arg } => write!(f, "{arg}: array must be C-contiguous"),
             CoreError::BadParameter {
                 arg,
@@ -205,7 +225,11 @@ pub(crate) fn bad_element(
     }
 }
 
-/// Checks a thread count: `None` (rayon's global pool) or at least 1.
+/// Largest `threads` a call accepts: a pool of more threads than this is refused (it would
+/// only oversubscribe the machine, and a huge count would start that many OS threads).
+pub const MAX_THREADS: usize = 256;
+
+/// Checks a thread count: `None` (rayon's global pool) or `1..=MAX_THREADS`.
 pub fn check_threads(threads: Option<usize>) -> Result<Option<usize>, CoreError> {
     match threads {
         Some(0) => Err(CoreError::TooSmall {
@@ -213,7 +237,82 @@ pub fn check_threads(threads: Option<usize>) -> Result<Option<usize>, CoreError>
             min: 1,
             or_none: true,
         }),
+        Some(k) if k > MAX_THREADS => Err(CoreError::TooLarge {
+            arg: "threads",
+            max: MAX_THREADS as u128,
+            got: Some(k as i128),
+        }),
         t => Ok(t),
+    }
+}
+
+/// An integer argument as the caller gave it, before the checked conversion to `usize`: any
+/// value of `i128`, or one beyond (`Huge`, with its sign), as Python ints can be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IntArg {
+    Int(i128),
+    Huge { negative: bool },
+}
+
+impl IntArg {
+    /// The checked conversion of argument `arg` to a count `>= min` (and `<= max`, which is at
+    /// most `usize::MAX`): too small is [`CoreError::TooSmall`] (`or_none`: the message adds
+    /// "or None"), too large (for `max` or for this platform) is [`CoreError::TooLarge`].
+    pub fn to_count(
+        self,
+        arg: &'static str,
+        min: usize,
+        max: usize,
+        or_none: bool,
+    ) -> Result<usize, CoreError> {
+        let small = CoreError::TooSmall { arg, min, or_none };
+        let large = |got| CoreError::TooLarge {
+            arg,
+            max: max as u128,
+            got,
+        };
+        match self {
+            IntArg::Huge { negative: true } => Err(small),
+            IntArg::Huge { negative: false } => Err(large(None)),
+            IntArg::Int(v) if v < min as i128 => Err(small),
+            IntArg::Int(v) if v > max as i128 => Err(large(Some(v))),
+            IntArg::Int(v) => Ok(v as usize),
+        }
+    }
+}
+
+impl From<usize> for IntArg {
+    fn from(v: usize) -> IntArg {
+        IntArg::Int(v as i128)
+    }
+}
+
+/// A cancellation token shared by a long call and whoever may stop it: the workers check it
+/// between chunks (or rows, or requests) and return [`CoreError::Cancelled`] once it is set.
+/// Knows nothing of signals; the bindings set it on Ctrl-C.
+#[derive(Debug, Clone, Default)]
+pub struct Cancel(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+impl Cancel {
+    pub fn new() -> Cancel {
+        Cancel::default()
+    }
+    /// Asks every holder of the token to stop.
+    pub fn cancel(&self) {
+        self.0.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+    #[inline]
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+    /// `Err(Cancelled)` once cancelled.
+    #[inline]
+    pub fn check(&self) -> Result<(), CoreError> {
+        if self.is_cancelled() {
+            Err(CoreError::Cancelled)
+        } else {
+            Ok(())
+        }
     }
 }
 
@@ -262,8 +361,47 @@ mod tests {
             check_threads(Some(0)).unwrap_err().to_string(),
             "threads: must be >= 1 or None"
         );
+        assert_eq!(
+            check_threads(Some(1_000_000)).unwrap_err().to_string(),
+            "threads: must be <= 256, got 1000000"
+        );
+        assert_eq!(check_threads(Some(MAX_THREADS)).unwrap(), Some(256));
         let e = bad_element("swarm.reserve", 2, "must be in [0, 1)");
         assert_eq!(e.to_string(), "swarm.reserve[2]: must be in [0, 1)");
         assert_eq!((e.arg(), e.index()), ("swarm.reserve", Some(2)));
+    }
+
+    #[test]
+    fn integer_arguments_convert_checked() {
+        let big = IntArg::Int(1i128 << 64);
+        let e = big.to_count("max_labels", 1, usize::MAX, false).unwrap_err();
+        assert_eq!(e.arg(), "max_labels");
+        assert_eq!(
+            e.to_string(),
+            "max_labels: must be <= 18446744073709551615, got 18446744073709551616"
+        );
+        let e = IntArg::Huge { negative: false }
+            .to_count("pads", 1, usize::MAX, false)
+            .unwrap_err();
+        assert!(e.to_string().starts_with("pads: must be <= "), "{e}");
+        let e = IntArg::Huge { negative: true }
+            .to_count("threads", 1, MAX_THREADS, true)
+            .unwrap_err();
+        assert_eq!(e.to_string(), "threads: must be >= 1 or None");
+        let e = IntArg::Int(-3).to_count("source", 0, usize::MAX, false).unwrap_err();
+        assert_eq!((e.arg(), e.to_string()), ("source", "source: must be >= 0".into()));
+        assert_eq!(IntArg::Int(7).to_count("pads", 1, 9, false).unwrap(), 7);
+        assert_eq!(IntArg::from(usize::MAX).to_count("x", 0, usize::MAX, false).unwrap(), usize::MAX);
+    }
+
+    #[test]
+    fn cancel_token_is_shared() {
+        let c = Cancel::new();
+        let d = c.clone();
+        assert!(c.check().is_ok());
+        d.cancel();
+        assert!(c.is_cancelled());
+        assert_eq!(c.check().unwrap_err(), CoreError::Cancelled);
+        assert_eq!(CoreError::Cancelled.index(), None);
     }
 }

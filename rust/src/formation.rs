@@ -35,6 +35,9 @@ impl FormationTable {
         ref_wind_mps: f64,
         ref_drone_speed_mps: f64,
     ) -> Result<Self, CoreError> {
+        // copied first: everything below checks and keeps these values, even if the caller's
+        // buffers change meanwhile (another Python thread writing into the arrays)
+        let (drag, upwash) = (&drag.to_vec()[..], &upwash.to_vec()[..]);
         if n_formations == 0 || n_formations > 127 {
             return Err(bad_param(
                 "table.formations",
@@ -99,6 +102,30 @@ impl FormationTable {
                 "table.drone_speed_mps",
                 format!("must be finite and > 0, got {ref_drone_speed_mps}"),
             ));
+        }
+        // derived: the aerodynamic power D * v_ref + U of every drone, and its sum over the swarm
+        // (what the energy model adds up), must be finite too (drag 1e307 gives inf power)
+        for f in 0..n_formations {
+            for d in 0..n_directions {
+                let mut sum = 0.0;
+                for i in 0..n_drones {
+                    let k = (f * n_directions + d) * n_drones + i;
+                    let p = drag[k] * ref_drone_speed_mps + upwash[f * n_drones + i];
+                    sum += p;
+                    if !p.is_finite() || !sum.is_finite() {
+                        return Err(bad_param(
+                            "table.drag",
+                            format!(
+                                "value {} at flat index {k} gives an aerodynamic power {} W \
+                                 (drag x drone speed + upwash{}) that is not finite",
+                                drag[k],
+                                if p.is_finite() { sum } else { p },
+                                if p.is_finite() { ", summed over the swarm" } else { "" }
+                            ),
+                        ));
+                    }
+                }
+            }
         }
         let per = n_directions * n_drones;
         let drag_n = (0..n_formations)
@@ -208,6 +235,22 @@ mod tests {
         let e =
             FormationTable::from_flat(1, 1, 65, &[0.0; 65], &[0.0; 65], 9.35, 15.6).unwrap_err();
         assert!(e.to_string().contains("swarm_size"));
+    }
+
+    #[test]
+    fn rejects_drag_that_gives_infinite_power() {
+        for big in [1e308, 1.7e308] {
+            let e = FormationTable::from_flat(1, 1, 2, &[1.0, big], &[0.0, 0.0], 9.35, 15.6)
+                .unwrap_err();
+            assert_eq!(e.arg(), "table.drag");
+            assert!(e.to_string().contains("flat index 1"), "{e}");
+            assert!(e.to_string().contains("not finite"), "{e}");
+        }
+        // each power finite, their sum over the swarm not
+        let e = FormationTable::from_flat(1, 1, 2, &[1e308, 1e308], &[0.0, 0.0], 9.35, 1.0)
+            .unwrap_err();
+        assert!(e.to_string().contains("summed over the swarm"), "{e}");
+        assert!(FormationTable::from_flat(1, 1, 2, &[1e300, 1.0], &[0.0, 0.0], 9.35, 15.6).is_ok());
     }
 
     /// The Rust constants equal the Python-side source of truth, `alkouz2020.json`.

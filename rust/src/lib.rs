@@ -32,9 +32,9 @@ pub use compose::{
     Route, RouteObjective, Schedule, ServiceArrays, Stations, Status, Stop,
 };
 pub use energy::{EnergyModel, Swarm};
-pub use error::{check_threads, CoreError};
+pub use error::{check_threads, Cancel, CoreError, IntArg, MAX_THREADS};
 pub use formation::FormationTable;
 pub use select::{
     select, FixedChoice, Mode, Objective, Options as SelectOptions, Selection, Services,
 };
-pub use wind::{beaufort, Scaling};
+pub use wind::{beaufort, beaufort_checked, Scaling};

@@ -56,6 +56,24 @@ pub fn beaufort(wind_mps: f64) -> i32 {
         .sum()
 }
 
+/// A wind speed `wind_mps` (argument `arg`) checked: finite and >= 0 (m/s).
+pub fn check_wind(arg: &'static str, wind_mps: f64) -> Result<f64, CoreError> {
+    if wind_mps.is_finite() && wind_mps >= 0.0 {
+        Ok(wind_mps)
+    } else {
+        Err(crate::error::bad_param(
+            arg,
+            format!("= {wind_mps}: wind speeds must be finite and >= 0 (m/s)"),
+        ))
+    }
+}
+
+/// [`beaufort`] of a checked wind speed: NaN, infinite or negative speeds are errors about the
+/// argument `wind_mps` (the unchecked [`beaufort`] would put NaN in class 0).
+pub fn beaufort_checked(wind_mps: f64) -> Result<i32, CoreError> {
+    Ok(beaufort(check_wind("wind_mps", wind_mps)?))
+}
+
 /// The factor `s(w)` for wind speed `wind_mps`, given the table's reference wind speed and its
 /// Beaufort number.
 #[inline]
@@ -86,6 +104,17 @@ mod tests {
         assert_eq!(beaufort(10.75), 5);
         assert_eq!(beaufort(10.8), 6);
         assert_eq!(beaufort(13.79), 6);
+    }
+
+    #[test]
+    fn checked_beaufort_refuses_nan_negative_and_inf() {
+        assert_eq!(beaufort_checked(9.35).unwrap(), 5);
+        assert_eq!(beaufort_checked(0.0).unwrap(), 0);
+        for w in [f64::NAN, -1.0, f64::INFINITY, -0.5] {
+            let e = beaufort_checked(w).unwrap_err();
+            assert_eq!(e.arg(), "wind_mps");
+            assert!(e.to_string().contains("must be finite and >= 0"), "{e}");
+        }
     }
 
     #[test]

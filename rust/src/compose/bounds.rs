@@ -23,14 +23,16 @@
 //! many stops the trip needs. A label at node `x` that must still charge then costs at least
 //! `min_S' (leg bound (x, S') + h_S(S'))` over the stations in reach of `x`.
 
+use std::cell::RefCell;
 use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 
 use rayon::prelude::*;
 
 use super::labels::{Key1, NONE};
 use super::network::Composer;
+use crate::error::{Cancel, CoreError};
 
 /// A lower bound on the optimal makespan of `jobs` (s) on `pads` identical pads, cheap enough to
 /// evaluate per label: the largest job; the total over the pads; the `k`-th plus `(k+1)`-th
@@ -293,7 +295,53 @@ impl Composer {
 
     /// The station graph, built on first use (rayon over the stations) and kept.
     pub(crate) fn station_graph(&self) -> &StationGraph {
-        self.station_graph.get_or_init(|| {
+        self.station_graph_with(&Cancel::new())
+            .expect("a build without a cancel token completes")
+    }
+
+    /// [`Composer::station_graph`], or `Err(Cancelled)` when `cancel` is set before the build
+    /// is done: then nothing is kept and a later call builds it. One thread builds at a time
+    /// (the others wait); a thread that re-enters while it builds (rayon work stealing inside
+    /// the build's parallel loop can run another query on it) builds a copy of its own instead
+    /// of waiting for itself, and the first finished build is kept. The graph does not depend
+    /// on who built it.
+    pub(crate) fn station_graph_with(&self, cancel: &Cancel) -> Result<&StationGraph, CoreError> {
+        thread_local! {
+            static BUILDING: RefCell<Vec<usize>> = const { RefCell::new(Vec::new()) };
+        }
+        if let Some(g) = self.station_graph.cell.get() {
+            return Ok(g);
+        }
+        let me = self as *const Composer as usize;
+        let nested = BUILDING.with(|b| b.borrow().contains(&me));
+        let _guard = if nested {
+            None
+        } else {
+            Some(
+                self.station_graph
+                    .lock
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner()),
+            )
+        };
+        if let Some(g) = self.station_graph.cell.get() {
+            return Ok(g);
+        }
+        BUILDING.with(|b| b.borrow_mut().push(me));
+        let built = self.build_station_graph(cancel);
+        BUILDING.with(|b| {
+            let mut b = b.borrow_mut();
+            if let Some(k) = b.iter().rposition(|&x| x == me) {
+                b.remove(k);
+            }
+        });
+        let g = built?;
+        let _ = self.station_graph.cell.set(g);
+        Ok(self.station_graph.cell.get().expect("just set"))
+    }
+
+    fn build_station_graph(&self, cancel: &Cancel) -> Result<StationGraph, CoreError> {
+        {
             let nn = self.n_nodes;
             let n = self.n_drones;
             let stations: Vec<u32> = (0..nn)
@@ -327,7 +375,7 @@ impl Composer {
                 .map_init(
                     || (Scratch::new(nn), vec![f64::INFINITY; nn * n]),
                     |(sc, en), &s| {
-                        if used.load(AtomicOrdering::Relaxed) > budget {
+                        if used.load(AtomicOrdering::Relaxed) > budget || cancel.is_cancelled() {
                             return (vec![], 0);
                         }
                         let r = self.region(s as usize, sc, en, &smallest);
@@ -336,6 +384,7 @@ impl Composer {
                     },
                 )
                 .collect();
+            cancel.check()?;
             let per = if used.load(AtomicOrdering::Relaxed) > budget {
                 vec![(vec![], 0); stations.len()]
             } else {
@@ -397,8 +446,8 @@ impl Composer {
                 enabled,
             };
             g.smallest_ok = usable;
-            g
-        })
+            Ok(g)
+        }
     }
 
     /// `h_S` per station index: a lower bound of the rest of the trip from a full departure at
@@ -480,7 +529,34 @@ impl Composer {
     pub fn station_graph_legs(&self) -> usize {
         self.station_graph().n_legs
     }
+
+    /// [`Composer::station_graph_legs`], stopped by `cancel` (checked before each station's
+    /// region): `Err(Cancelled)`, and the graph is not kept (a later call builds it).
+    pub fn station_graph_legs_cancellable(&self, cancel: &Cancel) -> Result<usize, CoreError> {
+        Ok(self.station_graph_with(cancel)?.n_legs)
+    }
 }
 
-/// The cache slot type for [`Composer`].
-pub(crate) type StationGraphCell = OnceLock<StationGraph>;
+/// The cache slot of [`Composer`]: the station graph once built, and the lock of its build.
+#[derive(Debug, Default)]
+pub(crate) struct StationGraphCell {
+    pub(crate) cell: OnceLock<StationGraph>,
+    lock: Mutex<()>,
+}
+
+impl StationGraphCell {
+    /// The graph, when built.
+    #[cfg(test)]
+    pub(crate) fn get(&self) -> Option<&StationGraph> {
+        self.cell.get()
+    }
+}
+
+impl Clone for StationGraphCell {
+    fn clone(&self) -> Self {
+        StationGraphCell {
+            cell: self.cell.clone(),
+            lock: Mutex::new(()),
+        }
+    }
+}

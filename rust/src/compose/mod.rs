@@ -7,8 +7,9 @@
 //! whole trip) and each drone spends the energy of the core model. No drone may go below its
 //! reserve. At a station (a node with pads > 0) the swarm may stop and every drone charges to
 //! full; drone `i` needs `(full_i - battery_i) / P` seconds on a pad of power `P`, and with `k`
-//! pads the node time is the optimal makespan of those jobs on `k` identical pads (exact for up
-//! to [`EXACT_MAKESPAN_MAX_JOBS`] non-empty jobs, LPT beyond).
+//! pads the node time is the optimal makespan of those jobs on `k` identical pads (always proven
+//! for up to [`EXACT_MAKESPAN_MAX_JOBS`] non-empty jobs; beyond, a branch and bound within
+//! [`MAKESPAN_NODE_LIMIT`] nodes, and a route through a stop it did not prove is not `optimal`).
 //!
 //! **Algorithm** (exact): multi-criteria label setting (A* order) over the states
 //! (node, per-drone battery vector). A label carries the time and energy so far, the battery
@@ -51,13 +52,17 @@ mod route;
 mod schedule;
 mod search;
 #[cfg(test)]
+mod reliability_tests;
+#[cfg(test)]
 mod tests;
 
 pub use bounds::makespan_lb;
 pub use network::{Composer, Network, ServiceArrays, Stations};
 pub use options::{Method, Options, RouteObjective};
 pub use route::{Route, Status, Stop};
-pub use schedule::{charge_schedule, makespan, schedule, Schedule, EXACT_MAKESPAN_MAX_JOBS};
+pub use schedule::{
+    charge_schedule, makespan, schedule, Schedule, EXACT_MAKESPAN_MAX_JOBS, MAKESPAN_NODE_LIMIT,
+};
 
 /// Default cap on the labels one query may create (the search then stops, `LabelLimit`).
 pub const DEFAULT_MAX_LABELS: usize = 4_000_000;

@@ -4,14 +4,14 @@
 //! needs to reach a station.
 
 use crate::energy::EnergyModel;
-use crate::error::{bad_element, bad_param, CoreError};
+use crate::error::{bad_element, bad_param, Cancel, CoreError};
 use crate::select::{best_formation, fixed_choice, Mode, Services};
 use crate::wind::UNSAFE_WIND_MPS;
 
 use super::bounds::{Scratch, StationGraphCell};
 use super::labels::{CHARGE, NONE};
 use super::options::Options;
-use super::schedule::makespan;
+use super::schedule::{schedule_with_limit, MAKESPAN_NODE_LIMIT};
 
 /// The network and its wind, as arrays of directed services (node indices `0..n_nodes`).
 #[derive(Debug, Clone, Copy)]
@@ -76,6 +76,9 @@ pub struct Composer {
     /// tests). Off, the search is the same exact search with the weaker bounds only (for
     /// cross-checks).
     pub(super) stop_bounds: bool,
+    /// Node budget of a charge schedule beyond 8 jobs (`MAKESPAN_NODE_LIMIT`; lowered by the
+    /// unit tests to exercise the unproven case).
+    pub(super) makespan_limit: usize,
     /// Per node and drone, the least energy that drone needs to reach any station (J).
     pub(super) station_j: Vec<f64>,
     /// Largest charge power and pad count over the stations (for the lower bounds).
@@ -145,6 +148,37 @@ impl Composer {
         stations: &Stations,
         options: Options,
     ) -> Result<Composer, CoreError> {
+        Composer::new_cancellable(model, net, stations, options, &Cancel::new())
+    }
+
+    /// [`Composer::new`], stopped by `cancel` (checked between its passes): `Err(Cancelled)`.
+    /// The caller's arrays are copied first and only the copies are checked and used, so a
+    /// buffer that changes meanwhile (another thread writing into it) can never let an unchecked
+    /// value through.
+    pub fn new_cancellable(
+        model: &EnergyModel,
+        net: &Network,
+        stations: &Stations,
+        options: Options,
+        cancel: &Cancel,
+    ) -> Result<Composer, CoreError> {
+        let (u, v) = (net.u.to_vec(), net.v.to_vec());
+        let (length_m, wind_mps, wind_dir) =
+            (net.length_m.to_vec(), net.wind_mps.to_vec(), net.wind_dir.to_vec());
+        let (pads, power_w) = (stations.pads.to_vec(), stations.power_w.to_vec());
+        let net = &Network {
+            n_nodes: net.n_nodes,
+            u: &u,
+            v: &v,
+            length_m: &length_m,
+            wind_mps: &wind_mps,
+            wind_dir: &wind_dir,
+        };
+        let stations = &Stations {
+            pads: &pads,
+            power_w: &power_w,
+        };
+        cancel.check()?;
         let swarm = model.swarm();
         let ns = net.u.len();
         let nn = net.n_nodes;
@@ -257,6 +291,9 @@ impl Composer {
         let mut safe = vec![false; ns];
         let mut flyable = vec![false; ns];
         for k in 0..ns {
+            if k % 65_536 == 0 {
+                cancel.check()?;
+            }
             let t = net.length_m[k] / model.speed_mps;
             time_s[k] = t;
             let w = net.wind_mps[k];
@@ -318,6 +355,7 @@ impl Composer {
             fixed_formation: fixed.unwrap_or(-1),
             options,
             stop_bounds: true,
+            makespan_limit: MAKESPAN_NODE_LIMIT,
             station_j: vec![],
             max_power_w: 0.0,
             max_pads: 0,
@@ -330,6 +368,7 @@ impl Composer {
             .collect();
         let mut station_j = vec![f64::INFINITY; nn * n];
         for i in 0..n {
+            cancel.check()?;
             let d = c.reverse_multi(&zero, |s| c.drone_j[s * n + i]);
             for x in 0..nn {
                 station_j[x * n + i] = d[x];
@@ -398,7 +437,7 @@ impl Composer {
 
     pub(super) fn node_time(&self, node: usize, battery: &[f64], buf: &mut Vec<f64>) -> f64 {
         self.jobs(node, battery, buf);
-        makespan(buf, self.pads[node] as usize)
+        schedule_with_limit(buf, self.pads[node] as usize, self.makespan_limit).makespan_s
     }
 
     /// Reverse Dijkstra over flyable services: `dist[x] = min over sources z (init[z] + path

@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use crate::error::CoreError;
+use crate::error::{Cancel, CoreError};
 
 use super::network::Composer;
 use super::options::{Method, RouteObjective};
@@ -48,8 +48,8 @@ impl Composer {
                 } else {
                     Err(CoreError::BadPair {
                         index: k,
-                        source: s,
-                        target: t,
+                        source: s as i128,
+                        target: t as i128,
                         n_nodes: self.n_nodes,
                     })
                 }
@@ -95,9 +95,23 @@ impl Composer {
         objective: RouteObjective,
         method: Method,
     ) -> Result<Route, CoreError> {
+        self.route_cancellable(source, target, objective, method, &Cancel::new())
+    }
+
+    /// [`Composer::route`], stopped by `cancel` (`Err(Cancelled)`; checked every 1024 labels).
+    pub fn route_cancellable(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        method: Method,
+        cancel: &Cancel,
+    ) -> Result<Route, CoreError> {
         self.check_node("source", source)?;
         self.check_node("target", target)?;
-        Ok(self.run(source, target, objective, method))
+        let r = self.run(source, target, objective, method, cancel);
+        cancel.check()?;
+        Ok(r)
     }
 
     pub(super) fn run(
@@ -106,9 +120,10 @@ impl Composer {
         target: usize,
         objective: RouteObjective,
         method: Method,
+        cancel: &Cancel,
     ) -> Route {
         let mut r = match method {
-            Method::Exact => return self.exact(source, target, objective),
+            Method::Exact => return self.exact(source, target, objective, cancel),
             Method::DijkstraThenCheck => self.dijkstra_then_check(source, target),
             Method::DijkstraNodeTime => self.dijkstra_node_time(source, target),
         };
@@ -123,20 +138,40 @@ impl Composer {
         objective: RouteObjective,
         method: Method,
     ) -> Result<Vec<Route>, CoreError> {
+        self.route_many_cancellable(pairs, objective, method, &Cancel::new())
+    }
+
+    /// [`Composer::route_many`], stopped by `cancel`: checked before each request (and inside
+    /// each exact search); once set, the batch returns `Err(Cancelled)` and no route of it.
+    pub fn route_many_cancellable(
+        &self,
+        pairs: &[(usize, usize)],
+        objective: RouteObjective,
+        method: Method,
+        cancel: &Cancel,
+    ) -> Result<Vec<Route>, CoreError> {
         for (k, &(s, t)) in pairs.iter().enumerate() {
             if s >= self.n_nodes || t >= self.n_nodes {
                 return Err(CoreError::BadPair {
                     index: k,
-                    source: s as i64,
-                    target: t as i64,
+                    source: s as i128,
+                    target: t as i128,
                     n_nodes: self.n_nodes,
                 });
             }
         }
-        Ok(pairs
+        let routes: Vec<Route> = pairs
             .par_iter()
             .with_min_len(1)
-            .map(|&(s, t)| self.run(s, t, objective, method))
-            .collect())
+            .map(|&(s, t)| {
+                if cancel.is_cancelled() {
+                    Route::failed(Status::LabelLimit, 0)
+                } else {
+                    self.run(s, t, objective, method, cancel)
+                }
+            })
+            .collect();
+        cancel.check()?;
+        Ok(routes)
     }
 }

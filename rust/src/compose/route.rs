@@ -3,7 +3,7 @@
 
 use super::labels::{Arena, CHARGE, NONE};
 use super::network::Composer;
-use super::schedule::schedule;
+use super::schedule::schedule_with_limit;
 
 /// Outcome of one query.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,8 +34,12 @@ pub struct Stop {
     pub start_s: Vec<f64>,
     /// Charge time of each drone, `(full_i - battery_i) / P` (s).
     pub job_s: Vec<f64>,
-    /// Whether the node time is the proven optimal makespan (false: LPT, more than 8 jobs).
+    /// Whether the node time is the proven optimal makespan (false only beyond 8 charging
+    /// drones, when the branch and bound ran out of its node budget).
     pub exact: bool,
+    /// A lower bound of the optimal makespan of these jobs (s): the node time itself when
+    /// `exact`; the gap bounds how much node time the stop may waste.
+    pub lower_bound_s: f64,
 }
 
 /// The answer to one query.
@@ -64,8 +68,9 @@ pub struct Route {
     pub node_time_s: f64,
     /// Labels created by the search (a measure of its work).
     pub labels: usize,
-    /// The exact search proved this route optimal. False for the baselines, and for the exact
-    /// search when it reached its label cap and returned the best route it knew (a baseline's).
+    /// The exact search proved this route optimal. False for the baselines, for the exact
+    /// search when it reached its label cap and returned the best route it knew (a baseline's),
+    /// and whenever a stop's node time is not proven optimal (`Stop::exact` false).
     pub optimal: bool,
 }
 
@@ -132,17 +137,20 @@ impl Composer {
             if lab.via == CHARGE {
                 let node = lab.node as usize;
                 self.jobs(node, ar.battery(p), &mut buf);
-                let (span, pad, start, exact) = schedule(&buf, self.pads[node] as usize);
+                let sc = schedule_with_limit(&buf, self.pads[node] as usize, self.makespan_limit);
+                let span = sc.makespan_s;
                 let longest = buf.iter().fold(0.0f64, |a, &b| a.max(b));
                 r.stops.push(Stop {
                     position: r.nodes.len() - 1,
                     charge_s: longest,
                     wait_s: span - longest,
-                    pad,
-                    start_s: start,
+                    pad: sc.pad,
+                    start_s: sc.start_s,
                     job_s: buf.clone(),
-                    exact,
+                    exact: sc.exact,
+                    lower_bound_s: sc.lower_bound_s,
                 });
+                r.optimal &= sc.exact;
                 r.node_time_s += span;
             } else {
                 let s = lab.via as usize;

@@ -10,6 +10,10 @@ use super::network::Composer;
 use super::options::RouteObjective;
 use super::route::{Route, Status};
 use super::TIE_REL;
+use crate::error::Cancel;
+
+/// Pops of the exact search between two looks at its cancel token.
+const CANCEL_EVERY: usize = 1024;
 
 /// Per-query lower bounds (see `Composer::lower_bound`).
 pub(super) struct Bounds {
@@ -30,7 +34,32 @@ pub(super) struct Bounds {
 }
 
 impl Composer {
-    pub(super) fn exact(&self, source: usize, target: usize, objective: RouteObjective) -> Route {
+    /// The exact search; a trivial request (`source == target`) is the empty route at once
+    /// (the same route the search gives: one label, optimal), with no Dijkstra run. When
+    /// `cancel` is set meanwhile the result is meaningless (the caller discards it).
+    pub(super) fn exact(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        cancel: &Cancel,
+    ) -> Route {
+        if source == target {
+            let mut ar = Arena::new(self.n_drones);
+            let l0 = ar.push(source as u32, NONE, NONE, 0.0, 0.0, &self.start_j);
+            return self.reconstruct(&ar, l0);
+        }
+        self.exact_search(source, target, objective, cancel)
+    }
+
+    /// The full exact search (no shortcut for trivial requests).
+    pub(super) fn exact_search(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        cancel: &Cancel,
+    ) -> Route {
         let n = self.n_drones;
         let tgt0 = [(target, 0.0)];
         let h_t = self.reverse_multi(&tgt0, |s| self.time_s[s]);
@@ -88,7 +117,10 @@ impl Composer {
                 if self.stop_bounds
                     && self.max_pads > 0
                     && must_charge
-                    && self.station_graph().enabled =>
+                    && match self.station_graph_with(cancel) {
+                        Ok(g) => g.enabled,
+                        Err(_) => return Route::failed(Status::LabelLimit, 0),
+                    } =>
             {
                 let hs = self.station_bounds(&h.h_t, &h.target_j);
                 let stop = RefCell::new(vec![[f64::NAN; 4]; self.n_nodes]);
@@ -131,14 +163,20 @@ impl Composer {
         // least secondary criterion among them wins: floating-point sums in a different order
         // must not decide a tie (an energy tie is typical: charging costs no energy).
         let mut found: Option<(u32, f64)> = None;
+        let mut pops = 0usize;
         while let Some(Key2(k0, _, l)) = heap.pop() {
+            pops += 1;
+            if pops % CANCEL_EVERY == 0 && cancel.is_cancelled() {
+                return Route::failed(Status::LabelLimit, ar.labels.len());
+            }
             if let Some((f, bound)) = found {
                 if k0 > bound {
                     return self.reconstruct(&ar, f);
                 }
             } else if k0 > ub {
                 if let Some(mut r) = incumbent.take() {
-                    r.optimal = true; // every other completion costs more
+                    // every other completion costs more (proven when its stops' node times are)
+                    r.optimal = r.stops.iter().all(|s| s.exact);
                     r.labels = ar.labels.len();
                     return r;
                 }
