@@ -22,6 +22,7 @@ pub mod energy;
 pub mod error;
 pub mod formation;
 pub mod select;
+mod shared;
 pub mod wind;
 
 #[cfg(feature = "python")]
@@ -35,6 +36,6 @@ pub use energy::{EnergyModel, Swarm};
 pub use error::{check_threads, Cancel, CoreError, IntArg, MAX_THREADS};
 pub use formation::FormationTable;
 pub use select::{
-    select, FixedChoice, Mode, Objective, Options as SelectOptions, Selection, Services,
+    select, select_cancellable, FixedChoice, Mode, Objective, Options as SelectOptions, Selection, Services,
 };
 pub use wind::{beaufort, beaufort_checked, Scaling};

@@ -12,7 +12,8 @@
 use rayon::prelude::*;
 
 use crate::energy::EnergyModel;
-use crate::error::CoreError;
+use crate::error::{Cancel, CoreError};
+use crate::shared::read_once;
 use crate::wind::UNSAFE_WIND_MPS;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -136,7 +137,8 @@ pub struct Options {
     pub parallel_threshold: usize,
 }
 
-fn validate(model: &EnergyModel, s: &Services, parallel: bool) -> Result<(), CoreError> {
+/// The three arrays have one length.
+fn check_lengths(s: &Services) -> Result<(), CoreError> {
     let n = s.length_m.len();
     if s.wind_mps.len() != n {
         return Err(CoreError::LengthMismatch {
@@ -154,6 +156,13 @@ fn validate(model: &EnergyModel, s: &Services, parallel: bool) -> Result<(), Cor
             other: "length_m",
         });
     }
+    Ok(())
+}
+
+/// The first bad value in the arrays, in the order length, wind speed, direction (the error a
+/// separate check before the run would give). Only called once the kernel met a bad value.
+fn validate(model: &EnergyModel, s: &Services, parallel: bool) -> Result<(), CoreError> {
+    check_lengths(s)?;
     // finite and >= 0, written with `&` so that it vectorises (NaN fails both comparisons)
     let bad_f64 = |x: &f64| !((*x >= 0.0) & (*x < f64::INFINITY));
     let nd = model.n_directions as i64;
@@ -269,27 +278,52 @@ pub fn best_formation(
 
 /// Algorithm 1's first loop and `SelectFormation(AvgWindS, MaxWindDir)`, in service order.
 /// Sequential on purpose: the floating-point sums then do not depend on the thread count.
+///
+/// # Panics
+/// On invalid services (the checked [`select`] reports them as errors instead).
 pub fn fixed_choice(model: &EnergyModel, s: &Services, objective: Objective) -> FixedChoice {
+    match fixed_choice_checked(model, s, objective) {
+        Ok(c) => c,
+        Err(bad) => panic!("invalid service {}", bad.index),
+    }
+}
+
+/// [`fixed_choice`], each value read once and checked where it is used: the first service with
+/// a bad value is returned as it was read.
+fn fixed_choice_checked(
+    model: &EnergyModel,
+    s: &Services,
+    objective: Objective,
+) -> Result<FixedChoice, Bad> {
     let mut total_w = 0.0;
     let mut total_l = 0.0;
     let mut count = 0usize;
     let mut per_dir = vec![0usize; model.n_directions];
+    let nd = model.n_directions as i64;
     for k in 0..s.length_m.len() {
-        let w = s.wind_mps[k];
+        let (l, w, d) = read_service(s, k);
+        if !valid(l, w, d, nd) {
+            return Err(Bad {
+                index: k,
+                length_m: l,
+                wind_mps: w,
+                wind_dir: d,
+            });
+        }
         if w < UNSAFE_WIND_MPS {
             total_w += w;
-            total_l += s.length_m[k];
+            total_l += l;
             count += 1;
-            per_dir[s.wind_dir[k] as usize] += 1;
+            per_dir[d as usize] += 1;
         }
     }
     if count == 0 {
-        return FixedChoice {
+        return Ok(FixedChoice {
             formation: -1,
             wind_mps: f64::NAN,
             wind_dir: -1,
             length_m: f64::NAN,
-        };
+        });
     }
     let avg_w = total_w / count as f64;
     let avg_l = total_l / count as f64;
@@ -301,12 +335,68 @@ pub fn fixed_choice(model: &EnergyModel, s: &Services, objective: Objective) -> 
     }
     let t = avg_l / model.speed_mps;
     let f = best_formation(model, objective, modal, t, model.wind_factor(avg_w));
-    FixedChoice {
+    Ok(FixedChoice {
         formation: f as i64,
         wind_mps: avg_w,
         wind_dir: modal as i64,
         length_m: avg_l,
+    })
+}
+
+/// A service with a bad value, as the kernel read it.
+#[derive(Debug, Clone, Copy)]
+struct Bad {
+    index: usize,
+    length_m: f64,
+    wind_mps: f64,
+    wind_dir: i64,
+}
+
+impl Bad {
+    /// The error about what was read (length first, then wind speed, then direction, as
+    /// [`validate`] orders them).
+    fn error(self, n_directions: usize) -> CoreError {
+        let ok_f64 = |x: f64| x >= 0.0 && x < f64::INFINITY;
+        if !ok_f64(self.length_m) {
+            CoreError::BadValue {
+                arg: "length_m",
+                index: self.index,
+                value: self.length_m,
+                rule: "lengths must be finite and >= 0 (m)",
+            }
+        } else if !ok_f64(self.wind_mps) {
+            CoreError::BadValue {
+                arg: "wind_speed",
+                index: self.index,
+                value: self.wind_mps,
+                rule: "wind speeds must be finite and >= 0 (m/s)",
+            }
+        } else {
+            CoreError::BadCode {
+                arg: "wind_dir",
+                index: self.index,
+                code: self.wind_dir,
+                n: n_directions,
+            }
+        }
     }
+}
+
+/// Service `k`'s length, wind speed and direction, each read once.
+#[inline(always)]
+fn read_service(s: &Services, k: usize) -> (f64, f64, i64) {
+    (
+        read_once(s.length_m, k),
+        read_once(s.wind_mps, k),
+        read_once(s.wind_dir, k),
+    )
+}
+
+/// The rules of [`validate`] for one service: finite lengths and speeds >= 0, direction codes
+/// in `0..nd` (written with `&` to stay branch-free; NaN fails both comparisons).
+#[inline(always)]
+fn valid(l: f64, w: f64, d: i64, nd: i64) -> bool {
+    (l >= 0.0) & (l < f64::INFINITY) & (w >= 0.0) & (w < f64::INFINITY) & (d >= 0) & (d < nd)
 }
 
 /// Output slices for one contiguous run of services.
@@ -320,6 +410,9 @@ struct Out<'a> {
     drone_energy_j: Option<&'a mut [f64]>,
 }
 
+/// The per-service loop over `out`'s services from `start`. Each input value is read once,
+/// checked, and only that value is used: the first bad service stops the chunk and is returned
+/// (the output is then discarded).
 #[inline(always)]
 fn run_chunk_generic(
     model: &EnergyModel,
@@ -328,12 +421,21 @@ fn run_chunk_generic(
     fixed: Option<usize>,
     objective: Objective,
     out: Out,
-) {
+) -> Option<Bad> {
     let n_drones = model.n_drones;
+    let nd = model.n_directions as i64;
     let mut drone = out.drone_energy_j;
     for j in 0..out.selected.len() {
         let k = start + j;
-        let w = s.wind_mps[k];
+        let (l, w, dc) = read_service(s, k);
+        if !valid(l, w, dc, nd) {
+            return Some(Bad {
+                index: k,
+                length_m: l,
+                wind_mps: w,
+                wind_dir: dc,
+            });
+        }
         let row = drone
             .as_deref_mut()
             .map(|d| &mut d[j * n_drones..(j + 1) * n_drones]);
@@ -349,8 +451,8 @@ fn run_chunk_generic(
             }
             continue;
         }
-        let d = s.wind_dir[k] as usize;
-        let t = s.length_m[k] / model.speed_mps;
+        let d = dc as usize;
+        let t = l / model.speed_mps;
         let sf = model.wind_factor(w);
         let f = match fixed {
             Some(f) => f,
@@ -364,6 +466,7 @@ fn run_chunk_generic(
         out.worst_fraction[j] = worst;
         out.min_reserve_j[j] = res;
     }
+    None
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -375,7 +478,7 @@ unsafe fn run_chunk_avx2(
     fixed: Option<usize>,
     objective: Objective,
     out: Out,
-) {
+) -> Option<Bad> {
     run_chunk_generic(model, s, start, fixed, objective, out)
 }
 
@@ -388,7 +491,7 @@ fn run_chunk(
     fixed: Option<usize>,
     objective: Objective,
     out: Out,
-) {
+) -> Option<Bad> {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
@@ -407,16 +510,42 @@ fn buffer<T: Copy + Default>(n: usize) -> Vec<T> {
 
 /// Runs Fixed or Adaptive selection. The result does not depend on the number of threads.
 pub fn select(model: &EnergyModel, s: &Services, opts: &Options) -> Result<Selection, CoreError> {
+    select_cancellable(model, s, opts, &Cancel::new())
+}
+
+/// Services per block of the sequential run between two looks at the cancel token.
+const SEQ_BLOCK: usize = 1 << 16;
+
+/// [`select`], stopped by `cancel` (checked between chunks): `Err(Cancelled)`, no result.
+///
+/// The inputs are checked in the same pass that reads them (see [`crate::shared`]): each value
+/// is read once and checked where it is used. When a chunk meets a bad value, the arrays are
+/// scanned by [`validate`] for the first bad index, as a separate check would report it; if
+/// that scan finds nothing (the value was changed back meanwhile), the value the kernel read is
+/// reported.
+pub fn select_cancellable(
+    model: &EnergyModel,
+    s: &Services,
+    opts: &Options,
+    cancel: &Cancel,
+) -> Result<Selection, CoreError> {
     let n = s.length_m.len();
     let parallel = n > 0 && n >= opts.parallel_threshold;
     // Any chunking gives the same result (services are independent); this one keeps chunks
     // large enough to amortise scheduling and small enough to balance two to many cores.
     let chunk = (n / 64).clamp(256, 16_384);
-    validate(model, s, parallel)?;
+    check_lengths(s)?;
+    let report = |bad: Bad| -> CoreError {
+        match validate(model, s, parallel) {
+            Err(e) => e,
+            Ok(()) => bad.error(model.n_directions),
+        }
+    };
     let fixed = match opts.mode {
-        Mode::Fixed => Some(fixed_choice(model, s, opts.objective)),
+        Mode::Fixed => Some(fixed_choice_checked(model, s, opts.objective).map_err(report)?),
         Mode::Adaptive => None,
     };
+    cancel.check()?;
     let fixed_f = fixed.and_then(|c| (c.formation >= 0).then_some(c.formation as usize));
     // Every entry is written below; zeroed buffers come from calloc without being touched.
     let mut sel = Selection {
@@ -429,51 +558,62 @@ pub fn select(model: &EnergyModel, s: &Services, opts: &Options) -> Result<Selec
         drone_energy_j: opts.drone_energy.then(|| buffer(n * model.n_drones)),
         fixed,
     };
-    // With Fixed and no safe service, every service is unsafe and run_chunk never reads `fixed`.
+    // With Fixed and no safe service, every service is unsafe and run_chunk never reads `fixed`
+    // (a racing write that makes one safe is evaluated in formation 0, not out of range).
     let fixed_arg = match opts.mode {
         Mode::Fixed => Some(fixed_f.unwrap_or(0)),
         Mode::Adaptive => None,
     };
     let nd = model.n_drones;
-    if parallel {
-        let drone_chunks: Vec<Option<&mut [f64]>> = match sel.drone_energy_j.as_mut() {
-            Some(v) => v.chunks_mut(chunk * nd).map(Some).collect(),
-            None => (0..n.div_ceil(chunk)).map(|_| None).collect(),
+    let (step, split) = if parallel { (chunk, true) } else { (SEQ_BLOCK, false) };
+    let drone_chunks: Vec<Option<&mut [f64]>> = match sel.drone_energy_j.as_mut() {
+        Some(v) => v.chunks_mut(step * nd).map(Some).collect(),
+        None => (0..n.div_ceil(step)).map(|_| None).collect(),
+    };
+    let run = |c: usize, (a, b, e, r, w, m, de)| -> Option<Bad> {
+        if cancel.is_cancelled() {
+            return None;
+        }
+        let out = Out {
+            selected: a,
+            formation: b,
+            energy_j: e,
+            reason: r,
+            worst_fraction: w,
+            min_reserve_j: m,
+            drone_energy_j: de,
         };
+        run_chunk(model, s, c * step, fixed_arg, opts.objective, out)
+    };
+    let bad = if split {
         (
-            sel.selected.par_chunks_mut(chunk),
-            sel.formation.par_chunks_mut(chunk),
-            sel.energy_j.par_chunks_mut(chunk),
-            sel.reason.par_chunks_mut(chunk),
-            sel.worst_fraction.par_chunks_mut(chunk),
-            sel.min_reserve_j.par_chunks_mut(chunk),
+            sel.selected.par_chunks_mut(step),
+            sel.formation.par_chunks_mut(step),
+            sel.energy_j.par_chunks_mut(step),
+            sel.reason.par_chunks_mut(step),
+            sel.worst_fraction.par_chunks_mut(step),
+            sel.min_reserve_j.par_chunks_mut(step),
             drone_chunks.into_par_iter(),
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(c, (a, b, e, r, w, m, de))| {
-                let out = Out {
-                    selected: a,
-                    formation: b,
-                    energy_j: e,
-                    reason: r,
-                    worst_fraction: w,
-                    min_reserve_j: m,
-                    drone_energy_j: de,
-                };
-                run_chunk(model, s, c * chunk, fixed_arg, opts.objective, out);
-            });
+            .filter_map(|(c, outs)| run(c, outs))
+            .min_by_key(|b| b.index)
     } else {
-        let out = Out {
-            selected: &mut sel.selected,
-            formation: &mut sel.formation,
-            energy_j: &mut sel.energy_j,
-            reason: &mut sel.reason,
-            worst_fraction: &mut sel.worst_fraction,
-            min_reserve_j: &mut sel.min_reserve_j,
-            drone_energy_j: sel.drone_energy_j.as_deref_mut(),
-        };
-        run_chunk(model, s, 0, fixed_arg, opts.objective, out);
+        sel.selected
+            .chunks_mut(step)
+            .zip(sel.formation.chunks_mut(step))
+            .zip(sel.energy_j.chunks_mut(step))
+            .zip(sel.reason.chunks_mut(step))
+            .zip(sel.worst_fraction.chunks_mut(step))
+            .zip(sel.min_reserve_j.chunks_mut(step))
+            .zip(drone_chunks)
+            .enumerate()
+            .find_map(|(c, ((((((a, b), e), r), w), m), de))| run(c, (a, b, e, r, w, m, de)))
+    };
+    cancel.check()?;
+    if let Some(b) = bad {
+        return Err(report(b));
     }
     Ok(sel)
 }
@@ -652,6 +792,66 @@ mod tests {
     }
 
     #[test]
+    fn checked_in_the_pass_that_reads_parallel_or_not() {
+        let m = model();
+        let n = 100_000;
+        let mut l: Vec<f64> = (0..n).map(|k| (k % 997) as f64 * 3.1).collect();
+        let mut w: Vec<f64> = (0..n).map(|k| (k % 139) as f64 * 0.1).collect();
+        let mut d: Vec<i64> = (0..n).map(|k| (k % 3) as i64).collect();
+        l[70_001] = f64::NAN;
+        w[50_000] = -1.0;
+        d[20_000] = 1_000_000_000;
+        d[90_000] = -1;
+        for par in [0, usize::MAX] {
+            for mode in [Mode::Fixed, Mode::Adaptive] {
+                let s = Services {
+                    length_m: &l,
+                    wind_mps: &w,
+                    wind_dir: &d,
+                };
+                let o = Options {
+                    parallel_threshold: par,
+                    ..opts(mode, Objective::Energy)
+                };
+                // the first bad length wins over earlier bad directions and speeds, as before
+                let e = select(&m, &s, &o).unwrap_err();
+                assert_eq!(e.to_string(), "length_m[70001] = NaN: lengths must be finite and >= 0 (m)");
+                let l2: Vec<f64> = l.iter().map(|x| if x.is_nan() { 1.0 } else { *x }).collect();
+                let s = Services { length_m: &l2, ..s };
+                let e = select(&m, &s, &o).unwrap_err();
+                assert_eq!((e.arg(), e.index()), ("wind_speed", Some(50_000)));
+                let w2: Vec<f64> = w.iter().map(|x| x.abs()).collect();
+                let s = Services { wind_mps: &w2, ..s };
+                let e = select(&m, &s, &o).unwrap_err();
+                assert!(e.to_string().starts_with("wind_dir[20000] = 1000000000"), "{e}");
+            }
+        }
+        // the kernel's own report of what it read
+        let b = Bad { index: 4, length_m: 1.0, wind_mps: f64::NAN, wind_dir: 0 };
+        assert_eq!(b.error(3).to_string(), "wind_speed[4] = NaN: wind speeds must be finite and >= 0 (m/s)");
+        let b = Bad { index: 4, length_m: 1.0, wind_mps: 1.0, wind_dir: 7 };
+        assert_eq!((b.error(3).arg(), b.error(3).index()), ("wind_dir", Some(4)));
+    }
+
+    #[test]
+    fn cancelled_selection_returns_cancelled() {
+        let m = model();
+        let n = 200_000;
+        let l = vec![100.0; n];
+        let w = vec![5.0; n];
+        let d = vec![0i64; n];
+        let s = Services { length_m: &l, wind_mps: &w, wind_dir: &d };
+        let c = Cancel::new();
+        c.cancel();
+        for par in [0, usize::MAX] {
+            let o = Options { parallel_threshold: par, ..opts(Mode::Adaptive, Objective::Energy) };
+            assert_eq!(select_cancellable(&m, &s, &o, &c).unwrap_err(), CoreError::Cancelled);
+            let a = select_cancellable(&m, &s, &o, &Cancel::new()).unwrap();
+            assert_eq!(a.energy_j.len(), n);
+        }
+    }
+
+    #[test]
     fn empty_input_gives_empty_result() {
         let m = model();
         let s = Services {
@@ -723,6 +923,15 @@ mod timing {
                 "validate only: {:.1} ns/service",
                 t.elapsed().as_nanos() as f64 / 5.0 / n as f64
             );
+            let t = std::time::Instant::now();
+            for _ in 0..5 {
+                let c = (s.length_m.to_vec(), s.wind_mps.to_vec(), s.wind_dir.to_vec());
+                std::hint::black_box(&c);
+            }
+            println!(
+                "copy inputs only (the alternative to the one-pass check): {:.1} ns/service",
+                t.elapsed().as_nanos() as f64 / 5.0 / n as f64
+            );
             let mut sel = select(&m, &s, &o).unwrap();
             let t = std::time::Instant::now();
             for _ in 0..5 {
@@ -736,7 +945,7 @@ mod timing {
                     drone_energy_j: None,
                 };
                 let fixed = (mode == Mode::Fixed).then_some(3);
-                run_chunk(&m, &s, 0, fixed, Objective::Energy, out);
+                assert!(run_chunk(&m, &s, 0, fixed, Objective::Energy, out).is_none());
             }
             println!(
                 "{mode:?} compute only: {:.1} ns/service",

@@ -3,6 +3,7 @@
 use rayon::prelude::*;
 
 use crate::error::{Cancel, CoreError};
+use crate::shared::read_once;
 
 use super::network::Composer;
 use super::options::{Method, RouteObjective};
@@ -38,11 +39,11 @@ impl Composer {
         }
         let nn = self.n_nodes as i64;
         let ok = |x: i64| (0..nn).contains(&x);
-        sources
-            .iter()
-            .zip(targets)
-            .enumerate()
-            .map(|(k, (&s, &t))| {
+        // each index read once, checked, and only that value used (the arrays may be written by
+        // another thread meanwhile)
+        (0..sources.len())
+            .map(|k| (k, (read_once(sources, k), read_once(targets, k))))
+            .map(|(k, (s, t))| {
                 if ok(s) && ok(t) {
                     Ok((s as usize, t as usize))
                 } else {
