@@ -1,7 +1,10 @@
 """Type stubs for the compiled module ``sdaas_fast._core`` (hand-written; checked by mypy.stubtest).
 
 Every bad input raises ``sdaas_fast.errors.InputError`` (a ``ValueError``) with ``.arg`` and
-``.index``.
+``.index``; integer arguments of any size are accepted and checked (too large or negative is an
+InputError naming the argument, never a bare OverflowError). Long calls (``Composer(...)``,
+``route``, ``route_many``, ``station_graph_legs``, ``select`` on large inputs) stop within about
+0.1 s of Ctrl-C and raise ``KeyboardInterrupt``, keeping nothing of their work.
 """
 
 from typing import Final, final
@@ -26,6 +29,11 @@ __all__ = [
     "DEFAULT_MAX_LABELS",
     "DEFAULT_PARALLEL_THRESHOLD",
     "DEFAULT_STATION_GRAPH_MAX_ENTRIES",
+    "EXACT_MAKESPAN_MAX_JOBS",
+    "MAKESPAN_NODE_LIMIT",
+    "MAX_DRONES",
+    "MAX_POOLS",
+    "MAX_THREADS",
     "UNSAFE_WIND_MPS",
     "ComposeOptions",
     "Composer",
@@ -41,6 +49,17 @@ BEAUFORT_LOWER_MPS: Final[list[float]]
 DEFAULT_PARALLEL_THRESHOLD: Final[int]
 DEFAULT_MAX_LABELS: Final[int]
 DEFAULT_STATION_GRAPH_MAX_ENTRIES: Final[int]
+MAX_THREADS: Final[int]
+"""Largest ``threads`` accepted (256); more raises InputError(arg="threads")."""
+MAX_POOLS: Final[int]
+"""At most this many thread pools (one per distinct ``threads``) are kept, least recently used
+dropped first."""
+MAX_DRONES: Final[int]
+"""Largest swarm a formation table may describe (64)."""
+EXACT_MAKESPAN_MAX_JOBS: Final[int]
+"""Up to this many non-empty charge jobs the makespan is always proven optimal."""
+MAKESPAN_NODE_LIMIT: Final[int]
+"""Node budget of the makespan branch and bound beyond EXACT_MAKESPAN_MAX_JOBS jobs."""
 
 @final
 class FormationTable:
@@ -136,7 +155,7 @@ class EnergyModel:
     @property
     def n_directions(self) -> int: ...
     def wind_factor(self, wind_mps: float) -> float:
-        """The wind factor s(w) for a wind speed (m/s)."""
+        """The wind factor s(w) for a wind speed (m/s); NaN, infinite or negative raise InputError."""
     def select(
         self,
         length_m: npt.NDArray[np.float64],
@@ -151,7 +170,8 @@ class EnergyModel:
         """Runs Fixed or Adaptive selection; returns a dict of numpy arrays."""
 
 def beaufort(wind_mps: float) -> int:
-    """Beaufort number (0..=6) of a wind speed (m/s); >= 10.8 m/s is 6."""
+    """Beaufort number (0..=6) of a wind speed (m/s); >= 10.8 m/s is 6. NaN, infinite or negative
+    speeds raise InputError(arg="wind_mps")."""
 
 @final
 class ComposeOptions:
@@ -224,5 +244,6 @@ class Composer:
 def charge_schedule(
     jobs: npt.NDArray[np.float64], pads: int
 ) -> tuple[float, npt.NDArray[np.int32], npt.NDArray[np.float64], bool]:
-    """Node time (s) of charge jobs (s) on `pads` identical pads: (makespan, pad per job or -1,
-    start per job, exact)."""
+    """Node time (s) of charge jobs (s) on `pads` identical pads (any count >= 1): (makespan, pad
+    per job or -1, start per job, exact). Always exact up to EXACT_MAKESPAN_MAX_JOBS non-empty
+    jobs; beyond, exact unless the branch and bound ran out of MAKESPAN_NODE_LIMIT nodes."""

@@ -62,6 +62,8 @@ class StopArrays(TypedDict):
     start_s: npt.NDArray[np.float64]
     job_s: npt.NDArray[np.float64]
     exact: bool
+    lower_bound_s: float
+    """A lower bound of the optimal node time (s); equals ``charge_s + wait_s`` when ``exact``."""
 
 
 class RouteArrays(TypedDict):

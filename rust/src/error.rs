@@ -281,6 +281,34 @@ impl IntArg {
     }
 }
 
+impl IntArg {
+    /// A node index (argument `arg`, e.g. `source`): out of `0..n_nodes` is
+    /// [`CoreError::BadNode`] with the value as given (when it fits `i64`).
+    pub fn to_node(self, arg: &'static str, n_nodes: usize) -> Result<usize, CoreError> {
+        match self {
+            IntArg::Int(v) if (0..n_nodes as i128).contains(&v) => Ok(v as usize),
+            IntArg::Int(v) if (i64::MIN as i128..=i64::MAX as i128).contains(&v) => {
+                Err(CoreError::BadNode {
+                    arg,
+                    index: None,
+                    node: v as i64,
+                    n_nodes,
+                })
+            }
+            other => other
+                .to_count(arg, 0, n_nodes.saturating_sub(1), false)
+                .and(Err(CoreError::TooSmall { arg, min: 0, or_none: false })),
+        }
+    }
+}
+
+/// The `threads` argument: None (rayon's global pool) or a count `1..=MAX_THREADS`, checked.
+pub fn threads_arg(threads: Option<IntArg>) -> Result<Option<usize>, CoreError> {
+    threads
+        .map(|t| t.to_count("threads", 1, MAX_THREADS, true))
+        .transpose()
+}
+
 impl From<usize> for IntArg {
     fn from(v: usize) -> IntArg {
         IntArg::Int(v as i128)
@@ -392,6 +420,25 @@ mod tests {
         assert_eq!((e.arg(), e.to_string()), ("source", "source: must be >= 0".into()));
         assert_eq!(IntArg::Int(7).to_count("pads", 1, 9, false).unwrap(), 7);
         assert_eq!(IntArg::from(usize::MAX).to_count("x", 0, usize::MAX, false).unwrap(), usize::MAX);
+    }
+
+    #[test]
+    fn node_and_thread_arguments() {
+        assert_eq!(IntArg::Int(3).to_node("source", 4).unwrap(), 3);
+        assert_eq!(
+            IntArg::Int(-1).to_node("source", 4).unwrap_err().to_string(),
+            "source: node index -1 out of range 0..4"
+        );
+        let e = IntArg::Int(1 << 64).to_node("target", 4).unwrap_err();
+        assert_eq!(e.to_string(), "target: must be <= 3, got 18446744073709551616");
+        let e = IntArg::Huge { negative: true }.to_node("target", 4).unwrap_err();
+        assert_eq!(e.arg(), "target");
+        assert_eq!(threads_arg(None).unwrap(), None);
+        assert_eq!(threads_arg(Some(IntArg::Int(8))).unwrap(), Some(8));
+        let e = threads_arg(Some(IntArg::Int(1 << 64))).unwrap_err();
+        assert_eq!(e.to_string(), "threads: must be <= 256, got 18446744073709551616");
+        let e = threads_arg(Some(IntArg::Int(0))).unwrap_err();
+        assert_eq!(e.to_string(), "threads: must be >= 1 or None");
     }
 
     #[test]

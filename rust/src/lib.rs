@@ -33,7 +33,7 @@ pub use compose::{
     Route, RouteObjective, Schedule, ServiceArrays, Stations, Status, Stop,
 };
 pub use energy::{EnergyModel, Swarm};
-pub use error::{check_threads, Cancel, CoreError, IntArg, MAX_THREADS};
+pub use error::{check_threads, threads_arg, Cancel, CoreError, IntArg, MAX_THREADS};
 pub use formation::FormationTable;
 pub use select::{
     select, select_cancellable, FixedChoice, Mode, Objective, Options as SelectOptions, Selection, Services,

@@ -411,10 +411,14 @@ struct Out<'a> {
 }
 
 /// The per-service loop over `out`'s services from `start`. Each input value is read once,
-/// checked, and only that value is used: the first bad service stops the chunk and is returned
-/// (the output is then discarded).
+/// checked, and only that value is used: the first bad service is returned (the output is then
+/// discarded).
+///
+/// `READ` is how the inputs are read: [`READ_ONCE`] in production; the timing probe also runs
+/// [`READ_PLAIN`] (checked, plain loads) and [`READ_UNCHECKED`] (the former kernel, which relied
+/// on a separate validation pass) to measure what the check costs.
 #[inline(always)]
-fn run_chunk_generic(
+fn run_chunk_generic<const READ: u8>(
     model: &EnergyModel,
     s: &Services,
     start: usize,
@@ -425,17 +429,27 @@ fn run_chunk_generic(
     let n_drones = model.n_drones;
     let nd = model.n_directions as i64;
     let mut drone = out.drone_energy_j;
+    let mut bad = None;
     for j in 0..out.selected.len() {
         let k = start + j;
-        let (l, w, dc) = read_service(s, k);
-        if !valid(l, w, dc, nd) {
-            return Some(Bad {
+        let (l, w, dc) = if READ == READ_ONCE {
+            read_service(s, k)
+        } else {
+            (s.length_m[k], s.wind_mps[k], s.wind_dir[k])
+        };
+        // a bad value is recorded (the first one) and replaced by a harmless one, so that the
+        // loop never indexes with an unchecked code and keeps the shape of the unchecked loop
+        // (an early exit was measured slower); the output is discarded when `bad` is set
+        let ok = READ == READ_UNCHECKED || valid(l, w, dc, nd);
+        if !ok && bad.is_none() {
+            bad = Some(Bad {
                 index: k,
                 length_m: l,
                 wind_mps: w,
                 wind_dir: dc,
             });
         }
+        let (l, w, dc) = if ok { (l, w, dc) } else { (0.0, 0.0, 0) };
         let row = drone
             .as_deref_mut()
             .map(|d| &mut d[j * n_drones..(j + 1) * n_drones]);
@@ -466,12 +480,20 @@ fn run_chunk_generic(
         out.worst_fraction[j] = worst;
         out.min_reserve_j[j] = res;
     }
-    None
+    bad
 }
+
+/// Inputs read once (volatile) and checked: the production kernel.
+const READ_ONCE: u8 = 0;
+/// Checked, plain loads (timing probe only).
+#[cfg(test)]
+const READ_PLAIN: u8 = 1;
+/// Unchecked plain loads, the former kernel (timing probe only: it trusts a prior validation).
+const READ_UNCHECKED: u8 = 2;
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_chunk_avx2(
+unsafe fn run_chunk_avx2<const READ: u8>(
     model: &EnergyModel,
     s: &Services,
     start: usize,
@@ -479,7 +501,7 @@ unsafe fn run_chunk_avx2(
     objective: Objective,
     out: Out,
 ) -> Option<Bad> {
-    run_chunk_generic(model, s, start, fixed, objective, out)
+    run_chunk_generic::<READ>(model, s, start, fixed, objective, out)
 }
 
 /// The per-service loop, compiled for AVX2 too and chosen at run time. No FMA is enabled, so
@@ -492,12 +514,24 @@ fn run_chunk(
     objective: Objective,
     out: Out,
 ) -> Option<Bad> {
+    run_chunk_read::<READ_ONCE>(model, s, start, fixed, objective, out)
+}
+
+#[inline(always)]
+fn run_chunk_read<const READ: u8>(
+    model: &EnergyModel,
+    s: &Services,
+    start: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+    out: Out,
+) -> Option<Bad> {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { run_chunk_avx2(model, s, start, fixed, objective, out) };
+        return unsafe { run_chunk_avx2::<READ>(model, s, start, fixed, objective, out) };
     }
-    run_chunk_generic(model, s, start, fixed, objective, out)
+    run_chunk_generic::<READ>(model, s, start, fixed, objective, out)
 }
 
 /// A zeroed output buffer: calloc'd, so its pages are first touched by the kernel loop that
@@ -933,24 +967,37 @@ mod timing {
                 t.elapsed().as_nanos() as f64 / 5.0 / n as f64
             );
             let mut sel = select(&m, &s, &o).unwrap();
-            let t = std::time::Instant::now();
-            for _ in 0..5 {
-                let out = Out {
-                    selected: &mut sel.selected,
-                    formation: &mut sel.formation,
-                    energy_j: &mut sel.energy_j,
-                    reason: &mut sel.reason,
-                    worst_fraction: &mut sel.worst_fraction,
-                    min_reserve_j: &mut sel.min_reserve_j,
-                    drone_energy_j: None,
-                };
-                let fixed = (mode == Mode::Fixed).then_some(3);
-                assert!(run_chunk(&m, &s, 0, fixed, Objective::Energy, out).is_none());
-            }
-            println!(
-                "{mode:?} compute only: {:.1} ns/service",
+            let fixed = (mode == Mode::Fixed).then_some(3);
+            let mut kernel = |read: u8| {
+                let t = std::time::Instant::now();
+                for _ in 0..5 {
+                    let out = Out {
+                        selected: &mut sel.selected,
+                        formation: &mut sel.formation,
+                        energy_j: &mut sel.energy_j,
+                        reason: &mut sel.reason,
+                        worst_fraction: &mut sel.worst_fraction,
+                        min_reserve_j: &mut sel.min_reserve_j,
+                        drone_energy_j: None,
+                    };
+                    let r = match read {
+                        READ_ONCE => run_chunk_read::<READ_ONCE>(&m, &s, 0, fixed, Objective::Energy, out),
+                        READ_PLAIN => run_chunk_read::<READ_PLAIN>(&m, &s, 0, fixed, Objective::Energy, out),
+                        _ => run_chunk_read::<READ_UNCHECKED>(&m, &s, 0, fixed, Objective::Energy, out),
+                    };
+                    assert!(r.is_none());
+                }
                 t.elapsed().as_nanos() as f64 / 5.0 / n as f64
-            );
+            };
+            // interleaved twice, so that drift in the machine's speed shows
+            for round in 0..2 {
+                let (a, b, c) = (kernel(READ_UNCHECKED), kernel(READ_PLAIN), kernel(READ_ONCE));
+                println!(
+                    "{mode:?} compute only, round {round}: unchecked {a:.1}, checked plain {b:.1}, \
+                     checked read-once {c:.1} ns/service (read-once / unchecked = {:.3})",
+                    c / a
+                );
+            }
         }
     }
 }

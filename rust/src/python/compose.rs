@@ -6,11 +6,11 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use super::errors::{slice, OrRaise};
+use super::errors::{slice, Int, OrRaise};
 use super::model::PyEnergyModel;
-use super::thread_pool;
+use super::{run_cancellable, thread_pool};
 use crate::compose::{self, Composer, Method, Network, Options, Route, RouteObjective, Stations};
-use crate::error::check_threads;
+use crate::error::threads_arg;
 
 fn route_dict<'py>(py: Python<'py>, r: Route, n_drones: usize) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -51,6 +51,7 @@ fn route_dict<'py>(py: Python<'py>, r: Route, n_drones: usize) -> PyResult<Bound
         sd.set_item("start_s", s.start_s.into_pyarray(py))?;
         sd.set_item("job_s", s.job_s.into_pyarray(py))?;
         sd.set_item("exact", s.exact)?;
+        sd.set_item("lower_bound_s", s.lower_bound_s)?;
         stops.append(sd)?;
     }
     d.set_item("stops", stops)?;
@@ -81,16 +82,28 @@ pub struct PyComposeOptions {
 impl PyComposeOptions {
     #[new]
     #[pyo3(signature = (mode="adaptive", formation_objective="energy", fixed_formation=None,
-                        max_labels=compose::DEFAULT_MAX_LABELS,
-                        station_graph_max_entries=compose::DEFAULT_STATION_GRAPH_MAX_ENTRIES))]
+                        max_labels=Int::from(compose::DEFAULT_MAX_LABELS),
+                        station_graph_max_entries=Int::from(compose::DEFAULT_STATION_GRAPH_MAX_ENTRIES)))]
     fn new(
         py: Python<'_>,
         mode: &str,
         formation_objective: &str,
-        fixed_formation: Option<usize>,
-        max_labels: usize,
-        station_graph_max_entries: usize,
+        fixed_formation: Option<Int>,
+        max_labels: Int,
+        station_graph_max_entries: Int,
     ) -> PyResult<Self> {
+        let fixed_formation = fixed_formation
+            .map(|f| f.0.to_count("fixed_formation", 0, usize::MAX, true))
+            .transpose()
+            .or_raise(py)?;
+        let max_labels = max_labels
+            .0
+            .to_count("max_labels", 1, usize::MAX, false)
+            .or_raise(py)?;
+        let station_graph_max_entries = station_graph_max_entries
+            .0
+            .to_count("station_graph_max_entries", 0, usize::MAX, false)
+            .or_raise(py)?;
         let inner = Options::parse(
             mode,
             formation_objective,
@@ -139,7 +152,7 @@ impl PyComposer {
     fn new(
         py: Python<'_>,
         model: &Bound<'_, PyEnergyModel>,
-        n_nodes: usize,
+        n_nodes: Int,
         u: PyReadonlyArray1<'_, i64>,
         v: PyReadonlyArray1<'_, i64>,
         length_m: PyReadonlyArray1<'_, f64>,
@@ -149,6 +162,10 @@ impl PyComposer {
         charge_power_w: PyReadonlyArray1<'_, f64>,
         options: &Bound<'_, PyComposeOptions>,
     ) -> PyResult<Self> {
+        let n_nodes = n_nodes
+            .0
+            .to_count("n_nodes", 0, usize::MAX, false)
+            .or_raise(py)?;
         let net = Network {
             n_nodes,
             u: slice(py, "u", &u)?,
@@ -163,9 +180,10 @@ impl PyComposer {
         };
         let model = &*model.get().inner;
         let opts = options.get().inner;
-        let inner = py
-            .detach(|| Composer::new(model, &net, &st, opts))
-            .or_raise(py)?;
+        let inner = run_cancellable(py, None, |cancel| {
+            Composer::new_cancellable(model, &net, &st, opts, cancel)
+        })?
+        .or_raise(py)?;
         Ok(PyComposer { inner })
     }
 
@@ -206,10 +224,11 @@ impl PyComposer {
     }
 
     /// Builds (on first use; later calls are free) the station graph of lower-bound legs that
-    /// the exact search's bounds use, and returns its number of station-to-station legs.
-    fn station_graph_legs(&self, py: Python<'_>) -> usize {
+    /// the exact search's bounds use, and returns its number of station-to-station legs. Ctrl-C
+    /// stops the build (KeyboardInterrupt); the graph is then not kept and built on next use.
+    fn station_graph_legs(&self, py: Python<'_>) -> PyResult<usize> {
         let c = &self.inner;
-        py.detach(|| c.station_graph_legs())
+        run_cancellable(py, None, |cancel| c.station_graph_legs_cancellable(cancel))?.or_raise(py)
     }
 
     /// One route (node indices); returns a dict (see `sdaas_fast.compose.Route`).
@@ -217,15 +236,25 @@ impl PyComposer {
     fn route<'py>(
         &self,
         py: Python<'py>,
-        source: usize,
-        target: usize,
+        source: Int,
+        target: Int,
         objective: &str,
         method: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let c = &self.inner;
+        let source = source.0.to_node("source", c.n_nodes()).or_raise(py)?;
+        let target = target.0.to_node("target", c.n_nodes()).or_raise(py)?;
         let o = RouteObjective::parse(objective).or_raise(py)?;
         let m = Method::parse(method).or_raise(py)?;
-        let c = &self.inner;
-        let r = py.detach(|| c.route(source, target, o, m)).or_raise(py)?;
+        let r = if source == target {
+            // the empty route: nothing to wait for
+            c.route(source, target, o, m)
+        } else {
+            run_cancellable(py, None, |cancel| {
+                c.route_cancellable(source, target, o, m, cancel)
+            })?
+        }
+        .or_raise(py)?;
         route_dict(py, r, c.n_drones())
     }
 
@@ -242,8 +271,9 @@ impl PyComposer {
         objective: &str,
         method: &str,
         full: bool,
-        threads: Option<usize>,
+        threads: Option<Int>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
         let o = RouteObjective::parse(objective).or_raise(py)?;
         let m = Method::parse(method).or_raise(py)?;
         let c = &self.inner;
@@ -253,16 +283,14 @@ impl PyComposer {
                 slice(py, "targets", &targets)?,
             )
             .or_raise(py)?;
-        let pool = match check_threads(threads).or_raise(py)? {
+        let pool = match threads {
             Some(k) => Some(thread_pool(py, k)?),
             None => None,
         };
-        let res = py
-            .detach(|| match &pool {
-                Some(p) => p.install(|| c.route_many(&pairs, o, m)),
-                None => c.route_many(&pairs, o, m),
-            })
-            .or_raise(py)?;
+        let res = run_cancellable(py, pool.as_deref(), |cancel| {
+            c.route_many_cancellable(&pairs, o, m, cancel)
+        })?
+        .or_raise(py)?;
         let out = PyDict::new(py);
         out.set_item("status", column(py, &res, |r| r.status as u8))?;
         out.set_item("total_time_s", column(py, &res, |r| r.total_time_s))?;
@@ -292,14 +320,16 @@ type ScheduleTuple<'py> = (
     bool,
 );
 
-/// Node time (s) of charge jobs (s) on `pads` identical pads: the optimal makespan (exact up to
-/// 8 non-empty jobs, LPT beyond). Returns (makespan, pad per job or -1, start per job, exact).
+/// Node time (s) of charge jobs (s) on `pads` identical pads: the optimal makespan (always
+/// proven up to 8 non-empty jobs; beyond, a branch and bound within MAKESPAN_NODE_LIMIT nodes).
+/// Returns (makespan, pad per job or -1, start per job, exact). Any pad count >= 1 is fine.
 #[pyfunction]
 pub fn charge_schedule<'py>(
     py: Python<'py>,
     jobs: PyReadonlyArray1<'py, f64>,
-    pads: usize,
+    pads: Int,
 ) -> PyResult<ScheduleTuple<'py>> {
+    let pads = pads.0.to_count("pads", 1, usize::MAX, false).or_raise(py)?;
     let s = compose::charge_schedule(slice(py, "jobs", &jobs)?, pads).or_raise(py)?;
     Ok((
         s.makespan_s,

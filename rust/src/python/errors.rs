@@ -3,17 +3,23 @@
 //! Python on first use and cached; no exception class is defined in Rust.
 
 use numpy::{Element, PyReadonlyArray1};
+use pyo3::exceptions::PyOverflowError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyType};
 
-use crate::error::CoreError;
+use crate::error::{CoreError, IntArg};
 
 static INPUT_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 /// `sdaas_fast.errors.InputError(str(e), arg=e.arg(), index=e.index())`. When that class cannot
 /// be imported or built, the error of the import (or of the call) is raised instead.
 pub(crate) fn to_py(py: Python<'_>, e: CoreError) -> PyErr {
+    if e == CoreError::Cancelled {
+        // only reached when a token was set without a signal (the signal's own exception is
+        // raised otherwise)
+        return pyo3::exceptions::PyKeyboardInterrupt::new_err("cancelled");
+    }
     let build = || -> PyResult<PyErr> {
         let cls = INPUT_ERROR.import(py, "sdaas_fast.errors", "InputError")?;
         let kwargs = PyDict::new(py);
@@ -44,4 +50,30 @@ pub(crate) fn slice<'a, T: Element>(
 ) -> PyResult<&'a [T]> {
     a.as_slice()
         .map_err(|_| to_py(py, CoreError::NotContiguous { arg }))
+}
+
+/// A Python int argument of any size, for the checked conversions of [`IntArg`] (an int beyond
+/// `i128` is `Huge`, with its sign): a huge `threads`, `pads` or `max_labels` is an InputError
+/// naming the argument, not a bare OverflowError. Non-integers are a TypeError, as before.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Int(pub(crate) IntArg);
+
+impl From<usize> for Int {
+    fn from(v: usize) -> Int {
+        Int(IntArg::from(v))
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Int {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        match obj.extract::<i128>() {
+            Ok(v) => Ok(Int(IntArg::Int(v))),
+            Err(e) if e.is_instance_of::<PyOverflowError>(obj.py()) => Ok(Int(IntArg::Huge {
+                negative: obj.lt(0i32)?,
+            })),
+            Err(e) => Err(e),
+        }
+    }
 }

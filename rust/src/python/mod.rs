@@ -2,17 +2,26 @@
 //! files convert arrays, release the GIL around the long and parallel calls, and map every
 //! [`CoreError`](crate::CoreError) to `sdaas_fast.errors.InputError`.
 //!
-//! * `errors.rs`: the error mapping and array access;
+//! * `errors.rs`: the error mapping, array access and integer arguments;
 //! * `model.rs`: `FormationTable`, `Swarm`, `EnergyModel` (with `select`);
 //! * `select.rs`: the selection call and its result dict;
 //! * `compose.rs`: `ComposeOptions`, `Composer`, `charge_schedule`.
+//!
+//! Long calls are cancellable ([`run_cancellable`]): the work runs on the rayon pool while the
+//! calling thread waits in slices of [`SIGNAL_SLICE`], taking the GIL between them to run
+//! `Python::check_signals`; on Ctrl-C (any pending signal handler that raises) it sets the
+//! call's [`Cancel`] token, waits for the workers to stop (they check it between chunks, rows or
+//! requests) and raises the handler's exception (`KeyboardInterrupt`). Nothing of the call is
+//! kept.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::any::Any;
+use std::panic::AssertUnwindSafe;
+use std::sync::{Arc, Condvar, Mutex, OnceLock};
+use std::time::Duration;
 
 use pyo3::prelude::*;
 
-use crate::error::CoreError;
+use crate::error::{Cancel, CoreError};
 use crate::wind;
 
 mod compose;
@@ -20,15 +29,26 @@ mod errors;
 mod model;
 mod select;
 
-/// A rayon pool of `k` threads, built once per `k` and kept for the life of the process.
+/// At most this many distinct thread pools are kept (least recently used dropped first; a
+/// dropped pool's threads exit once its running calls are done).
+pub(crate) const MAX_POOLS: usize = 4;
+
+/// How long the calling thread waits between two looks at pending signals.
+pub(crate) const SIGNAL_SLICE: Duration = Duration::from_millis(50);
+
+/// A rayon pool of `k` threads (`1..=MAX_THREADS`, checked by the caller), from a cache of at
+/// most [`MAX_POOLS`] pools.
 pub(crate) fn thread_pool(py: Python<'_>, k: usize) -> PyResult<Arc<rayon::ThreadPool>> {
-    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+    static POOLS: OnceLock<Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>> = OnceLock::new();
     let mut pools = POOLS
         .get_or_init(Default::default)
         .lock()
         .unwrap_or_else(|e| e.into_inner());
-    if let Some(p) = pools.get(&k) {
-        return Ok(Arc::clone(p));
+    if let Some(i) = pools.iter().position(|(n, _)| *n == k) {
+        let hit = pools.remove(i);
+        let p = Arc::clone(&hit.1);
+        pools.push(hit); // most recently used last
+        return Ok(p);
     }
     let p = rayon::ThreadPoolBuilder::new()
         .num_threads(k)
@@ -44,14 +64,95 @@ pub(crate) fn thread_pool(py: Python<'_>, k: usize) -> PyResult<Arc<rayon::Threa
             )
         })?;
     let p = Arc::new(p);
-    pools.insert(k, Arc::clone(&p));
+    if pools.len() >= MAX_POOLS {
+        pools.remove(0);
+    }
+    pools.push((k, Arc::clone(&p)));
     Ok(p)
 }
 
-/// Beaufort number (0..=6) of a wind speed (m/s); >= 10.8 m/s is 6.
+type Outcome<T> = std::thread::Result<Result<T, CoreError>>;
+
+/// Runs `work` on `pool` (rayon's global pool when None) with the GIL released, while this
+/// thread watches for signals (see the module docs). Returns the work's result, or the
+/// exception of a signal handler (`KeyboardInterrupt`) once the work has stopped. A panic in the
+/// work is resumed here (pyo3 turns it into a `PanicException`).
+pub(crate) fn run_cancellable<T, F>(
+    py: Python<'_>,
+    pool: Option<&rayon::ThreadPool>,
+    work: F,
+) -> PyResult<Result<T, CoreError>>
+where
+    T: Send,
+    F: FnOnce(&Cancel) -> Result<T, CoreError> + Send,
+{
+    let cancel = Cancel::new();
+    let slot: Mutex<Option<Outcome<T>>> = Mutex::new(None);
+    let ready = Condvar::new();
+    let interrupt = match pool {
+        Some(p) => p.in_place_scope(|s| watch(py, s, work, &cancel, &slot, &ready)),
+        None => rayon::in_place_scope(|s| watch(py, s, work, &cancel, &slot, &ready)),
+    };
+    let outcome = slot
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .expect("the work has finished");
+    let result = match outcome {
+        Ok(r) => r,
+        Err(panic) => std::panic::resume_unwind(panic as Box<dyn Any + Send>),
+    };
+    match interrupt {
+        Some(e) => Err(e),
+        None => Ok(result),
+    }
+}
+
+/// Spawns `work` into the scope and waits for it in slices, checking signals between them (the
+/// first signal error cancels the work and is returned once the work has stopped).
+fn watch<'scope, T, F>(
+    py: Python<'_>,
+    s: &rayon::Scope<'scope>,
+    work: F,
+    cancel: &'scope Cancel,
+    slot: &'scope Mutex<Option<Outcome<T>>>,
+    ready: &'scope Condvar,
+) -> Option<PyErr>
+where
+    T: Send + 'scope,
+    F: FnOnce(&Cancel) -> Result<T, CoreError> + Send + 'scope,
+{
+    s.spawn(move |_| {
+        let r = std::panic::catch_unwind(AssertUnwindSafe(|| work(cancel)));
+        *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+        ready.notify_all();
+    });
+    let mut interrupt = None;
+    loop {
+        let done = py.detach(|| {
+            let g = slot.lock().unwrap_or_else(|e| e.into_inner());
+            let (g, _) = ready
+                .wait_timeout_while(g, SIGNAL_SLICE, |r| r.is_none())
+                .unwrap_or_else(|e| e.into_inner());
+            g.is_some()
+        });
+        if done {
+            return interrupt;
+        }
+        if interrupt.is_none() {
+            if let Err(e) = py.check_signals() {
+                cancel.cancel();
+                interrupt = Some(e);
+            }
+        }
+    }
+}
+
+/// Beaufort number (0..=6) of a wind speed (m/s); >= 10.8 m/s is 6. NaN, infinite or negative
+/// speeds raise InputError.
 #[pyfunction]
-fn beaufort(wind_mps: f64) -> i32 {
-    wind::beaufort(wind_mps)
+fn beaufort(py: Python<'_>, wind_mps: f64) -> PyResult<i32> {
+    use errors::OrRaise;
+    wind::beaufort_checked(wind_mps).or_raise(py)
 }
 
 #[pymodule]
@@ -75,7 +176,7 @@ mod _core {
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
-        use crate::{compose, select, wind};
+        use crate::{compose, error, formation, select, wind};
         m.add("UNSAFE_WIND_MPS", wind::UNSAFE_WIND_MPS)?;
         m.add("BEAUFORT_LOWER_MPS", wind::BEAUFORT_LOWER_MPS.to_vec())?;
         m.add(
@@ -87,6 +188,11 @@ mod _core {
             "DEFAULT_STATION_GRAPH_MAX_ENTRIES",
             compose::DEFAULT_STATION_GRAPH_MAX_ENTRIES,
         )?;
+        m.add("MAX_THREADS", error::MAX_THREADS)?;
+        m.add("MAX_POOLS", super::MAX_POOLS)?;
+        m.add("MAX_DRONES", formation::MAX_DRONES)?;
+        m.add("EXACT_MAKESPAN_MAX_JOBS", compose::EXACT_MAKESPAN_MAX_JOBS)?;
+        m.add("MAKESPAN_NODE_LIMIT", compose::MAKESPAN_NODE_LIMIT)?;
         Ok(())
     }
 }

@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::errors::{slice, OrRaise};
+use super::errors::{slice, Int, OrRaise};
 use crate::energy::{EnergyModel, Swarm};
 use crate::formation::FormationTable;
 use crate::select;
@@ -29,12 +29,16 @@ impl PyFormationTable {
         py: Python<'_>,
         drag: PyReadonlyArray1<'_, f64>,
         upwash: PyReadonlyArray1<'_, f64>,
-        n_formations: usize,
-        n_directions: usize,
-        n_drones: usize,
+        n_formations: Int,
+        n_directions: Int,
+        n_drones: Int,
         ref_wind_mps: f64,
         ref_drone_speed_mps: f64,
     ) -> PyResult<Self> {
+        let count = |a: Int, arg| a.0.to_count(arg, 0, usize::MAX, false).or_raise(py);
+        let n_formations = count(n_formations, "n_formations")?;
+        let n_directions = count(n_directions, "n_directions")?;
+        let n_drones = count(n_drones, "n_drones")?;
         let inner = FormationTable::from_flat(
             n_formations,
             n_directions,
@@ -126,8 +130,12 @@ impl PySwarm {
 
     /// The paper's swarm of `n_drones` DJI Phantom 3 drones (full, no payload, no reserve).
     #[staticmethod]
-    #[pyo3(signature = (n_drones=5))]
-    fn phantom3(py: Python<'_>, n_drones: usize) -> PyResult<Self> {
+    #[pyo3(signature = (n_drones=Int::from(5)), text_signature = "(n_drones=5)")]
+    fn phantom3(py: Python<'_>, n_drones: Int) -> PyResult<Self> {
+        let n_drones = n_drones
+            .0
+            .to_count("n_drones", 1, crate::formation::MAX_DRONES, false)
+            .or_raise(py)?;
         let s = Swarm::phantom3(n_drones);
         let inner = Swarm::new(
             s.speed_mps,
@@ -241,14 +249,16 @@ impl PyEnergyModel {
         self.inner.n_directions()
     }
 
-    /// The wind factor s(w) for a wind speed (m/s).
-    fn wind_factor(&self, wind_mps: f64) -> f64 {
-        self.inner.wind_factor(wind_mps)
+    /// The wind factor s(w) for a wind speed (m/s); NaN, infinite or negative speeds raise
+    /// InputError.
+    fn wind_factor(&self, py: Python<'_>, wind_mps: f64) -> PyResult<f64> {
+        let w = crate::wind::check_wind("wind_mps", wind_mps).or_raise(py)?;
+        Ok(self.inner.wind_factor(w))
     }
 
     /// Runs Fixed or Adaptive selection; returns a dict of numpy arrays.
     #[pyo3(signature = (length_m, wind_speed, wind_dir, mode, objective, drone_energy=false,
-                        parallel_threshold=select::DEFAULT_PARALLEL_THRESHOLD, threads=None))]
+                        parallel_threshold=Int::from(select::DEFAULT_PARALLEL_THRESHOLD), threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn select<'py>(
         &self,
@@ -259,8 +269,8 @@ impl PyEnergyModel {
         mode: &str,
         objective: &str,
         drone_energy: bool,
-        parallel_threshold: usize,
-        threads: Option<usize>,
+        parallel_threshold: Int,
+        threads: Option<Int>,
     ) -> PyResult<Bound<'py, PyDict>> {
         super::select::select(
             py,

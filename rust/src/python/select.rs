@@ -5,11 +5,15 @@ use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::errors::{slice, OrRaise};
-use super::thread_pool;
+use super::errors::{slice, Int, OrRaise};
+use super::{run_cancellable, thread_pool};
 use crate::energy::EnergyModel;
-use crate::error::check_threads;
+use crate::error::threads_arg;
 use crate::select::{self, Mode, Objective, Options, Services};
+
+/// From this many values computed (services, or services x drones with `drone_energy`), a
+/// selection runs cancellable (Ctrl-C stops it); below, it runs in place (no thread hop).
+const CANCELLABLE_FROM: usize = 1 << 18;
 
 type Arrays<'a, 'py> = (
     &'a PyReadonlyArray1<'py, f64>,
@@ -23,9 +27,14 @@ pub(super) fn select<'py>(
     (length_m, wind_speed, wind_dir): Arrays<'_, 'py>,
     (mode, objective): (&str, &str),
     drone_energy: bool,
-    parallel_threshold: usize,
-    threads: Option<usize>,
+    parallel_threshold: Int,
+    threads: Option<Int>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let parallel_threshold = parallel_threshold
+        .0
+        .to_count("parallel_threshold", 0, usize::MAX, false)
+        .or_raise(py)?;
+    let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
     let mode = Mode::parse(mode).or_raise(py)?;
     let objective = Objective::parse(objective).or_raise(py)?;
     let dirs = slice(py, "wind_dir", wind_dir)?;
@@ -40,15 +49,27 @@ pub(super) fn select<'py>(
         drone_energy,
         parallel_threshold,
     };
-    let pool = match check_threads(threads).or_raise(py)? {
+    let n = services.length_m.len();
+    let pool = match threads {
         // Below the threshold the run is sequential and needs no pool.
-        Some(k) if services.length_m.len() >= parallel_threshold => Some(thread_pool(py, k)?),
+        Some(k) if n >= parallel_threshold => Some(thread_pool(py, k)?),
         _ => None,
     };
-    let result = py.detach(|| match &pool {
-        Some(p) => p.install(|| select::select(model, &services, &opts)),
-        None => select::select(model, &services, &opts),
-    });
+    let values = if drone_energy {
+        n.saturating_mul(model.n_drones())
+    } else {
+        n
+    };
+    let result = if values >= CANCELLABLE_FROM {
+        run_cancellable(py, pool.as_deref(), |cancel| {
+            select::select_cancellable(model, &services, &opts, cancel)
+        })?
+    } else {
+        py.detach(|| match &pool {
+            Some(p) => p.install(|| select::select(model, &services, &opts)),
+            None => select::select(model, &services, &opts),
+        })
+    };
     let sel = result.or_raise(py)?;
     let n = sel.selected.len();
     let out = PyDict::new(py);
