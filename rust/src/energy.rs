@@ -273,7 +273,11 @@ impl EnergyModel {
                         "gives a base power {} W (base_power_w x ((mass + payload) / mass)^1.5{}) \
                          that is not finite",
                         if b.is_finite() { sum } else { b },
-                        if b.is_finite() { ", summed over the swarm" } else { "" }
+                        if b.is_finite() {
+                            ", summed over the swarm"
+                        } else {
+                            ""
+                        }
                     ),
                 ));
             }

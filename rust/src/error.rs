@@ -297,7 +297,11 @@ impl IntArg {
             }
             other => other
                 .to_count(arg, 0, n_nodes.saturating_sub(1), false)
-                .and(Err(CoreError::TooSmall { arg, min: 0, or_none: false })),
+                .and(Err(CoreError::TooSmall {
+                    arg,
+                    min: 0,
+                    or_none: false,
+                })),
         }
     }
 }
@@ -402,7 +406,9 @@ mod tests {
     #[test]
     fn integer_arguments_convert_checked() {
         let big = IntArg::Int(1i128 << 64);
-        let e = big.to_count("max_labels", 1, usize::MAX, false).unwrap_err();
+        let e = big
+            .to_count("max_labels", 1, usize::MAX, false)
+            .unwrap_err();
         assert_eq!(e.arg(), "max_labels");
         assert_eq!(
             e.to_string(),
@@ -416,27 +422,48 @@ mod tests {
             .to_count("threads", 1, MAX_THREADS, true)
             .unwrap_err();
         assert_eq!(e.to_string(), "threads: must be >= 1 or None");
-        let e = IntArg::Int(-3).to_count("source", 0, usize::MAX, false).unwrap_err();
-        assert_eq!((e.arg(), e.to_string()), ("source", "source: must be >= 0".into()));
+        let e = IntArg::Int(-3)
+            .to_count("source", 0, usize::MAX, false)
+            .unwrap_err();
+        assert_eq!(
+            (e.arg(), e.to_string()),
+            ("source", "source: must be >= 0".into())
+        );
         assert_eq!(IntArg::Int(7).to_count("pads", 1, 9, false).unwrap(), 7);
-        assert_eq!(IntArg::from(usize::MAX).to_count("x", 0, usize::MAX, false).unwrap(), usize::MAX);
+        assert_eq!(
+            IntArg::from(usize::MAX)
+                .to_count("x", 0, usize::MAX, false)
+                .unwrap(),
+            usize::MAX
+        );
     }
 
     #[test]
     fn node_and_thread_arguments() {
         assert_eq!(IntArg::Int(3).to_node("source", 4).unwrap(), 3);
         assert_eq!(
-            IntArg::Int(-1).to_node("source", 4).unwrap_err().to_string(),
+            IntArg::Int(-1)
+                .to_node("source", 4)
+                .unwrap_err()
+                .to_string(),
             "source: node index -1 out of range 0..4"
         );
         let e = IntArg::Int(1 << 64).to_node("target", 4).unwrap_err();
-        assert_eq!(e.to_string(), "target: must be <= 3, got 18446744073709551616");
-        let e = IntArg::Huge { negative: true }.to_node("target", 4).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "target: must be <= 3, got 18446744073709551616"
+        );
+        let e = IntArg::Huge { negative: true }
+            .to_node("target", 4)
+            .unwrap_err();
         assert_eq!(e.arg(), "target");
         assert_eq!(threads_arg(None).unwrap(), None);
         assert_eq!(threads_arg(Some(IntArg::Int(8))).unwrap(), Some(8));
         let e = threads_arg(Some(IntArg::Int(1 << 64))).unwrap_err();
-        assert_eq!(e.to_string(), "threads: must be <= 256, got 18446744073709551616");
+        assert_eq!(
+            e.to_string(),
+            "threads: must be <= 256, got 18446744073709551616"
+        );
         let e = threads_arg(Some(IntArg::Int(0))).unwrap_err();
         assert_eq!(e.to_string(), "threads: must be >= 1 or None");
     }

@@ -120,7 +120,11 @@ impl FormationTable {
                                  (drag x drone speed + upwash{}) that is not finite",
                                 drag[k],
                                 if p.is_finite() { sum } else { p },
-                                if p.is_finite() { ", summed over the swarm" } else { "" }
+                                if p.is_finite() {
+                                    ", summed over the swarm"
+                                } else {
+                                    ""
+                                }
                             ),
                         ));
                     }

@@ -36,6 +36,7 @@ pub use energy::{EnergyModel, Swarm};
 pub use error::{check_threads, threads_arg, Cancel, CoreError, IntArg, MAX_THREADS};
 pub use formation::FormationTable;
 pub use select::{
-    select, select_cancellable, FixedChoice, Mode, Objective, Options as SelectOptions, Selection, Services,
+    select, select_cancellable, FixedChoice, Mode, Objective, Options as SelectOptions, Selection,
+    Services,
 };
 pub use wind::{beaufort, beaufort_checked, Scaling};

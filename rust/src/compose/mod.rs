@@ -48,11 +48,11 @@ mod labels;
 mod network;
 mod options;
 mod query;
+#[cfg(test)]
+mod reliability_tests;
 mod route;
 mod schedule;
 mod search;
-#[cfg(test)]
-mod reliability_tests;
 #[cfg(test)]
 mod tests;
 

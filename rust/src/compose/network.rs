@@ -163,8 +163,11 @@ impl Composer {
         cancel: &Cancel,
     ) -> Result<Composer, CoreError> {
         let (u, v) = (net.u.to_vec(), net.v.to_vec());
-        let (length_m, wind_mps, wind_dir) =
-            (net.length_m.to_vec(), net.wind_mps.to_vec(), net.wind_dir.to_vec());
+        let (length_m, wind_mps, wind_dir) = (
+            net.length_m.to_vec(),
+            net.wind_mps.to_vec(),
+            net.wind_dir.to_vec(),
+        );
         let (pads, power_w) = (stations.pads.to_vec(), stations.power_w.to_vec());
         let net = &Network {
             n_nodes: net.n_nodes,

@@ -79,7 +79,11 @@ fn makespan_beyond_eight_jobs_equals_brute_force() {
         assert!(s.exact, "{jobs:?} on {k}");
         // the same loads (summed in another order: equal up to rounding)
         let b = brute_makespan(&jobs, k);
-        assert!((s.makespan_s - b).abs() <= 1e-12 * b, "{jobs:?} on {k}: {} vs {b}", s.makespan_s);
+        assert!(
+            (s.makespan_s - b).abs() <= 1e-12 * b,
+            "{jobs:?} on {k}: {} vs {b}",
+            s.makespan_s
+        );
     }
 }
 
@@ -97,7 +101,9 @@ fn up_to_64_jobs_is_bounded_in_time_and_honest() {
     for _ in 0..40 {
         let m = 9 + (rnd() % 56) as usize; // 9..=64
         let k = 2 + (rnd() % 6) as usize;
-        let jobs: Vec<f64> = (0..m).map(|_| (rnd() % 100_000) as f64 * 0.01 + 1.0).collect();
+        let jobs: Vec<f64> = (0..m)
+            .map(|_| (rnd() % 100_000) as f64 * 0.01 + 1.0)
+            .collect();
         let s = charge_schedule(&jobs, k).unwrap();
         let mut sorted = jobs.clone();
         sorted.sort_by(|a, b| b.total_cmp(a));
@@ -183,7 +189,11 @@ fn a_route_is_optimal_only_when_its_stops_are_proven() {
     // the same stop, its schedule not proven (no node budget): the route is not optimal
     let mut c = nine_drone_composer();
     c.makespan_limit = 1;
-    for method in [Method::Exact, Method::DijkstraThenCheck, Method::DijkstraNodeTime] {
+    for method in [
+        Method::Exact,
+        Method::DijkstraThenCheck,
+        Method::DijkstraNodeTime,
+    ] {
         let r = c.route(0, 1, RouteObjective::Time, method).unwrap();
         assert_eq!(r.status, Status::Ok);
         assert!(!r.stops[0].exact);
@@ -198,7 +208,18 @@ fn a_route_is_optimal_only_when_its_stops_are_proven() {
     assert!(r[1].optimal);
 }
 
-fn grid(n: usize) -> (Vec<i64>, Vec<i64>, Vec<f64>, Vec<f64>, Vec<i64>, Vec<i64>, Vec<f64>) {
+/// (u, v, length_m, wind_speed, wind_dir, pads, charge_power_w) of an `n` x `n` grid.
+type Grid = (
+    Vec<i64>,
+    Vec<i64>,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<i64>,
+    Vec<i64>,
+    Vec<f64>,
+);
+
+fn grid(n: usize) -> Grid {
     let (mut u, mut v) = (vec![], vec![]);
     let id = |r: usize, c: usize| (r * n + c) as i64;
     for r in 0..n {
@@ -218,14 +239,20 @@ fn grid(n: usize) -> (Vec<i64>, Vec<i64>, Vec<f64>, Vec<f64>, Vec<i64>, Vec<i64>
     let w = (0..ns).map(|k| (k % 11) as f64).collect();
     let d = (0..ns).map(|k| (k % 3) as i64).collect();
     let pads = (0..n * n).map(|x| if x % 5 == 0 { 2 } else { 0 }).collect();
-    let pw = (0..n * n).map(|x| if x % 5 == 0 { 150.0 } else { f64::NAN }).collect();
+    let pw = (0..n * n)
+        .map(|x| if x % 5 == 0 { 150.0 } else { f64::NAN })
+        .collect();
     (u, v, l, w, d, pads, pw)
 }
 
 fn grid_composer(n: usize) -> Composer {
     let (u, v, l, w, d, pads, pw) = grid(n);
-    let m = EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(5), Scaling::Paper)
-        .unwrap();
+    let m = EnergyModel::new(
+        &FormationTable::paper(),
+        &Swarm::phantom3(5),
+        Scaling::Paper,
+    )
+    .unwrap();
     Composer::new(
         &m,
         &Network {
@@ -240,7 +267,14 @@ fn grid_composer(n: usize) -> Composer {
             pads: &pads,
             power_w: &pw,
         },
-        Options::new(Mode::Adaptive, Objective::Energy, None, 1_000_000, 100_000_000).unwrap(),
+        Options::new(
+            Mode::Adaptive,
+            Objective::Energy,
+            None,
+            1_000_000,
+            100_000_000,
+        )
+        .unwrap(),
     )
     .unwrap()
 }
@@ -248,7 +282,11 @@ fn grid_composer(n: usize) -> Composer {
 #[test]
 fn trivial_requests_are_the_empty_route() {
     let c = grid_composer(6);
-    for method in [Method::Exact, Method::DijkstraThenCheck, Method::DijkstraNodeTime] {
+    for method in [
+        Method::Exact,
+        Method::DijkstraThenCheck,
+        Method::DijkstraNodeTime,
+    ] {
         for obj in [RouteObjective::Time, RouteObjective::Energy] {
             let r = c.route(7, 7, obj, method).unwrap();
             assert_eq!(r.status, Status::Ok);
@@ -263,7 +301,10 @@ fn trivial_requests_are_the_empty_route() {
     }
     // the same as the full search gives
     let full = c.exact_search(7, 7, RouteObjective::Time, &Cancel::new());
-    assert_eq!(c.route(7, 7, RouteObjective::Time, Method::Exact).unwrap(), full);
+    assert_eq!(
+        c.route(7, 7, RouteObjective::Time, Method::Exact).unwrap(),
+        full
+    );
 }
 
 #[test]
@@ -277,24 +318,33 @@ fn cancelled_calls_return_cancelled_and_keep_nothing() {
         .unwrap_err();
     assert_eq!(e, CoreError::Cancelled);
     // an interrupted station graph build is not kept: the composer builds it later
-    assert_eq!(c.station_graph_legs_cancellable(&cancel), Err(CoreError::Cancelled));
+    assert_eq!(
+        c.station_graph_legs_cancellable(&cancel),
+        Err(CoreError::Cancelled)
+    );
     assert!(c.station_graph.get().is_none());
     let legs = c.station_graph_legs();
     assert!(legs > 0);
     assert_eq!(c.station_graph_legs_cancellable(&cancel), Ok(legs)); // built: nothing to cancel
-    // not cancelled: the same as route_many
+                                                                     // not cancelled: the same as route_many
     let a = c
         .route_many_cancellable(&pairs, RouteObjective::Time, Method::Exact, &Cancel::new())
         .unwrap();
-    let b = c.route_many(&pairs, RouteObjective::Time, Method::Exact).unwrap();
+    let b = c
+        .route_many(&pairs, RouteObjective::Time, Method::Exact)
+        .unwrap();
     assert_eq!(a, b);
     // a cancel set from another thread while the batch runs stops it
     let c = grid_composer(10);
-    let pairs: Vec<(usize, usize)> = (0..20_000).map(|k| (k % 100, (k * 37 + 11) % 100)).collect();
+    let pairs: Vec<(usize, usize)> = (0..20_000)
+        .map(|k| (k % 100, (k * 37 + 11) % 100))
+        .collect();
     let cancel = Cancel::new();
     let t0 = std::time::Instant::now();
     let r = std::thread::scope(|s| {
-        let h = s.spawn(|| c.route_many_cancellable(&pairs, RouteObjective::Time, Method::Exact, &cancel));
+        let h = s.spawn(|| {
+            c.route_many_cancellable(&pairs, RouteObjective::Time, Method::Exact, &cancel)
+        });
         std::thread::sleep(std::time::Duration::from_millis(30));
         cancel.cancel();
         h.join().unwrap()
@@ -303,10 +353,24 @@ fn cancelled_calls_return_cancelled_and_keep_nothing() {
     assert!(t0.elapsed().as_secs_f64() < 2.0);
     // construction with a cancelled token
     let (u, v, l, w, d, pads, pw) = grid(4);
-    let m = EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(5), Scaling::Paper)
-        .unwrap();
-    let net = Network { n_nodes: 16, u: &u, v: &v, length_m: &l, wind_mps: &w, wind_dir: &d };
-    let st = Stations { pads: &pads, power_w: &pw };
+    let m = EnergyModel::new(
+        &FormationTable::paper(),
+        &Swarm::phantom3(5),
+        Scaling::Paper,
+    )
+    .unwrap();
+    let net = Network {
+        n_nodes: 16,
+        u: &u,
+        v: &v,
+        length_m: &l,
+        wind_mps: &w,
+        wind_dir: &d,
+    };
+    let st = Stations {
+        pads: &pads,
+        power_w: &pw,
+    };
     let e = Composer::new_cancellable(&m, &net, &st, Options::default(), &cancel).unwrap_err();
     assert_eq!(e, CoreError::Cancelled);
 }
@@ -315,15 +379,51 @@ fn cancelled_calls_return_cancelled_and_keep_nothing() {
 fn bad_pairs_show_the_values_given() {
     let c = grid_composer(3);
     let e = c
-        .route_many(&[(0, 1), (usize::MAX, 2)], RouteObjective::Time, Method::Exact)
+        .route_many(
+            &[(0, 1), (usize::MAX, 2)],
+            RouteObjective::Time,
+            Method::Exact,
+        )
         .unwrap_err();
     assert_eq!(
         e.to_string(),
-        format!("pairs[1]: ({}, 2): node indices must be in 0..9", usize::MAX)
+        format!(
+            "pairs[1]: ({}, 2): node indices must be in 0..9",
+            usize::MAX
+        )
     );
     let e = c.pairs(&[0, i64::MIN], &[1, 2]).unwrap_err();
     assert_eq!(
         e.to_string(),
         "pairs[1]: (-9223372036854775808, 2): node indices must be in 0..9"
+    );
+}
+
+/// A timing probe, not a test: `cargo test --profile dev-opt --lib time_trivial -- --ignored
+/// --nocapture`. Per-request time of trivial requests (source == target) through the shortcut
+/// and through the full search, on a 50 x 50 grid (2,500 nodes, like the Copenhagen network).
+#[test]
+#[ignore]
+fn time_trivial_requests() {
+    let c = grid_composer(50);
+    let n = 2_000;
+    let pairs: Vec<(usize, usize)> = (0..n).map(|k| (k % 2500, k % 2500)).collect();
+    let t = std::time::Instant::now();
+    for &(s, g) in &pairs {
+        std::hint::black_box(c.exact_search(s, g, RouteObjective::Time, &Cancel::new()));
+    }
+    let full = t.elapsed().as_secs_f64() / n as f64;
+    let pairs: Vec<(usize, usize)> = (0..100_000).map(|k| (k % 2500, k % 2500)).collect();
+    let t = std::time::Instant::now();
+    let r = c
+        .route_many(&pairs, RouteObjective::Time, Method::Exact)
+        .unwrap();
+    let fast = t.elapsed().as_secs_f64() / pairs.len() as f64;
+    assert!(r.iter().all(|r| r.status == Status::Ok && r.optimal));
+    println!(
+        "trivial request: full search {:.1} us, shortcut {:.2} us (route_many of 100k), ratio {:.0}x",
+        full * 1e6,
+        fast * 1e6,
+        full / fast
     );
 }

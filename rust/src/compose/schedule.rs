@@ -157,7 +157,11 @@ pub(crate) fn schedule_with_limit(jobs: &[f64], pads: usize, node_limit: usize) 
         };
         bb.dfs(0, 0.0);
         let exact = bb.complete || bb.best <= bb.lower;
-        let lb = if exact { bb.best } else { bb.lower.min(bb.best) };
+        let lb = if exact {
+            bb.best
+        } else {
+            bb.lower.min(bb.best)
+        };
         (bb.best, bb.best_assign, exact, lb)
     };
     let mut loads = vec![0.0f64; k];

@@ -39,7 +39,9 @@ pub(crate) const SIGNAL_SLICE: Duration = Duration::from_millis(50);
 /// A rayon pool of `k` threads (`1..=MAX_THREADS`, checked by the caller), from a cache of at
 /// most [`MAX_POOLS`] pools.
 pub(crate) fn thread_pool(py: Python<'_>, k: usize) -> PyResult<Arc<rayon::ThreadPool>> {
-    static POOLS: OnceLock<Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>> = OnceLock::new();
+    /// (threads, pool), least recently used first.
+    type Cache = Vec<(usize, Arc<rayon::ThreadPool>)>;
+    static POOLS: OnceLock<Mutex<Cache>> = OnceLock::new();
     let mut pools = POOLS
         .get_or_init(Default::default)
         .lock()
