@@ -22,6 +22,7 @@ pub mod energy;
 pub mod error;
 pub mod formation;
 pub mod select;
+mod shared;
 pub mod wind;
 
 #[cfg(feature = "python")]
@@ -32,9 +33,10 @@ pub use compose::{
     Route, RouteObjective, Schedule, ServiceArrays, Stations, Status, Stop,
 };
 pub use energy::{EnergyModel, Swarm};
-pub use error::{check_threads, CoreError};
+pub use error::{check_threads, threads_arg, Cancel, CoreError, IntArg, MAX_THREADS};
 pub use formation::FormationTable;
 pub use select::{
-    select, FixedChoice, Mode, Objective, Options as SelectOptions, Selection, Services,
+    select, select_cancellable, FixedChoice, Mode, Objective, Options as SelectOptions, Selection,
+    Services,
 };
-pub use wind::{beaufort, Scaling};
+pub use wind::{beaufort, beaufort_checked, Scaling};
