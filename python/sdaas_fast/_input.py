@@ -62,6 +62,33 @@ def as_float64(name: str, x: Any) -> np.ndarray:
     raise TypeError(f"{name}: expected real numbers (float or int dtype), got dtype {arr.dtype}")
 
 
+def real_array(name: str, x: Any) -> np.ndarray:
+    """A float64 array of any shape from real numbers: ints, floats and lists of them. Complex
+    numbers (never cast to their real part), bools, text and other objects are a TypeError
+    naming ``name``; ragged lists too."""
+    if isinstance(x, (str, bytes, dict)) or isinstance(x, (bool, np.bool_)):
+        raise TypeError(f"{name}: expected real numbers, got {type(x).__name__} {x!r}")
+    try:
+        arr = np.asarray(x)
+    except Exception as e:  # ragged lists and the like
+        raise TypeError(f"{name}: cannot be read as an array of numbers ({e})") from None
+    kind = arr.dtype.kind
+    if kind == "O":
+        flat = arr.reshape(-1).tolist()
+        for i, v in enumerate(flat):
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise TypeError(f"{name}: expected real numbers, got {type(v).__name__} {v!r} (item {i})")
+        try:
+            return np.array(flat, dtype=np.float64).reshape(arr.shape)
+        except OverflowError:
+            raise InputError(f"{name}: a value is too large for float64", arg=name) from None
+    if kind not in "iuf" or (kind == "f" and arr.dtype.itemsize > 8):
+        if arr.size == 0 and kind in "U":
+            return np.zeros(arr.shape, dtype=np.float64)
+        raise TypeError(f"{name}: expected real numbers (float or int), got dtype {arr.dtype}")
+    return np.array(arr, dtype=np.float64)
+
+
 def as_codes(name: str, x: Any, names: Sequence[str]) -> np.ndarray:
     """Direction codes as C-contiguous int64. Accepts integer arrays, integral floats, and
     direction names (strings), which are mapped through ``names``."""

@@ -23,6 +23,8 @@ A missing ``upwash_watt`` means no upwash term (0 W).
 
 from __future__ import annotations
 
+import collections
+import difflib
 import functools
 import json
 import math
@@ -35,6 +37,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._input import real_array
 from ..errors import InputError
 from ..wind.scaling import Scaling, wind_factor
 
@@ -69,10 +72,25 @@ def _positive(field_name: str, value: Any) -> float:
     return v
 
 
+TABLE_KEYS = frozenset({"formations", "directions", "swarm_size", "reference_wind_speed_mps", "reference_wind_beaufort",
+                        "drone_speed_mps", "drag_newton", "upwash_watt", "avg_power_watt_drag_and_upwash",
+                        "avg_drag_newton_as_printed", "source", "drone", "license", "doc"})
+"""The keys a formation table file may have (any other is an error naming the closest)."""
+
+
+def _suggest(key: Any, names: Any) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``names``, or nothing."""
+    close = difflib.get_close_matches(str(key), [str(n) for n in names], n=1, cutoff=0.6)
+    return f" {key!r} (did you mean {close[0]!r}?)" if close else f" {key!r}"
+
+
 def _unwrap(block: Any, field_name: str) -> Mapping[str, Any]:
     if not isinstance(block, Mapping):
         raise InputError(f"{field_name}: expected a mapping of formation -> values, got {type(block).__name__}", arg=field_name)
     if "values" in block and isinstance(block["values"], Mapping):
+        for k in block:
+            if k not in ("values", "doc"):
+                raise InputError(f"{field_name}: unknown key{_suggest(k, ('values', 'doc'))} beside 'values'", arg=field_name)
         return block["values"]
     return {k: v for k, v in block.items() if k != "doc"}
 
@@ -124,14 +142,14 @@ class FormationTable:
         v = _positive("drone_speed_mps", self.drone_speed_mps)
         object.__setattr__(self, "reference_wind_speed_mps", ref_w)
         object.__setattr__(self, "drone_speed_mps", v)
-        drag = np.array(self.drag_n, dtype=np.float64)
+        drag = real_array("drag_n", self.drag_n)
         if drag.ndim != 3 or drag.shape[:2] != (len(formations), len(directions)):
             raise InputError(
                 f"drag_n: expected shape (formations={len(formations)}, directions={len(directions)}, drones), got {drag.shape}", arg="drag_n")
         n = drag.shape[2]
         if not 1 <= n <= MAX_DRONES:
             raise InputError(f"drag_n: swarm size must be 1 to {MAX_DRONES} drones, got {n}", arg="drag_n")
-        up = np.array(self.upwash_w, dtype=np.float64)
+        up = real_array("upwash_w", self.upwash_w)
         if up.ndim == 1 and up.shape == (len(formations),):
             up = np.repeat(up[:, None], n, axis=1)
         if up.shape != (len(formations), n):
@@ -157,7 +175,7 @@ class FormationTable:
         object.__setattr__(self, "drag_n", drag)
         object.__setattr__(self, "upwash_w", up)
         if self.printed_power_w is not None:
-            p = np.array(self.printed_power_w, dtype=np.float64)
+            p = real_array("printed_power_w", self.printed_power_w)
             if p.shape != (len(formations), len(directions)):
                 raise InputError(f"printed_power_w: expected shape {(len(formations), len(directions))}, got {p.shape}", arg="printed_power_w")
             p.setflags(write=False)
@@ -185,19 +203,36 @@ class FormationTable:
         if not p.is_file():
             raise FileNotFoundError(f"formation table not found: {p}")
         suffix = p.suffix.lower()
-        if suffix == ".json":
-            data = json.loads(p.read_text(encoding="utf-8"))
-        elif suffix == ".toml":
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        else:
+        if suffix not in (".json", ".toml"):
             raise InputError(f"path: expected a .json or .toml file, got {p.name!r}", arg="path")
-        return cls.from_dict(data, source=str(p))
+        kind = suffix[1:].upper()
+        try:
+            text = p.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise InputError(f"formation table {p}: is not UTF-8 text (byte {e.object[e.start:e.start + 1]!r} at offset "
+                             f"{e.start})", arg="path") from None
+        if not text.strip():
+            raise InputError(f"formation table {p}: is empty, expected a {kind} table", arg="path")
+        try:
+            data = json.loads(text) if suffix == ".json" else tomllib.loads(text)
+        except (json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
+            raise InputError(f"formation table {p}: is not valid {kind} ({e})", arg="path") from None
+        except RecursionError:
+            raise InputError(f"formation table {p}: is nested too deeply to be a formation table", arg="path") from None
+        try:
+            return cls.from_dict(data, source=str(p))
+        except InputError as e:
+            raise InputError(f"formation table {p}: {e}", arg=e.arg, index=e.index) from None
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, source: str = "") -> FormationTable:
         """Builds a table from the file layout described in the module docstring."""
         if not isinstance(data, Mapping):
             raise InputError(f"table: expected a mapping, got {type(data).__name__}", arg="table")
+        for key in data:
+            if key not in TABLE_KEYS:
+                raise InputError(f"{key}: unknown key{_suggest(key, TABLE_KEYS)}; the keys of a formation table are "
+                                 f"{', '.join(sorted(TABLE_KEYS))}", arg=str(key))
         for key in ("formations", "directions", "drag_newton"):
             if key not in data:
                 raise InputError(f"{key}: missing (required field)", arg=key)
@@ -209,9 +244,16 @@ class FormationTable:
         drag_block = _unwrap(data["drag_newton"], "drag_newton")
         for k in drag_block:
             if k not in formations:
-                raise InputError(f"drag_newton: unknown formation {k!r} (not in formations)", arg="drag_newton")
+                raise InputError(f"drag_newton: unknown formation{_suggest(k, formations)} (not in formations)",
+                                 arg="drag_newton")
         n: int | None = size
         n_from = "swarm_size"
+        if n is None:  # the swarm size most drag rows have, so that a short row is blamed, not its neighbours
+            lengths = [len(r) for pd in drag_block.values() if isinstance(pd, Mapping) for r in pd.values()
+                       if isinstance(r, Sequence) and not isinstance(r, (str, bytes))]
+            if lengths:
+                n = collections.Counter(lengths).most_common(1)[0][0]
+                n_from = "most drag rows"
         drag = []
         for f in formations:
             if f not in drag_block:
@@ -221,7 +263,8 @@ class FormationTable:
                 raise InputError(f"drag_newton.{f}: expected a mapping of direction -> drag list", arg="drag_newton")
             for k in per_dir:
                 if k not in directions:
-                    raise InputError(f"drag_newton.{f}: unknown direction {k!r} (not in directions)", arg="drag_newton")
+                    raise InputError(f"drag_newton.{f}: unknown direction{_suggest(k, directions)} (not in directions)",
+                                     arg="drag_newton")
             rows = []
             for d in directions:
                 if d not in per_dir:
@@ -241,7 +284,8 @@ class FormationTable:
         upwash = []
         for k in up_block:
             if k not in formations:
-                raise InputError(f"upwash_watt: unknown formation {k!r} (not in formations)", arg="upwash_watt")
+                raise InputError(f"upwash_watt: unknown formation{_suggest(k, formations)} (not in formations)",
+                                 arg="upwash_watt")
         for f in formations:
             u = up_block.get(f, 0.0)
             if isinstance(u, (int, float)) and not isinstance(u, bool):

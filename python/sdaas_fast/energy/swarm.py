@@ -26,7 +26,22 @@ _PHANTOM3_ENDURANCE_S = 23 * 60
 
 
 def _per_drone(name: str, value: float | Sequence[float] | np.ndarray, n: int, lo: float, hi: float, lo_open: bool) -> np.ndarray:
-    arr = np.array(value, dtype=np.float64)  # a copy: the caller's array is never frozen
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as e:  # ragged lists
+        raise TypeError(f"{name}: expected a number or {n} numbers (one per drone), got {value!r} ({e})") from None
+    if isinstance(value, (bool, np.bool_)) or raw.dtype.kind not in "iuf" or raw.dtype.itemsize > 8 and raw.dtype.kind == "f":
+        if raw.dtype == object and raw.ndim == 1 and all(
+                isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_))
+                for x in raw.tolist()):
+            pass  # e.g. a list mixing big ints and floats
+        else:
+            raise TypeError(f"{name}: expected a real number or {n} real numbers (one per drone), got "
+                            f"{type(value).__name__} {value!r}")
+    try:
+        arr = np.array(raw, dtype=np.float64)  # a copy: the caller's array is never frozen
+    except (TypeError, ValueError, OverflowError) as e:  # pragma: no cover - excluded above
+        raise TypeError(f"{name}: expected real numbers, got {value!r} ({e})") from None
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
@@ -38,6 +53,13 @@ def _per_drone(name: str, value: float | Sequence[float] | np.ndarray, n: int, l
             raise InputError(f"{name}[{i}]: must be in {bound}, got {x}", arg=name, index=i)
     arr.setflags(write=False)
     return arr
+
+
+def _power(p0: float, m: float, payload: float) -> float:
+    try:
+        return float(p0 * ((m + payload) / m) ** 1.5)
+    except OverflowError:
+        return math.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +114,16 @@ class Swarm:
         object.__setattr__(self, "payload_kg", payload)
         object.__setattr__(self, "battery_level", level)
         object.__setattr__(self, "reserve", reserve)
+        # derived quantities must be finite too (the inputs can each be finite and their product not)
+        if not math.isfinite(self.capacity_j):
+            raise InputError(f"battery_mah, voltage_v: the capacity battery_mah * 3.6 * voltage_v = {self.capacity_j} J "
+                             "is not finite", arg="battery_mah, voltage_v")
+        with np.errstate(over="ignore"):
+            power = self.base_flight_power_w
+        if not np.all(np.isfinite(power)):
+            i = int(np.argmax(~np.isfinite(power)))
+            raise InputError(f"payload_kg[{i}]: the base flight power with this payload is not finite "
+                             f"(base_power_w * ((drone_mass_kg + payload) / drone_mass_kg) ** 1.5)", arg="payload_kg", index=i)
 
     @classmethod
     def from_endurance(cls, endurance_s: float, **kwargs: object) -> Swarm:
@@ -117,7 +149,7 @@ class Swarm:
     def base_flight_power_w(self) -> np.ndarray:
         """Base flight power of each drone with its payload (W)."""
         m = self.drone_mass_kg
-        return np.array([self.base_power_w * ((m + p) / m) ** 1.5 for p in np.asarray(self.payload_kg).tolist()])
+        return np.array([_power(self.base_power_w, m, p) for p in np.asarray(self.payload_kg).tolist()])
 
     def __repr__(self) -> str:
         def short(a: object) -> object:

@@ -8,6 +8,8 @@ import gzip
 import io
 import os
 import re
+import warnings
+import zlib
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -41,34 +43,67 @@ def _open_text(path: str | os.PathLike[str]) -> io.TextIOBase:
     return open(p, encoding="utf-8", newline="")  # noqa: SIM115
 
 
+def _read_text(path: str | os.PathLike[str], what: str) -> tuple[str, str]:
+    """The header line and the rest of a CSV file, decoded. Files that are not UTF-8 text
+    (binary, another encoding, a truncated or corrupt gzip) are an :class:`InputError` naming
+    the path."""
+    try:
+        with _open_text(path) as f:
+            header_line = f.readline()
+            text = f.read()
+    except UnicodeDecodeError as e:
+        raise InputError(f"{what} file {path}: is not UTF-8 text (byte {e.object[e.start:e.start + 1]!r} at offset "
+                         f"{e.start}); save it as UTF-8 CSV", arg=what) from None
+    except (EOFError, zlib.error, gzip.BadGzipFile) as e:
+        raise InputError(f"{what} file {path}: is a truncated or corrupt gzip file ({e or type(e).__name__})",
+                         arg=what) from None
+    if "\x00" in header_line or "\x00" in text:
+        raise InputError(f"{what} file {path}: contains NUL bytes; it looks like a binary file, not CSV text", arg=what)
+    return header_line, text
+
+
+def _check_fields(text: str, n_header: int, what: str, path: Any) -> None:
+    """Every data row has as many fields as the header (blank lines are skipped)."""
+    counts = np.fromiter((len(r) for r in csv.reader(io.StringIO(text, newline=""))), dtype=np.int64)
+    counts = counts[counts > 0]
+    bad = np.flatnonzero(counts != n_header)
+    if bad.size:
+        i = int(bad[0])
+        k = int(counts[i])
+        raise InputError(f"{what} file {path}: row {i + 1} has {k} field{'s' if k != 1 else ''} but the header has "
+                         f"{n_header} ({'more' if k > n_header else 'fewer'} than the header)", arg=what, index=i)
+
+
 def read_csv_columns(path: str | os.PathLike[str], what: str, want: Mapping[str, Sequence[str]],
                       optional: Mapping[str, Sequence[str]]) -> dict[str, np.ndarray]:
     """Reads the named columns of a CSV (optionally gzipped) as string arrays, in C (numpy's
-    loadtxt), with no Python loop per row. ``want`` maps a key to accepted header names."""
-    with _open_text(path) as f:
-        header_line = f.readline()
-        if not header_line.strip():
-            raise InputError(f"{what} file {path}: empty, expected a header line", arg=what)
-        header = [h.strip().lstrip("\ufeff") for h in next(csv.reader([header_line]))]
-        cols: dict[str, int] = {}
-        for key, names in [*want.items(), *optional.items()]:
-            for nm in names:
-                if nm in header:
-                    cols[key] = header.index(nm)
-                    break
-            else:
-                if key in want:
-                    raise InputError(
-                        f"{what} file {path}: missing column {names[0]!r}"
-                        + (f" (or {', '.join(map(repr, names[1:]))})" if len(names) > 1 else "")
-                        + f"; columns are {header}", arg=what)
-        keys = list(cols)
-        text = f.read()
+    loadtxt), with no Python loop per row. ``want`` maps a key to accepted header names.
+    Every row must have as many fields as the header."""
+    header_line, text = _read_text(path, what)
+    if not header_line.strip():
+        raise InputError(f"{what} file {path}: empty, expected a header line", arg=what)
+    header = [h.strip().lstrip("\ufeff") for h in next(csv.reader([header_line]))]
+    cols: dict[str, int] = {}
+    for key, names in [*want.items(), *optional.items()]:
+        for nm in names:
+            if nm in header:
+                cols[key] = header.index(nm)
+                break
+        else:
+            if key in want:
+                raise InputError(
+                    f"{what} file {path}: missing column {names[0]!r}"
+                    + (f" (or {', '.join(map(repr, names[1:]))})" if len(names) > 1 else "")
+                    + f"; columns are {header}", arg=what)
+    keys = list(cols)
     if not text.strip():
         return {k: np.zeros(0, dtype="U1") for k in keys}
+    _check_fields(text, len(header), what, path)
     try:
-        data = np.loadtxt(io.StringIO(text), delimiter=",", dtype=str, comments=None, quotechar='"',
-                          usecols=[cols[k] for k in keys], ndmin=2)
+        with warnings.catch_warnings():  # numpy notes that blank lines are not counted as rows
+            warnings.filterwarnings("ignore", message="Input line", category=UserWarning)
+            data = np.loadtxt(io.StringIO(text), delimiter=",", dtype=str, comments=None, quotechar='"',
+                              usecols=[cols[k] for k in keys], ndmin=2)
     except ValueError as e:
         raise InputError(f"{what} file {path}: cannot be read as CSV ({e})", arg=what) from None
     return {k: np.char.strip(data[:, j]) for j, k in enumerate(keys)}

@@ -46,7 +46,7 @@ from .defaults import (
 from .route import Route, RouteBatch, Stop
 from .stations import Stations, resolve_stations
 
-__all__ = ["Planner", "compose", "compose_many", "service_wind"]
+__all__ = ["Planner", "compose", "compose_many", "index_pairs", "service_wind"]
 
 
 def service_wind(skyway: Skyway, wind: ServiceWind | None, table: FormationTable) -> tuple[np.ndarray, np.ndarray]:
@@ -59,6 +59,47 @@ def service_wind(skyway: Skyway, wind: ServiceWind | None, table: FormationTable
         raise InputError(f"wind: has {len(w)} services but the skyway has {skyway.n_services}", arg="wind")
     return np.ascontiguousarray(w.select_speed_mps, dtype=np.float64), np.ascontiguousarray(w.codes_for(table), dtype=np.int64)
 
+
+
+def index_pairs(pairs: Any, n_nodes: int) -> np.ndarray:
+    """``pairs`` of node indices as an (n, 2) int64 array: exactly that shape (never reshaped),
+    integer values only (integral floats are accepted; NaN, fractions and bools are not), each
+    in 0..n_nodes. Errors name ``pairs`` and the row."""
+    try:
+        a = np.asarray(pairs)
+    except (TypeError, ValueError) as e:  # ragged
+        raise InputError(f"pairs: cannot be read as an (n, 2) array of node indices ({e})", arg="pairs") from None
+    if a.size == 0 and a.ndim <= 2 and (a.ndim < 2 or a.shape[1] in (0, 2)):
+        return np.zeros((0, 2), dtype=np.int64)
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise InputError(f"pairs: expected shape (n, 2) of (source, target) node indices, got shape {a.shape}", arg="pairs")
+    if a.dtype == object:
+        flat = a.tolist()
+        for r, row in enumerate(flat):
+            for v in row:
+                if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+                    raise InputError(f"pairs[{r}] = {tuple(row)!r}: node indices must be integers, got {v!r}",
+                                     arg="pairs", index=r)
+                if not 0 <= int(v) < n_nodes:
+                    raise InputError(f"pairs[{r}] = {tuple(row)!r}: node indices must be in 0..{n_nodes}", arg="pairs",
+                                     index=r)
+        return np.array(flat, dtype=np.int64).reshape(-1, 2)
+    kind = a.dtype.kind
+    if kind == "f":
+        ok = np.isfinite(a) & (a == np.round(a))
+        if not np.all(ok):
+            r = int(np.argmin(ok.all(axis=1)))
+            v = a[r][~ok[r]][0].item()
+            what = "NaN" if v != v else repr(v)
+            raise InputError(f"pairs[{r}] = {tuple(a[r].tolist())}: {what} is not a node index (integers only)",
+                             arg="pairs", index=r)
+    elif kind not in "iu":
+        raise InputError(f"pairs: expected integer node indices, got dtype {a.dtype}", arg="pairs")
+    bad = ((a < 0) | (a >= n_nodes)).any(axis=1)
+    if np.any(bad):
+        r = int(np.argmax(bad))
+        raise InputError(f"pairs[{r}] = {tuple(a[r].tolist())}: node indices must be in 0..{n_nodes}", arg="pairs", index=r)
+    return np.ascontiguousarray(a, dtype=np.int64)
 
 
 class Planner:
@@ -140,6 +181,8 @@ class Planner:
             return self.skyway.node_index(node)
         except KeyError:
             raise KeyError(f"{arg}: node {node!r} is not in this skyway") from None
+        except TypeError as e:
+            raise TypeError(f"{arg}: {e}") from None
 
     def _route(self, d: RouteArrays, source: Any, target: Any, objective: RouteObjective, method: Method) -> Route:
         sky = self.skyway
@@ -191,10 +234,7 @@ class Planner:
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
             raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
         if by_index:
-            arr = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
-            bad = np.flatnonzero((arr < 0).any(axis=1) | (arr >= self.skyway.n_nodes).any(axis=1))
-            if bad.size:
-                raise InputError(f"pairs[{bad[0]}]: {tuple(arr[bad[0]].tolist())}: node indices must be in 0..{self.skyway.n_nodes}", arg="pairs")
+            arr = index_pairs(pairs, self.skyway.n_nodes)
             src, tgt = np.ascontiguousarray(arr[:, 0]), np.ascontiguousarray(arr[:, 1])
             ids = None
         else:

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .. import _core
+from .._input import as_float64
 from ..errors import InputError
 
 __all__ = ["charge_schedule"]
@@ -23,5 +24,6 @@ def charge_schedule(jobs: Sequence[float] | np.ndarray, pads: int) -> tuple[floa
     """
     if isinstance(pads, bool) or not isinstance(pads, (int, np.integer)) or pads < 1:
         raise InputError(f"pads: expected an integer >= 1, got {pads!r}", arg="pads")
-    return _core.charge_schedule(np.ascontiguousarray(jobs, dtype=np.float64), int(pads))
+    arr = as_float64("jobs", jobs)  # 1-D real numbers: a 2-D, complex or text array is refused, naming jobs
+    return _core.charge_schedule(arr, int(pads))
 

@@ -9,8 +9,10 @@ from typing import Any
 
 import numpy as np
 
+from .._input import as_float64
 from ..errors import InputError
 from ..skyway import Skyway
+from ..skyway.build import MAX_PADS, node_values
 from .defaults import DEFAULT_CHARGE_POWER_W, DEFAULT_PADS, DEFAULT_STATION_SHARE
 
 __all__ = ["Stations", "resolve_stations"]
@@ -30,13 +32,21 @@ class Stations:
             raise InputError(f"stations.pads: expected a 1-D array, got shape {pads.shape}", arg="pads")
         if pads.dtype.kind not in "iub":
             raise TypeError(f"stations.pads: expected integers, got {pads.dtype}")
+        if pads.dtype.kind == "u" and pads.size and int(pads.max()) > MAX_PADS:
+            i = int(np.argmax(pads > MAX_PADS))
+            raise InputError(f"stations.pads[{i}] = {int(pads[i])}: pads must be 0 to {MAX_PADS}", arg="pads", index=i)
         pads = pads.astype(np.int64)
-        power = np.asarray(self.charge_power_w, dtype=np.float64)
+        power = np.asarray(self.charge_power_w)
+        if power.ndim != 1:
+            raise InputError(f"stations.charge_power_w: expected a 1-D array, got shape {power.shape}", arg="charge_power_w")
+        power = as_float64("charge_power_w", power) if power.dtype != object else node_values(
+            "charge_power_w", power, power.shape[0])
         if power.shape != pads.shape:
             raise InputError(f"stations.charge_power_w: has shape {power.shape} but pads has {pads.shape}", arg="charge_power_w")
-        bad = np.flatnonzero(pads < 0)
+        bad = np.flatnonzero((pads < 0) | (pads > MAX_PADS))
         if bad.size:
-            raise InputError(f"stations.pads[{bad[0]}] = {pads[bad[0]]}: pads must be >= 0", arg="pads", index=int(bad[0]))
+            raise InputError(f"stations.pads[{bad[0]}] = {pads[bad[0]]}: pads must be 0 to {MAX_PADS}", arg="pads",
+                             index=int(bad[0]))
         bad = np.flatnonzero((pads > 0) & ~(np.isfinite(power) & (power > 0)))
         if bad.size:
             raise InputError(f"stations.charge_power_w[{bad[0]}] = {power[bad[0]]}: a station needs a finite power > 0 (W)",
@@ -76,10 +86,15 @@ class Stations:
         n = skyway if isinstance(skyway, (int, np.integer)) else skyway.n_nodes
         if not (isinstance(share, (int, float)) and 0.0 <= share <= 1.0):
             raise InputError(f"share: expected a number in [0, 1], got {share!r}", arg="share")
-        if isinstance(pads, bool) or not isinstance(pads, (int, np.integer)) or pads < 1:
-            raise InputError(f"pads: expected an integer >= 1, got {pads!r}", arg="pads")
-        if not (math.isfinite(charge_power_w) and charge_power_w > 0):
+        if isinstance(pads, bool) or not isinstance(pads, (int, np.integer)) or not 1 <= pads <= MAX_PADS:
+            raise InputError(f"pads: expected an integer 1 to {MAX_PADS}, got {pads!r}", arg="pads")
+        if (isinstance(charge_power_w, bool) or not isinstance(charge_power_w, (int, float, np.integer, np.floating))
+                or not (math.isfinite(charge_power_w) and charge_power_w > 0)):
             raise InputError(f"charge_power_w: expected a finite power > 0 (W), got {charge_power_w!r}", arg="charge_power_w")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise InputError(f"seed: expected an integer >= 0, got {seed!r}", arg="seed")
+        if isinstance(n, bool) or n < 0:
+            raise InputError(f"skyway: expected a Skyway or a node count >= 0, got {skyway!r}", arg="skyway")
         rng = np.random.default_rng(seed)
         k = int(round(share * n))
         chosen = rng.choice(n, size=k, replace=False) if k else np.zeros(0, dtype=np.int64)
@@ -99,12 +114,19 @@ class Stations:
                 i = skyway.node_index(node)
             except KeyError:
                 raise KeyError(f"stations: node {node!r} is not in this skyway") from None
-            if isinstance(val, tuple):
+            if isinstance(val, (tuple, list)):
+                if len(val) != 2:
+                    raise InputError(f"stations[{node!r}]: expected pads or (pads, charge_power_w), got {val!r} "
+                                     f"({len(val)} values)", arg="stations", index=i)
                 k, power = val
             else:
                 k, power = val, default_power_w
             if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
                 raise TypeError(f"stations[{node!r}]: pads must be an integer, got {k!r}")
+            if not 0 <= int(k) <= MAX_PADS:
+                raise InputError(f"stations[{node!r}]: pads must be 0 to {MAX_PADS}, got {int(k)}", arg="stations", index=i)
+            if isinstance(power, bool) or not isinstance(power, (int, float, np.integer, np.floating)):
+                raise TypeError(f"stations[{node!r}]: charge_power_w must be a real number (W), got {power!r}")
             p[i] = int(k)
             w[i] = float(power)
         return cls(p, w)

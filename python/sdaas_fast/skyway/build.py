@@ -13,10 +13,11 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .._geo import haversine_m
+from .._input import as_float64
 from ..errors import InputError, warn
 
-__all__ = ["PADS_KEYS", "POWER_KEYS", "Roads", "build", "components", "floats", "fmt_items", "from_arrays", "ids_array", "lookup",
-           "node_id", "stations_arrays"]
+__all__ = ["MAX_PADS", "PADS_KEYS", "POWER_KEYS", "Roads", "build", "components", "floats", "fmt_items", "from_arrays", "ids_array", "lookup",
+           "node_id", "node_values", "stations_arrays"]
 
 PADS_KEYS = ("pads", "charging_pads", "n_pads")
 POWER_KEYS = ("charge_power_w", "charging_power_w")
@@ -100,24 +101,51 @@ def ids_array(ids: Sequence[Any], arg: str) -> np.ndarray:
     return out
 
 
-def floats(arg: str, values: Sequence[Any], labels: Callable[[int], str]) -> np.ndarray:
-    """Numbers (or numeric strings) to float64; None and '' are missing (NaN). Anything else is a
-    ValueError naming the item."""
-    try:
-        return np.array([np.nan if v is None or (isinstance(v, str) and v.strip() == "") else v for v in values],
-                        dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        pass
-    for i, v in enumerate(values):
-        if v is None or (isinstance(v, str) and v.strip() == ""):
-            continue
+MAX_PADS = 2**53
+"""The largest pad count accepted (exact in float64 and int64); beyond the swarm size more pads
+change nothing."""
+
+
+def _is_number(v: Any) -> bool:
+    """A real scalar (int, float, numpy real) or a numeric string; not bool, complex, lists."""
+    if isinstance(v, (bool, np.bool_)):
+        return False
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        return True
+    if isinstance(v, (str, bytes)):
         try:
-            if isinstance(v, bool):
-                raise TypeError
             float(v)
-        except (TypeError, ValueError):
-            raise InputError(f"{arg}: {labels(i)} has a non-numeric value {v!r}", arg=arg, index=i) from None
-    raise InputError(f"{arg}: could not read the values as numbers", arg=arg)  # pragma: no cover
+        except ValueError:
+            return False
+        return True
+    return False
+
+
+def floats(arg: str, values: Sequence[Any], labels: Callable[[int], str]) -> np.ndarray:
+    """Numbers (or numeric strings) to float64; None and '' are missing (NaN). Anything else
+    (a list, a tuple, an array, a complex number, a bool, text) is an :class:`InputError`
+    naming the attribute and the item: lists are never flattened into other items."""
+    vals = [np.nan if v is None or (isinstance(v, str) and v.strip() == "") else v for v in values]
+    if all(type(v) in (float, int) for v in vals):  # the common case, checked in one pass
+        try:
+            return np.array(vals, dtype=np.float64)
+        except OverflowError:
+            pass
+    for i, v in enumerate(vals):
+        if isinstance(v, float) and v != v:
+            continue
+        if isinstance(v, (list, tuple, set, frozenset, dict, np.ndarray)):
+            raise InputError(f"{arg}: {labels(i)} has a {type(v).__name__} value {v!r}; expected one number "
+                             "(lists are not read as several values)", arg=arg, index=i)
+        if not _is_number(v):
+            raise InputError(f"{arg}: {labels(i)} has a non-numeric value {v!r}", arg=arg, index=i)
+    try:
+        out = np.array(vals, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as e:  # pragma: no cover - excluded above
+        raise InputError(f"{arg}: could not read the values as numbers ({e})", arg=arg) from None
+    if out.shape != (len(vals),):  # pragma: no cover - excluded above
+        raise InputError(f"{arg}: expected one number per item, got shape {out.shape}", arg=arg)
+    return out
 
 
 def components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -182,22 +210,33 @@ def lookup(node_ids: np.ndarray, ids: np.ndarray, arg: str) -> np.ndarray:
     return np.asarray(sorter[pos], dtype=np.int64)
 
 
+def node_values(arg: str, x: Any, n: int) -> np.ndarray:
+    """One real number per node as float64: a 1-D array of length ``n`` (no reshaping, no
+    complex numbers, no lossy casts)."""
+    try:
+        a = as_float64(arg, x)
+    except TypeError:
+        if np.asarray(x).dtype != object:
+            raise
+        a = floats(arg, list(np.asarray(x, dtype=object)), lambda i: f"node {i}")
+    if a.shape != (n,):
+        raise InputError(f"{arg}: expected {n} values (one per node), got {a.shape[0]}", arg=arg)
+    return a
+
+
 def stations_arrays(n: int, pads: Any, power: Any, node_ids: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
     pd_arr = pw_arr = None
     if pads is not None:
-        a = np.asarray(pads, dtype=np.float64).reshape(-1)
-        if a.shape != (n,):
-            raise InputError(f"pads: expected {n} values (one per node), got {a.shape[0]}", arg="pads")
+        a = node_values("pads", pads, n)
         a = np.where(np.isnan(a), 0.0, a)
-        bad = ~np.isfinite(a) | (a < 0) | (a != np.round(a))
+        bad = ~np.isfinite(a) | (a < 0) | (a != np.round(a)) | (a > MAX_PADS)
         if np.any(bad):
             i = int(np.argmax(bad))
-            raise InputError(f"pads: node {node_id(node_ids, i)!r} has {float(a[i]):g} pads; expected an integer >= 0", arg="pads", index=i)
+            raise InputError(f"pads: node {node_id(node_ids, i)!r} (index {i}) has {float(a[i]):g} pads; expected an "
+                             f"integer 0 to {MAX_PADS}", arg="pads", index=i)
         pd_arr = a.astype(np.int64)
     if power is not None:
-        p = np.asarray(power, dtype=np.float64).reshape(-1)
-        if p.shape != (n,):
-            raise InputError(f"charge_power_w: expected {n} values (one per node), got {p.shape[0]}", arg="charge_power_w")
+        p = node_values("charge_power_w", power, n)
         bad = ~np.isnan(p) & ~(np.isfinite(p) & (p > 0))
         if np.any(bad):
             i = int(np.argmax(bad))
@@ -355,10 +394,7 @@ def from_arrays(
     def node_float(arg: str, x: Any, default: float) -> np.ndarray:
         if x is None:
             return np.full(n, default)
-        a = np.asarray(x, dtype=np.float64).reshape(-1)
-        if a.shape != (n,):
-            raise InputError(f"{arg}: expected {n} values (one per node), got {a.shape[0]}", arg=arg)
-        return a
+        return node_values(arg, x, n)
 
     la, lo = node_float("lat", lat, np.nan), node_float("lon", lon, np.nan)
     if (lat is None) != (lon is None):
@@ -366,8 +402,8 @@ def from_arrays(
     if length_m is None:
         length = np.full(m, np.nan)
     else:
-        length = floats("length_m", list(np.asarray(length_m, dtype=object).reshape(-1)), lambda i: f"edge {i}") \
-            if np.asarray(length_m).dtype.kind not in "fiu" else np.asarray(length_m, dtype=np.float64).reshape(-1)
+        length = floats("length_m", list(np.asarray(length_m, dtype=object)), lambda i: f"edge {i}") \
+            if np.asarray(length_m).dtype == object else as_float64("length_m", length_m)
         if length.shape != (m,):
             raise InputError(f"length_m: expected {m} values (one per edge), got {length.shape[0]}", arg="length_m")
     hw = None if highway is None else np.asarray(highway, dtype=object).reshape(-1)

@@ -270,14 +270,20 @@ class Skyway(metaclass=_SkywayType):
         return node_id(node_ids, i)
 
     def node_index(self, node_id: Any) -> int:
-        """Index of a node given its id (KeyError if absent)."""
+        """Index of a node given its id (KeyError if absent; TypeError for a value that cannot be
+        a node id, such as a list, or a bool where the ids are integers)."""
         if self._index is None:
             self.__dict__["_index"] = {self.node_id(i): i for i in range(self.n_nodes)}
         assert self._index is not None
+        if isinstance(node_id, (bool, np.bool_)) and self.node_ids.dtype != object:
+            raise TypeError(f"node {node_id!r}: a bool is not a node id (the ids are integers)")
         try:
             return self._index[node_id]
         except KeyError:
             raise KeyError(f"node {node_id!r}: not in this skyway") from None
+        except TypeError:  # unhashable: a list, a dict, an array
+            raise TypeError(f"node {node_id!r}: a node id is one hashable value (an int or a str), "
+                            f"got {type(node_id).__name__}") from None
 
     def out_services(self, node: int) -> np.ndarray:
         """Services leaving node index ``node`` (CSR slice)."""

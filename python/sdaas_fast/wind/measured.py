@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._input import as_float64
 from ..errors import InputError
 from .service import DIRECTIONS, ServiceWind, components, readonly
 from .synth import n_services, relative_wind, require_headings
@@ -20,12 +21,7 @@ __all__ = ["measured_wind"]
 def _per_service(name: str, x: Any, skyway: Skyway | None, n: int) -> np.ndarray:
     """A float array per service; per-road arrays (one value per road) are given to both
     directions when a skyway is known."""
-    try:
-        arr = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected numbers, got {np.asarray(x).dtype}") from None
-    if arr.ndim != 1:
-        raise InputError(f"{name}: expected a 1-D array, got shape {arr.shape}", arg=name)
+    arr = as_float64(name, x)  # 1-D real numbers only: complex, bool, text are a TypeError
     if skyway is not None and arr.shape[0] == skyway.n_roads and skyway.n_roads != n:
         arr = arr[skyway.road]
     if arr.shape[0] != n:

@@ -15,7 +15,10 @@ These plain-Python functions are the reference; the Rust core implements the sam
 
 from __future__ import annotations
 
-from typing import Literal
+import math
+from typing import Any, Literal
+
+import numpy as np
 
 from ..errors import InputError
 
@@ -38,9 +41,25 @@ WindScaling = Scaling
 SCALINGS: tuple[Scaling, ...] = ("paper", "quadratic")
 
 
+def _speed(arg: str, x: Any, *, positive: bool = False) -> float:
+    """A wind speed (m/s): a real number (not bool, complex or text), finite and >= 0 (> 0 with
+    ``positive``)."""
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{arg}: expected a real number (m/s), got {type(x).__name__} {x!r}")
+    try:
+        v = float(x)
+    except OverflowError:  # an int beyond float range
+        v = math.inf
+    if not (math.isfinite(v) and (v > 0 if positive else v >= 0)):
+        raise InputError(f"{arg}: wind speeds must be finite and {'>' if positive else '>='} 0 (m/s), got {x!r}", arg=arg)
+    return v
+
+
 def beaufort(wind_mps: float) -> int:
     """Beaufort number 0..6 of a wind speed (m/s). Speeds >= 10.8 m/s are class 6; whether they
-    are safe is a separate test against :data:`UNSAFE_WIND_MPS`."""
+    are safe is a separate test against :data:`UNSAFE_WIND_MPS`. NaN, infinite and negative
+    speeds are an :class:`InputError`; non-real values a TypeError."""
+    wind_mps = _speed("wind_mps", wind_mps)
     b = 0
     for lo in BEAUFORT_LOWER_MPS:
         if wind_mps >= lo:
@@ -51,7 +70,10 @@ def beaufort(wind_mps: float) -> int:
 def wind_factor(
     wind_mps: float, *, scaling: Scaling = "paper", reference_wind_speed_mps: float = 9.35
 ) -> float:
-    """The factor ``s(w)`` by which the aerodynamic power at the reference wind is multiplied."""
+    """The factor ``s(w)`` by which the aerodynamic power at the reference wind is multiplied.
+    ``wind_mps`` must be finite and >= 0, ``reference_wind_speed_mps`` finite and > 0."""
+    wind_mps = _speed("wind_mps", wind_mps)
+    reference_wind_speed_mps = _speed("reference_wind_speed_mps", reference_wind_speed_mps, positive=True)
     if scaling == "paper":
         return 2.0 ** (beaufort(wind_mps) - beaufort(reference_wind_speed_mps))
     if scaling == "quadratic":

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._geo import EARTH_RADIUS_M
+from .._input import real_array
 from ..errors import InputError, warn
 from .scaling import BEAUFORT_LOWER_MPS, BEAUFORT_UPPER_MPS
 from .service import ServiceWind, components, readonly
@@ -50,7 +51,7 @@ def n_services(n_or_skyway: Any) -> int:
 def _weights(name: str, w: Sequence[float] | np.ndarray | None, k: int) -> np.ndarray:
     if w is None:
         return np.full(k, 1.0 / k)
-    arr = np.asarray(w, dtype=np.float64) if not isinstance(w, str) else np.array([])
+    arr = real_array(name, w)
     if arr.shape != (k,):
         raise InputError(f"{name}: expected {k} weights, got {np.asarray(w).shape if not isinstance(w, str) else w!r}",
                          arg=name)
@@ -163,8 +164,8 @@ class WindField:
     def at(self, lat: np.ndarray | Sequence[float], lon: np.ndarray | Sequence[float],
            origin: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Wind speed (m/s) and from-bearing (degrees in [0, 360)) at points (degrees)."""
-        la = np.asarray(lat, dtype=np.float64)
-        lo = np.asarray(lon, dtype=np.float64)
+        la = real_array("lat", lat)
+        lo = real_array("lon", lon)
         if la.shape != lo.shape:
             raise InputError(f"lat and lon: shapes differ, {la.shape} and {lo.shape}", arg="lat, lon")
         if not (np.all(np.isfinite(la)) and np.all(np.isfinite(lo))):
