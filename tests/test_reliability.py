@@ -75,14 +75,14 @@ def test_networkx_list_attributes_are_refused() -> None:
     G = nx.Graph()
     G.add_edge(1, 2, length=[1, 2])
     G.add_edge(2, 3, length=[3, 4])
-    with pytest.raises(InputError, match=r"length: edge \(1, 2\) has a list value \[1, 2\]") as e:
+    with pytest.raises(InputError, match=r"length: edge \(1, 2\) has a non-numeric value \[1, 2\] \(a list") as e:
         sf.io.from_networkx(G)
     assert e.value.arg == "length"
     H = nx.Graph()
     H.add_node(1, x=[12, 99], y=55.0)
     H.add_node(2, x=12.1, y=55.0)
     H.add_edge(1, 2)
-    with pytest.raises(InputError, match=r"x/lon: node 1 has a list value \[12, 99\]"):
+    with pytest.raises(InputError, match=r"x/lon: node 1 has a non-numeric value \[12, 99\] \(a list"):
         sf.io.from_networkx(H)
     K = nx.Graph()
     K.add_edge(1, 2, length=3 + 4j)
@@ -95,12 +95,12 @@ def test_integer_casts_never_wrap(tmp_path: Path, sky: sf.Skyway) -> None:
     G.add_node(1, pads=2**63)
     G.add_node(2)
     G.add_edge(1, 2, length=10.0)
-    with pytest.raises(InputError, match=r"pads: node 1 \(index 0\) has 9\.22337e\+18 pads") as e:
+    with pytest.raises(InputError, match=r"pads: node 1 has 9\.22337e\+18 pads") as e:
         sf.io.from_networkx(G)
     assert e.value.arg == "pads"
     (tmp_path / "n.csv").write_text("id,lat,lon,pads\n1,55,12,0\n2,55.001,12,1e30\n")
     (tmp_path / "e.csv").write_text("u,v\n1,2\n")
-    with pytest.raises(InputError, match=r"pads: node 2 \(index 1\) has 1e\+30 pads") as e:
+    with pytest.raises(InputError, match=r"pads: node 2 has 1e\+30 pads") as e:
         sf.io.read_csv(tmp_path / "n.csv", tmp_path / "e.csv")
     assert e.value.index == 1
     with pytest.raises(InputError, match=r"stations\[2\]: pads must be 0 to") as e:
@@ -145,7 +145,7 @@ def test_from_arrays_never_reshapes_node_arrays() -> None:
 def test_csv_rows_with_more_or_fewer_fields_are_named(tmp_path: Path) -> None:
     e = tmp_path / "x_edges.csv"
     e.write_text("u,v,length_m\n1,2,5\n2,3,6,99\n")
-    with pytest.raises(InputError, match=r"edges file .*x_edges\.csv: row 2 has 4 fields but the header has 3 \(more") as err:
+    with pytest.raises(InputError, match=r"edges file .*x_edges\.csv: cannot be read as CSV: row 2 has 4 fields but the header has 3 \(more") as err:
         sf.io.read_csv(None, e)
     assert err.value.index == 1
     e.write_text("u,v,length_m\n1,2,5\n2,3\n")

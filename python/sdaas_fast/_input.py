@@ -114,6 +114,8 @@ def as_codes(name: str, x: Any, names: Sequence[str]) -> np.ndarray:
             if isinstance(v, str) and v in lookup:
                 out[i] = lookup[v]
             elif isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+                if not -(2**63) <= int(v) < 2**63:
+                    raise InputError(f"{name}[{i}] = {int(v)}: direction codes must be in 0..{len(names)}", arg=name, index=i)
                 out[i] = int(v)
             else:
                 raise InputError(f"{name}[{i}] = {v!r}: not a direction name in {tuple(names)} nor a code", arg=name, index=i)

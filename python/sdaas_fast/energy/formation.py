@@ -249,11 +249,11 @@ class FormationTable:
         n: int | None = size
         n_from = "swarm_size"
         if n is None:  # the swarm size most drag rows have, so that a short row is blamed, not its neighbours
-            lengths = [len(r) for pd in drag_block.values() if isinstance(pd, Mapping) for r in pd.values()
-                       if isinstance(r, Sequence) and not isinstance(r, (str, bytes))]
-            if lengths:
-                n = collections.Counter(lengths).most_common(1)[0][0]
-                n_from = "most drag rows"
+            rows_n = [(f"drag_newton.{f}.{d}", len(r)) for f in formations if isinstance(drag_block.get(f), Mapping)
+                      for d in directions if isinstance(r := drag_block[f].get(d), Sequence) and not isinstance(r, (str, bytes))]
+            if rows_n:
+                n = collections.Counter(k for _, k in rows_n).most_common(1)[0][0]
+                n_from = next(name for name, k in rows_n if k == n)
         drag = []
         for f in formations:
             if f not in drag_block:

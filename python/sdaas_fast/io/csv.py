@@ -70,7 +70,7 @@ def _check_fields(text: str, n_header: int, what: str, path: Any) -> None:
     if bad.size:
         i = int(bad[0])
         k = int(counts[i])
-        raise InputError(f"{what} file {path}: row {i + 1} has {k} field{'s' if k != 1 else ''} but the header has "
+        raise InputError(f"{what} file {path}: cannot be read as CSV: row {i + 1} has {k} field{'s' if k != 1 else ''} but the header has "
                          f"{n_header} ({'more' if k > n_header else 'fewer'} than the header)", arg=what, index=i)
 
 

@@ -79,6 +79,12 @@ def ids_array(ids: Sequence[Any], arg: str) -> np.ndarray:
         kinds.setdefault(_id_kind(x), []).append(x)
         if len(kinds) > 1:
             break
+    for i, x in enumerate(ids):
+        if not isinstance(x, (int, str, np.integer)):
+            try:
+                hash(x)
+            except TypeError:
+                raise TypeError(f"{arg}[{i}]: {x!r} is not a node id (not hashable)") from None
     if len(kinds) > 1:
         # full count only on the error path
         kinds = {}
@@ -135,8 +141,8 @@ def floats(arg: str, values: Sequence[Any], labels: Callable[[int], str]) -> np.
         if isinstance(v, float) and v != v:
             continue
         if isinstance(v, (list, tuple, set, frozenset, dict, np.ndarray)):
-            raise InputError(f"{arg}: {labels(i)} has a {type(v).__name__} value {v!r}; expected one number "
-                             "(lists are not read as several values)", arg=arg, index=i)
+            raise InputError(f"{arg}: {labels(i)} has a non-numeric value {v!r} (a {type(v).__name__}; expected one "
+                             "number, lists are not read as several values)", arg=arg, index=i)
         if not _is_number(v):
             raise InputError(f"{arg}: {labels(i)} has a non-numeric value {v!r}", arg=arg, index=i)
     try:
@@ -232,7 +238,7 @@ def stations_arrays(n: int, pads: Any, power: Any, node_ids: np.ndarray) -> tupl
         bad = ~np.isfinite(a) | (a < 0) | (a != np.round(a)) | (a > MAX_PADS)
         if np.any(bad):
             i = int(np.argmax(bad))
-            raise InputError(f"pads: node {node_id(node_ids, i)!r} (index {i}) has {float(a[i]):g} pads; expected an "
+            raise InputError(f"pads: node {node_id(node_ids, i)!r} has {float(a[i]):g} pads; expected an "
                              f"integer 0 to {MAX_PADS}", arg="pads", index=i)
         pd_arr = a.astype(np.int64)
     if power is not None:
@@ -343,6 +349,25 @@ def build(node_ids: np.ndarray, lat: np.ndarray, lon: np.ndarray, src: np.ndarra
                  length_rev=rev, pads=pads, charge_power_w=power, highway=hw, dropped=dropped, name=name)
 
 
+def _ids(arg: str, x: Any) -> np.ndarray:
+    """Node ids as a 1-D array: numbers or hashable values (no lists, no ragged input)."""
+    if isinstance(x, (str, bytes, dict)):
+        raise TypeError(f"{arg}: expected an array of node ids, got {type(x).__name__}")
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError) as e:
+        raise TypeError(f"{arg}: cannot be read as an array of node ids ({e})") from None
+    if a.dtype.kind == "c":
+        raise TypeError(f"{arg}: complex numbers are not node ids")
+    if a.dtype == object:
+        for i, val in enumerate(a.reshape(-1).tolist()):
+            try:
+                hash(val)
+            except TypeError:
+                raise TypeError(f"{arg}[{i}]: {val!r} is not a node id (not hashable)") from None
+    return a
+
+
 def from_arrays(
     u: Any,
     v: Any,
@@ -369,8 +394,8 @@ def from_arrays(
         directed: the edges are directed (``u->v`` and ``v->u`` are one road's two directions,
             each with its own length).
     """
-    eu = np.asarray(u)
-    ev = np.asarray(v)
+    eu = _ids("u", u)
+    ev = _ids("v", v)
     if eu.ndim != 1 or ev.shape != eu.shape:
         raise InputError(f"u, v: expected two 1-D arrays of the same length, got shapes {eu.shape} and {ev.shape}", arg="u, v")
     m = eu.shape[0]
