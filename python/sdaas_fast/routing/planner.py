@@ -66,7 +66,7 @@ def index_pairs(pairs: Any, n_nodes: int) -> np.ndarray:
     integer values only (integral floats are accepted; NaN, fractions and bools are not), each
     in 0..n_nodes. Errors name ``pairs`` and the row."""
     try:
-        a = np.asarray(pairs)
+        a = np.array(pairs)  # a copy first: another thread writing into pairs cannot change it after the checks
     except (TypeError, ValueError) as e:  # ragged
         raise InputError(f"pairs: cannot be read as an (n, 2) array of node indices ({e})", arg="pairs") from None
     if a.size == 0 and a.ndim <= 2 and (a.ndim < 2 or a.shape[1] in (0, 2)):
