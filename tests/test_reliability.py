@@ -481,3 +481,31 @@ def test_huge_pad_count_is_harmless() -> None:
 def test_beaufort_nan_in_the_core() -> None:
     with pytest.raises(InputError):
         sf._core.beaufort(float("nan"))
+
+
+# ---------------------------------------------------------------- the systematic pass over the other entry points
+def test_other_entry_points_name_what_is_wrong(tmp_path: Path, sky: sf.Skyway) -> None:
+    with pytest.raises(TypeError, match="^sky: expected a Skyway"):
+        sf.io.to_networkx(5)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="^result: expected a SelectionResult"):
+        sf.io.result_table(sky, 5)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="^wind_speed_mps: expected a real number"):
+        sf.FormationTable.paper().drone_power("vee", "front", 5 + 1j)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="^speed_mps: "):
+        sf.wind.relative_wind(np.array([1 + 1j]), np.array([0.0]), np.array([0.0]))
+    with pytest.raises(InputError, match=r"wind_dir\[0\] = 1180591620717411303424: direction codes"):
+        sf.select([1.0], [1.0], [2**70])
+    with pytest.raises(TypeError, match=r"^u: cannot be read as an array of node ids"):
+        sf.Skyway.from_arrays([1, [], 2], [2, 3, 4], [1.0, 1.0, 1.0])
+    p = tmp_path / "x.osm.gz"
+    p.write_bytes(gzip.compress(b"<osm>" * 100)[:30])
+    pytest.importorskip("osmnx")
+    with pytest.raises(InputError, match=r"x\.osm\.gz: "):
+        sf.io.read_osm(p)
+
+
+def test_cli_usage_errors_stay_on_one_line() -> None:
+    p = subprocess.run([sys.executable, "-m", "sdaas_fast.cli", "select", "a\rb\nc"], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 2
+    assert len(p.stderr.strip().splitlines()) == 1, p.stderr

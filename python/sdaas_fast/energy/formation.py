@@ -364,6 +364,9 @@ class FormationTable:
         speed (m/s; default: the reference speed). Excludes the base flight power."""
         f = self.formation_index(formation)
         d = self.direction_index(direction)
+        if wind_speed_mps is not None and (isinstance(wind_speed_mps, (bool, np.bool_))
+                                           or not isinstance(wind_speed_mps, (int, float, np.integer, np.floating))):
+            raise TypeError(f"wind_speed_mps: expected a real number (m/s), got {type(wind_speed_mps).__name__}")
         w = self.reference_wind_speed_mps if wind_speed_mps is None else float(wind_speed_mps)
         if not (math.isfinite(w) and w >= 0):
             raise InputError(f"wind_speed_mps: must be finite and >= 0, got {wind_speed_mps!r}", arg="wind_speed_mps")

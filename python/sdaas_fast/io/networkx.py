@@ -112,6 +112,8 @@ def to_networkx(sky: Skyway, result: SelectionResult | None = None, *, wind: Ser
     ``progress`` is called with the number of edges added, chunk by chunk."""
     import networkx as nx  # type: ignore[import-untyped, unused-ignore]
 
+    if not isinstance(sky, Skyway):
+        raise TypeError(f"sky: expected a Skyway, got {type(sky).__name__}")
     G: nx.DiGraph[Any] = nx.DiGraph(name=sky.name)
     if sky.has_coordinates:
         G.graph["crs"] = "EPSG:4326"

@@ -7,6 +7,7 @@ import bz2
 import gzip
 import os
 import tempfile
+import zlib
 import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -41,10 +42,13 @@ def read_osm(path: str | os.PathLike[str], *, name: str | None = None) -> Skyway
 
 def _decompressed(path: Path) -> bytes:
     raw = path.read_bytes()
-    if raw[:3] == b"BZh":
-        return bz2.decompress(raw)
-    if raw[:2] == b"\x1f\x8b":
-        return gzip.decompress(raw)
+    try:
+        if raw[:3] == b"BZh":
+            return bz2.decompress(raw)
+        if raw[:2] == b"\x1f\x8b":
+            return gzip.decompress(raw)
+    except (EOFError, OSError, ValueError, zlib.error) as e:
+        raise InputError(f"{path}: is a truncated or corrupt compressed file ({e or type(e).__name__})", arg="path") from None
     return raw
 
 
@@ -63,7 +67,12 @@ def _osm_graph(ox: Any, path: Path) -> Any:
         except ValueError as err:
             if "missing nodes" not in str(err):
                 raise InputError(f"{path}: osmnx: {err}", arg="path") from None
-        root = ET.fromstring(raw if raw is not None else _decompressed(path))
+        except (ET.ParseError, EOFError, OSError) as err:  # not XML, or a truncated .osm.bz2
+            raise InputError(f"{path}: cannot be read as OSM XML ({type(err).__name__}: {err})", arg="path") from None
+        try:
+            root = ET.fromstring(raw if raw is not None else _decompressed(path))
+        except ET.ParseError as err:
+            raise InputError(f"{path}: cannot be read as OSM XML ({err})", arg="path") from None
         ids = {nd.get("id") for nd in root.iter("node")}
         dropped = 0
         ways = set()

@@ -24,7 +24,11 @@ def result_table(sky: Skyway, result: SelectionResult | None = None, wind: Servi
     wind_dir, head_mps, cross_mps, drag_wind_mps (and wind_from_deg when known); with a result:
     selected, formation, energy_j, reason, worst_fraction, min_reserve_j.
     """
+    if not isinstance(sky, Skyway):
+        raise TypeError(f"sky: expected a Skyway, got {type(sky).__name__}")
     res = result
+    if res is not None and not (hasattr(res, "selected") and hasattr(res, "formation")):  # a SelectionResult
+        raise TypeError(f"result: expected a SelectionResult (from sdaas_fast.select) or None, got {type(res).__name__}")
     if res is not None and len(res) != sky.n_services:
         raise InputError(f"result: has {len(res)} services but the skyway has {sky.n_services}", arg="result")
     ids_u = sky.node_ids[sky.u]

@@ -100,6 +100,9 @@ def relative_wind(speed_mps: np.ndarray, from_bearing_deg: np.ndarray, heading_d
     Returns ``(direction codes int8, head m/s, cross m/s)``. Services with an unknown (NaN)
     heading get direction front and zero head and cross components (no drag term).
     """
+    speed_mps = real_array("speed_mps", speed_mps)
+    from_bearing_deg = real_array("from_bearing_deg", from_bearing_deg)
+    heading_deg = real_array("heading_deg", heading_deg)
     alpha = np.mod(from_bearing_deg - heading_deg + 180.0, 360.0) - 180.0  # [-180, 180)
     alpha = np.where(alpha == -180.0, 180.0, alpha)  # (-180, 180]
     known = np.isfinite(alpha)
