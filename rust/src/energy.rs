@@ -446,7 +446,7 @@ impl EnergyModel {
         d: usize,
         t: f64,
         s: f64,
-        mut drone_out: Option<&mut [f64]>,
+        mut drone_out: Option<&mut [std::mem::MaybeUninit<f64>]>,
     ) -> (bool, f64, f64) {
         let a = self.aero(f, d);
         let mut ok = true;
@@ -455,7 +455,7 @@ impl EnergyModel {
         for i in 0..self.n_drones {
             let e = t * (self.base_w[i] + s * a[i]);
             if let Some(out) = drone_out.as_deref_mut() {
-                out[i] = e;
+                out[i].write(e);
             }
             let avail = self.available_j[i];
             ok &= e <= avail;

@@ -17,6 +17,7 @@
 //! # Ok::<(), sdaas_fast::CoreError>(())
 //! ```
 
+pub mod aggregate;
 pub mod compose;
 pub mod energy;
 pub mod error;
@@ -35,8 +36,11 @@ pub use compose::{
 pub use energy::{EnergyModel, Swarm};
 pub use error::{check_threads, threads_arg, Cancel, CoreError, IntArg, MAX_THREADS};
 pub use formation::FormationTable;
+pub use aggregate::{
+    aggregate, aggregate_cancellable, Aggregate, AggregateOptions, Scenarios, AGGREGATE_CHUNK,
+};
 pub use select::{
-    select, select_cancellable, FixedChoice, Mode, Objective, Options as SelectOptions, Selection,
-    Services,
+    select, select_cancellable, select_into, FixedChoice, Mode, Objective, OutBuffers,
+    Options as SelectOptions, Selection, Services,
 };
 pub use wind::{beaufort, beaufort_checked, Scaling};

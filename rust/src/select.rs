@@ -9,6 +9,8 @@
 //! Objectives: `Energy` (least swarm energy, the paper's) or `Reserve` (largest worst-drone
 //! reserve `min_i (available_i - E_i)`). Ties go to the lowest formation index.
 
+use std::mem::MaybeUninit;
+
 use rayon::prelude::*;
 
 use crate::energy::EnergyModel;
@@ -138,7 +140,7 @@ pub struct Options {
 }
 
 /// The three arrays have one length.
-fn check_lengths(s: &Services) -> Result<(), CoreError> {
+pub(crate) fn check_lengths(s: &Services) -> Result<(), CoreError> {
     let n = s.length_m.len();
     if s.wind_mps.len() != n {
         return Err(CoreError::LengthMismatch {
@@ -161,7 +163,7 @@ fn check_lengths(s: &Services) -> Result<(), CoreError> {
 
 /// The first bad value in the arrays, in the order length, wind speed, direction (the error a
 /// separate check before the run would give). Only called once the kernel met a bad value.
-fn validate(model: &EnergyModel, s: &Services, parallel: bool) -> Result<(), CoreError> {
+pub(crate) fn validate(model: &EnergyModel, s: &Services, parallel: bool) -> Result<(), CoreError> {
     check_lengths(s)?;
     // finite and >= 0, written with `&` so that it vectorises (NaN fails both comparisons)
     let bad_f64 = |x: &f64| !((*x >= 0.0) & (*x < f64::INFINITY));
@@ -290,7 +292,7 @@ pub fn fixed_choice(model: &EnergyModel, s: &Services, objective: Objective) -> 
 
 /// [`fixed_choice`], each value read once and checked where it is used: the first service with
 /// a bad value is returned as it was read.
-fn fixed_choice_checked(
+pub(crate) fn fixed_choice_checked(
     model: &EnergyModel,
     s: &Services,
     objective: Objective,
@@ -345,17 +347,17 @@ fn fixed_choice_checked(
 
 /// A service with a bad value, as the kernel read it.
 #[derive(Debug, Clone, Copy)]
-struct Bad {
-    index: usize,
-    length_m: f64,
-    wind_mps: f64,
-    wind_dir: i64,
+pub(crate) struct Bad {
+    pub(crate) index: usize,
+    pub(crate) length_m: f64,
+    pub(crate) wind_mps: f64,
+    pub(crate) wind_dir: i64,
 }
 
 impl Bad {
     /// The error about what was read (length first, then wind speed, then direction, as
     /// [`validate`] orders them).
-    fn error(self, n_directions: usize) -> CoreError {
+    pub(crate) fn error(self, n_directions: usize) -> CoreError {
         let ok_f64 = |x: f64| (0.0..f64::INFINITY).contains(&x);
         if !ok_f64(self.length_m) {
             CoreError::BadValue {
@@ -384,7 +386,7 @@ impl Bad {
 
 /// Service `k`'s length, wind speed and direction, each read once.
 #[inline(always)]
-fn read_service(s: &Services, k: usize) -> (f64, f64, i64) {
+pub(crate) fn read_service(s: &Services, k: usize) -> (f64, f64, i64) {
     (
         read_once(s.length_m, k),
         read_once(s.wind_mps, k),
@@ -396,19 +398,30 @@ fn read_service(s: &Services, k: usize) -> (f64, f64, i64) {
 /// in `0..nd` (written with `&` to stay branch-free; NaN fails both comparisons).
 #[inline(always)]
 #[allow(clippy::manual_range_contains)] // the branch-free form, on purpose
-fn valid(l: f64, w: f64, d: i64, nd: i64) -> bool {
+pub(crate) fn valid(l: f64, w: f64, d: i64, nd: i64) -> bool {
     (l >= 0.0) & (l < f64::INFINITY) & (w >= 0.0) & (w < f64::INFINITY) & (d >= 0) & (d < nd)
 }
 
-/// Output slices for one contiguous run of services.
-struct Out<'a> {
-    selected: &'a mut [bool],
-    formation: &'a mut [i8],
-    energy_j: &'a mut [f64],
-    reason: &'a mut [u8],
-    worst_fraction: &'a mut [f64],
-    min_reserve_j: &'a mut [f64],
-    drone_energy_j: Option<&'a mut [f64]>,
+/// Output slices for one contiguous run of `len` services. An output not asked for is None: it
+/// is not written, and not computed when no other output needs it. The slices may be
+/// uninitialised: the kernel only writes them (never reads), every entry of each present slice.
+pub(crate) struct Out<'a> {
+    pub(crate) len: usize,
+    pub(crate) selected: Option<&'a mut [MaybeUninit<bool>]>,
+    pub(crate) formation: Option<&'a mut [MaybeUninit<i8>]>,
+    pub(crate) energy_j: Option<&'a mut [MaybeUninit<f64>]>,
+    pub(crate) reason: Option<&'a mut [MaybeUninit<u8>]>,
+    pub(crate) worst_fraction: Option<&'a mut [MaybeUninit<f64>]>,
+    pub(crate) min_reserve_j: Option<&'a mut [MaybeUninit<f64>]>,
+    pub(crate) drone_energy_j: Option<&'a mut [MaybeUninit<f64>]>,
+}
+
+/// `o[j] = v` when the output is asked for.
+#[inline(always)]
+fn put<T>(o: &mut Option<&mut [MaybeUninit<T>]>, j: usize, v: T) {
+    if let Some(o) = o {
+        o[j].write(v);
+    }
 }
 
 /// The per-service loop over `out`'s services from `start`. Each input value is read once,
@@ -425,13 +438,19 @@ fn run_chunk_generic<const READ: u8>(
     start: usize,
     fixed: Option<usize>,
     objective: Objective,
-    out: Out,
+    mut out: Out,
 ) -> Option<Bad> {
     let n_drones = model.n_drones;
     let nd = model.n_directions as i64;
-    let mut drone = out.drone_energy_j;
+    let mut drone = out.drone_energy_j.take();
+    // the battery check is needed by every output but formation and energy
+    let need_check = out.selected.is_some()
+        | out.reason.is_some()
+        | out.worst_fraction.is_some()
+        | out.min_reserve_j.is_some()
+        | drone.is_some();
     let mut bad = None;
-    for j in 0..out.selected.len() {
+    for j in 0..out.len {
         let k = start + j;
         let (l, w, dc) = if READ == READ_ONCE {
             read_service(s, k)
@@ -455,14 +474,14 @@ fn run_chunk_generic<const READ: u8>(
             .as_deref_mut()
             .map(|d| &mut d[j * n_drones..(j + 1) * n_drones]);
         if w >= UNSAFE_WIND_MPS {
-            out.selected[j] = false;
-            out.formation[j] = -1;
-            out.energy_j[j] = f64::NAN;
-            out.reason[j] = REASON_UNSAFE_WIND;
-            out.worst_fraction[j] = f64::NAN;
-            out.min_reserve_j[j] = f64::NAN;
+            put(&mut out.selected, j, false);
+            put(&mut out.formation, j, -1);
+            put(&mut out.energy_j, j, f64::NAN);
+            put(&mut out.reason, j, REASON_UNSAFE_WIND);
+            put(&mut out.worst_fraction, j, f64::NAN);
+            put(&mut out.min_reserve_j, j, f64::NAN);
             if let Some(r) = row {
-                r.fill(f64::NAN);
+                r.fill(MaybeUninit::new(f64::NAN));
             }
             continue;
         }
@@ -473,13 +492,15 @@ fn run_chunk_generic<const READ: u8>(
             Some(f) => f,
             None => best_formation(model, objective, d, t, sf),
         };
-        let (ok, worst, res) = model.check(f, d, t, sf, row);
-        out.selected[j] = ok;
-        out.formation[j] = f as i8;
-        out.energy_j[j] = model.swarm_energy(f, d, t, sf);
-        out.reason[j] = if ok { REASON_OK } else { REASON_BATTERY };
-        out.worst_fraction[j] = worst;
-        out.min_reserve_j[j] = res;
+        if need_check {
+            let (ok, worst, res) = model.check(f, d, t, sf, row);
+            put(&mut out.selected, j, ok);
+            put(&mut out.reason, j, if ok { REASON_OK } else { REASON_BATTERY });
+            put(&mut out.worst_fraction, j, worst);
+            put(&mut out.min_reserve_j, j, res);
+        }
+        put(&mut out.formation, j, f as i8);
+        put(&mut out.energy_j, j, model.swarm_energy(f, d, t, sf));
     }
     bad
 }
@@ -535,12 +556,17 @@ fn run_chunk_read<const READ: u8>(
     run_chunk_generic::<READ>(model, s, start, fixed, objective, out)
 }
 
-/// A zeroed output buffer: calloc'd, so its pages are first touched by the kernel loop that
-/// writes them (in parallel, on the thread that owns the chunk). Madvising transparent huge pages
-/// was measured and dropped: with `defrag=madvise` the faults compact memory and got slower and
-/// erratic on the 2-core VM.
-fn buffer<T: Copy + Default>(n: usize) -> Vec<T> {
-    vec![T::default(); n]
+/// An uninitialised output buffer of `n` entries (no zero-fill: the kernel writes every entry,
+/// in parallel, so the pages are first touched by the thread that owns the chunk). Madvising
+/// transparent huge pages was measured and dropped: with `defrag=madvise` the faults compact
+/// memory and got slower and erratic on the 2-core VM.
+fn buffer<T>(n: usize) -> Vec<T> {
+    Vec::with_capacity(n)
+}
+
+/// `v`'s `n` entries as uninitialised slots (its spare capacity; `v` is empty).
+fn slots<T>(v: &mut Vec<T>) -> &mut [MaybeUninit<T>] {
+    v.spare_capacity_mut()
 }
 
 /// Runs Fixed or Adaptive selection. The result does not depend on the number of threads.
@@ -564,12 +590,73 @@ pub fn select_cancellable(
     opts: &Options,
     cancel: &Cancel,
 ) -> Result<Selection, CoreError> {
+    check_lengths(s)?;
     let n = s.length_m.len();
+    let mut sel = Selection {
+        selected: buffer(n),
+        formation: buffer(n),
+        energy_j: buffer(n),
+        reason: buffer(n),
+        worst_fraction: buffer(n),
+        min_reserve_j: buffer(n),
+        drone_energy_j: opts
+            .drone_energy
+            .then(|| buffer(n.saturating_mul(model.n_drones))),
+        fixed: None,
+    };
+    let out = Out {
+        len: n,
+        selected: Some(slots(&mut sel.selected)),
+        formation: Some(slots(&mut sel.formation)),
+        energy_j: Some(slots(&mut sel.energy_j)),
+        reason: Some(slots(&mut sel.reason)),
+        worst_fraction: Some(slots(&mut sel.worst_fraction)),
+        min_reserve_j: Some(slots(&mut sel.min_reserve_j)),
+        drone_energy_j: sel.drone_energy_j.as_mut().map(slots),
+    };
+    sel.fixed = select_out(model, s, opts, out, cancel)?;
+    // SAFETY: select_out returned Ok, so it wrote every entry of every slice it was given (the
+    // whole capacity of each buffer: n, or n x drones).
+    unsafe {
+        sel.selected.set_len(n);
+        sel.formation.set_len(n);
+        sel.energy_j.set_len(n);
+        sel.reason.set_len(n);
+        sel.worst_fraction.set_len(n);
+        sel.min_reserve_j.set_len(n);
+        if let Some(d) = sel.drone_energy_j.as_mut() {
+            d.set_len(n * model.n_drones);
+        }
+    }
+    Ok(sel)
+}
+
+/// Splits an optional output into `count` chunks of `step` entries (None: `count` Nones).
+fn split<T>(o: Option<&mut [T]>, step: usize, count: usize) -> Vec<Option<&mut [T]>> {
+    match o {
+        Some(v) => v.chunks_mut(step.max(1)).map(Some).collect(),
+        None => (0..count).map(|_| None).collect(),
+    }
+}
+
+/// The selection into the slices of `out` (each of `out.len` entries, or services x drones for
+/// the drone energies, checked by the caller; `out.len` is the number of services). On `Ok`,
+/// every entry of every slice given was written; on `Err` their contents are unspecified.
+/// Returns Fixed's choice (None for Adaptive).
+pub(crate) fn select_out(
+    model: &EnergyModel,
+    s: &Services,
+    opts: &Options,
+    out: Out,
+    cancel: &Cancel,
+) -> Result<Option<FixedChoice>, CoreError> {
+    check_lengths(s)?;
+    let n = s.length_m.len();
+    debug_assert_eq!(out.len, n);
     let parallel = n > 0 && n >= opts.parallel_threshold;
     // Any chunking gives the same result (services are independent); this one keeps chunks
     // large enough to amortise scheduling and small enough to balance two to many cores.
     let chunk = (n / 64).clamp(256, 16_384);
-    check_lengths(s)?;
     let report = |bad: Bad| -> CoreError {
         match validate(model, s, parallel) {
             Err(e) => e,
@@ -582,17 +669,6 @@ pub fn select_cancellable(
     };
     cancel.check()?;
     let fixed_f = fixed.and_then(|c| (c.formation >= 0).then_some(c.formation as usize));
-    // Every entry is written below; zeroed buffers come from calloc without being touched.
-    let mut sel = Selection {
-        selected: buffer(n),
-        formation: buffer(n),
-        energy_j: buffer(n),
-        reason: buffer(n),
-        worst_fraction: buffer(n),
-        min_reserve_j: buffer(n),
-        drone_energy_j: opts.drone_energy.then(|| buffer(n * model.n_drones)),
-        fixed,
-    };
     // With Fixed and no safe service, every service is unsafe and run_chunk never reads `fixed`
     // (a racing write that makes one safe is evaluated in formation 0, not out of range).
     let fixed_arg = match opts.mode {
@@ -600,61 +676,118 @@ pub fn select_cancellable(
         Mode::Adaptive => None,
     };
     let nd = model.n_drones;
-    let (step, split) = if parallel {
-        (chunk, true)
-    } else {
-        (SEQ_BLOCK, false)
-    };
-    let drone_chunks: Vec<Option<&mut [f64]>> = match sel.drone_energy_j.as_mut() {
-        Some(v) => v.chunks_mut(step * nd).map(Some).collect(),
-        None => (0..n.div_ceil(step)).map(|_| None).collect(),
-    };
-    let run = |c: usize, (a, b, e, r, w, m, de)| -> Option<Bad> {
+    let step = if parallel { chunk } else { SEQ_BLOCK };
+    let count = n.div_ceil(step);
+    let mut sel = split(out.selected, step, count).into_iter();
+    let mut frm = split(out.formation, step, count).into_iter();
+    let mut en = split(out.energy_j, step, count).into_iter();
+    let mut rsn = split(out.reason, step, count).into_iter();
+    let mut wf = split(out.worst_fraction, step, count).into_iter();
+    let mut mr = split(out.min_reserve_j, step, count).into_iter();
+    let mut de = split(out.drone_energy_j, step * nd, count).into_iter();
+    let chunks: Vec<Out> = (0..count)
+        .map(|c| Out {
+            len: step.min(n - c * step),
+            selected: sel.next().flatten(),
+            formation: frm.next().flatten(),
+            energy_j: en.next().flatten(),
+            reason: rsn.next().flatten(),
+            worst_fraction: wf.next().flatten(),
+            min_reserve_j: mr.next().flatten(),
+            drone_energy_j: de.next().flatten(),
+        })
+        .collect();
+    let run = |(c, o): (usize, Out)| -> Option<Bad> {
         if cancel.is_cancelled() {
             return None;
         }
-        let out = Out {
-            selected: a,
-            formation: b,
-            energy_j: e,
-            reason: r,
-            worst_fraction: w,
-            min_reserve_j: m,
-            drone_energy_j: de,
-        };
-        run_chunk(model, s, c * step, fixed_arg, opts.objective, out)
+        run_chunk(model, s, c * step, fixed_arg, opts.objective, o)
     };
-    let bad = if split {
-        (
-            sel.selected.par_chunks_mut(step),
-            sel.formation.par_chunks_mut(step),
-            sel.energy_j.par_chunks_mut(step),
-            sel.reason.par_chunks_mut(step),
-            sel.worst_fraction.par_chunks_mut(step),
-            sel.min_reserve_j.par_chunks_mut(step),
-            drone_chunks.into_par_iter(),
-        )
+    let bad = if parallel {
+        chunks
             .into_par_iter()
             .enumerate()
-            .filter_map(|(c, outs)| run(c, outs))
+            .filter_map(run)
             .min_by_key(|b| b.index)
     } else {
-        sel.selected
-            .chunks_mut(step)
-            .zip(sel.formation.chunks_mut(step))
-            .zip(sel.energy_j.chunks_mut(step))
-            .zip(sel.reason.chunks_mut(step))
-            .zip(sel.worst_fraction.chunks_mut(step))
-            .zip(sel.min_reserve_j.chunks_mut(step))
-            .zip(drone_chunks)
-            .enumerate()
-            .find_map(|(c, ((((((a, b), e), r), w), m), de))| run(c, (a, b, e, r, w, m, de)))
+        chunks.into_iter().enumerate().find_map(run)
     };
     cancel.check()?;
     if let Some(b) = bad {
         return Err(report(b));
     }
-    Ok(sel)
+    Ok(fixed)
+}
+
+/// Output buffers for [`select_into`], each None (not asked for: not written, and not computed
+/// unless another output needs it) or one entry per service (`drone_energy_j`: services x
+/// drones, row-major). Every entry of each buffer given is overwritten.
+#[derive(Debug, Default)]
+pub struct OutBuffers<'a> {
+    pub selected: Option<&'a mut [bool]>,
+    pub formation: Option<&'a mut [i8]>,
+    pub energy_j: Option<&'a mut [f64]>,
+    pub reason: Option<&'a mut [u8]>,
+    pub worst_fraction: Option<&'a mut [f64]>,
+    pub min_reserve_j: Option<&'a mut [f64]>,
+    pub drone_energy_j: Option<&'a mut [f64]>,
+}
+
+/// `xs` as slots the kernel writes. Crate-private: sound because the kernel only ever writes
+/// initialised values into them.
+fn as_slots<T: Copy>(xs: &mut [T]) -> &mut [MaybeUninit<T>] {
+    // SAFETY: MaybeUninit<T> has T's layout; the kernel writes only initialised values, so `xs`
+    // stays initialised.
+    unsafe { &mut *(xs as *mut [T] as *mut [MaybeUninit<T>]) }
+}
+
+/// The length rule of one output buffer: `arg` must have `expected` entries.
+fn check_out<T>(o: &Option<&mut [T]>, arg: &'static str, expected: usize) -> Result<(), CoreError> {
+    match o {
+        Some(v) if v.len() != expected => Err(CoreError::BadParameter {
+            arg: "out",
+            index: None,
+            message: format!("{arg} has {} entries, expected {expected}", v.len()),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// [`select_cancellable`] into caller-owned buffers: only the outputs given are written (see
+/// [`OutBuffers`]); `opts.drone_energy` is ignored (the drone energies are written when
+/// `out.drone_energy_j` is given). Returns Fixed's choice (None for Adaptive). The values
+/// written are bit for bit those of [`select`]. On `Err` the buffers' contents are unspecified.
+pub fn select_into(
+    model: &EnergyModel,
+    s: &Services,
+    opts: &Options,
+    out: OutBuffers,
+    cancel: &Cancel,
+) -> Result<Option<FixedChoice>, CoreError> {
+    check_lengths(s)?;
+    let n = s.length_m.len();
+    check_out(&out.selected, "selected", n)?;
+    check_out(&out.formation, "formation", n)?;
+    check_out(&out.energy_j, "energy_j", n)?;
+    check_out(&out.reason, "reason", n)?;
+    check_out(&out.worst_fraction, "worst_fraction", n)?;
+    check_out(&out.min_reserve_j, "min_reserve_j", n)?;
+    check_out(
+        &out.drone_energy_j,
+        "drone_energy_j",
+        n.saturating_mul(model.n_drones),
+    )?;
+    let o = Out {
+        len: n,
+        selected: out.selected.map(as_slots),
+        formation: out.formation.map(as_slots),
+        energy_j: out.energy_j.map(as_slots),
+        reason: out.reason.map(as_slots),
+        worst_fraction: out.worst_fraction.map(as_slots),
+        min_reserve_j: out.min_reserve_j.map(as_slots),
+        drone_energy_j: out.drone_energy_j.map(as_slots),
+    };
+    select_out(model, s, opts, o, cancel)
 }
 
 #[cfg(test)]

@@ -355,12 +355,13 @@ mod timing {
                 let t = std::time::Instant::now();
                 for _ in 0..5 {
                     let out = Out {
-                        selected: &mut sel.selected,
-                        formation: &mut sel.formation,
-                        energy_j: &mut sel.energy_j,
-                        reason: &mut sel.reason,
-                        worst_fraction: &mut sel.worst_fraction,
-                        min_reserve_j: &mut sel.min_reserve_j,
+                        len: n,
+                        selected: Some(as_slots(&mut sel.selected)),
+                        formation: Some(as_slots(&mut sel.formation)),
+                        energy_j: Some(as_slots(&mut sel.energy_j)),
+                        reason: Some(as_slots(&mut sel.reason)),
+                        worst_fraction: Some(as_slots(&mut sel.worst_fraction)),
+                        min_reserve_j: Some(as_slots(&mut sel.min_reserve_j)),
                         drone_energy_j: None,
                     };
                     let r = match read {
@@ -398,4 +399,96 @@ mod timing {
             }
         }
     }
+}
+
+/// `select_into` writes, for each output given, exactly the bits `select` returns; outputs not
+/// given are left alone; bad buffer lengths name `out`.
+#[test]
+fn select_into_equals_select_bit_for_bit() {
+    let m = model();
+    let n = 70_000;
+    let mut x = 12345u64;
+    let mut next = move || {
+        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let l: Vec<f64> = (0..n).map(|_| 4000.0 * next()).collect();
+    let w: Vec<f64> = (0..n).map(|_| 15.0 * next()).collect();
+    let d: Vec<i64> = (0..n).map(|_| (3.0 * next()) as i64).collect();
+    let s = Services {
+        length_m: &l,
+        wind_mps: &w,
+        wind_dir: &d,
+    };
+    for mode in [Mode::Fixed, Mode::Adaptive] {
+        for threshold in [0, usize::MAX] {
+            let o = Options {
+                parallel_threshold: threshold,
+                ..opts(mode, Objective::Reserve)
+            };
+            let r = select(&m, &s, &o).unwrap();
+            let mut f = vec![7i8; n];
+            let mut e = vec![1.5f64; n];
+            let mut de = vec![0.0f64; n * m.n_drones()];
+            let fixed = select_into(
+                &m,
+                &s,
+                &o,
+                OutBuffers {
+                    formation: Some(&mut f),
+                    energy_j: Some(&mut e),
+                    drone_energy_j: Some(&mut de),
+                    ..Default::default()
+                },
+                &Cancel::new(),
+            )
+            .unwrap();
+            assert_eq!(fixed, r.fixed);
+            assert_eq!(f, r.formation);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&e), bits(&r.energy_j));
+            assert_eq!(bits(&de), bits(r.drone_energy_j.as_deref().unwrap()));
+            let mut all = (
+                vec![true; n],
+                vec![0i8; n],
+                vec![0.0; n],
+                vec![9u8; n],
+                vec![0.0; n],
+                vec![0.0; n],
+            );
+            select_into(
+                &m,
+                &s,
+                &o,
+                OutBuffers {
+                    selected: Some(&mut all.0),
+                    formation: Some(&mut all.1),
+                    energy_j: Some(&mut all.2),
+                    reason: Some(&mut all.3),
+                    worst_fraction: Some(&mut all.4),
+                    min_reserve_j: Some(&mut all.5),
+                    drone_energy_j: None,
+                },
+                &Cancel::new(),
+            )
+            .unwrap();
+            assert_eq!(all.0, r.selected);
+            assert_eq!(all.3, r.reason);
+            assert_eq!(bits(&all.4), bits(&r.worst_fraction));
+            assert_eq!(bits(&all.5), bits(&r.min_reserve_j));
+        }
+    }
+    let mut short = vec![0.0; n - 1];
+    let err = select_into(
+        &m,
+        &s,
+        &opts(Mode::Adaptive, Objective::Energy),
+        OutBuffers {
+            energy_j: Some(&mut short),
+            ..Default::default()
+        },
+        &Cancel::new(),
+    )
+    .unwrap_err();
+    assert_eq!(err.arg(), "out");
 }

@@ -1,0 +1,478 @@
+//! Aggregate-only selection: for S wind scenarios over one set of services (one skyway), the
+//! counts by reason and by formation, the selected services' energy total and Fixed's choice,
+//! per scenario, in one call and without any per-service array.
+//!
+//! Every number equals aggregating the per-service result of [`crate::select`] for that
+//! scenario's wind: the same kernel arithmetic (bit for bit), the same checks (each input value
+//! read once and checked where it is used, see [`crate::shared`]).
+//!
+//! **Summation order of the energy total** (so that it does not depend on the thread count):
+//! the services of a scenario are cut into chunks of [`AGGREGATE_CHUNK`]; each chunk's selected
+//! energies are summed left to right from `0.0`, and the chunk sums are then added left to
+//! right from `0.0`. numpy reproduces it exactly (a zero added for an unselected service changes
+//! nothing: energies are >= 0): `np.where(sel, e, 0.0)` padded to whole chunks,
+//! `np.cumsum(.., axis=1)[:, -1]`, then `np.cumsum` of the chunk sums. It differs from numpy's
+//! pairwise `energy_j[selected].sum()` by rounding only (relative 1e-12 on real inputs).
+
+use rayon::prelude::*;
+
+use crate::energy::EnergyModel;
+use crate::error::{Cancel, CoreError};
+use crate::select::{
+    best_formation, fixed_choice_checked, read_service, valid, validate, Bad, FixedChoice, Mode,
+    Objective, Services,
+};
+use crate::wind::UNSAFE_WIND_MPS;
+
+/// Services per chunk of the aggregate: the unit of parallel work and of the energy summation
+/// order (see the module docs). Fixed, so the totals do not depend on the input size either.
+pub const AGGREGATE_CHUNK: usize = 16_384;
+
+/// S wind scenarios over one set of services: `wind_mps` and `wind_dir` are row-major
+/// `[scenario][service]`, `n_scenarios x length_m.len()` entries each.
+#[derive(Debug, Clone, Copy)]
+pub struct Scenarios<'a> {
+    pub length_m: &'a [f64],
+    pub wind_mps: &'a [f64],
+    pub wind_dir: &'a [i64],
+    pub n_scenarios: usize,
+}
+
+impl<'a> Scenarios<'a> {
+    /// Scenario `s`'s services.
+    fn services(&self, s: usize) -> Services<'a> {
+        let n = self.length_m.len();
+        Services {
+            length_m: self.length_m,
+            wind_mps: &self.wind_mps[s * n..(s + 1) * n],
+            wind_dir: &self.wind_dir[s * n..(s + 1) * n],
+        }
+    }
+}
+
+/// Per scenario (row-major `[scenario][..]`): what [`aggregate`] returns.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Aggregate {
+    pub n_scenarios: usize,
+    pub n_services: usize,
+    pub n_formations: usize,
+    /// `[S][3]`: services by reason (ok, battery, unsafe wind).
+    pub reason_count: Vec<u64>,
+    /// `[S][F]`: services with safe wind by the formation chosen for them.
+    pub formation_count: Vec<u64>,
+    /// `[S][F]`: selected services by formation.
+    pub selected_formation_count: Vec<u64>,
+    /// `[S]`: energy of the selected services (J), in the documented summation order.
+    pub selected_energy_j: Vec<f64>,
+    /// `[S]`: Fixed's choice per scenario; None for Adaptive.
+    pub fixed: Option<Vec<FixedChoice>>,
+}
+
+/// One chunk of one scenario.
+#[derive(Debug, Clone)]
+struct Partial {
+    reason: [u64; 3],
+    formation: Vec<u64>,
+    selected_formation: Vec<u64>,
+    energy_j: f64,
+    bad: Option<Bad>,
+}
+
+/// Options of one aggregate run.
+#[derive(Debug, Clone, Copy)]
+pub struct AggregateOptions {
+    pub mode: Mode,
+    pub objective: Objective,
+    /// Run in parallel from this many values (scenarios x services) on.
+    pub parallel_threshold: usize,
+}
+
+/// `e` with its index moved by `by` (wind arrays: from the scenario's row to the flat array).
+fn shift(e: CoreError, by: usize) -> CoreError {
+    match e {
+        CoreError::BadValue {
+            arg,
+            index,
+            value,
+            rule,
+        } if arg != "length_m" => CoreError::BadValue {
+            arg,
+            index: index + by,
+            value,
+            rule,
+        },
+        CoreError::BadCode {
+            arg,
+            index,
+            code,
+            n,
+        } => CoreError::BadCode {
+            arg,
+            index: index + by,
+            code,
+            n,
+        },
+        other => other,
+    }
+}
+
+/// The arrays' shapes: winds of `n_scenarios x n` entries.
+fn check_shapes(sc: &Scenarios) -> Result<(), CoreError> {
+    let want = sc.n_scenarios.checked_mul(sc.length_m.len());
+    for (arg, len) in [("wind_speed", sc.wind_mps.len()), ("wind_dir", sc.wind_dir.len())] {
+        if want != Some(len) {
+            return Err(CoreError::BadParameter {
+                arg,
+                index: None,
+                message: format!(
+                    "has {len} entries, expected {} scenarios x {} services",
+                    sc.n_scenarios,
+                    sc.length_m.len()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The aggregate of one chunk: services `start..start + len` of `sv`.
+#[inline(always)]
+fn chunk_generic(
+    model: &EnergyModel,
+    sv: &Services,
+    start: usize,
+    len: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+) -> Partial {
+    let nd = model.n_directions as i64;
+    let mut p = Partial {
+        reason: [0; 3],
+        formation: vec![0; model.n_formations],
+        selected_formation: vec![0; model.n_formations],
+        energy_j: 0.0,
+        bad: None,
+    };
+    for k in start..start + len {
+        let (l, w, dc) = read_service(sv, k);
+        // as in the selection kernel: a bad value is recorded and replaced by a harmless one
+        let ok = valid(l, w, dc, nd);
+        if !ok && p.bad.is_none() {
+            p.bad = Some(Bad {
+                index: k,
+                length_m: l,
+                wind_mps: w,
+                wind_dir: dc,
+            });
+        }
+        let (l, w, dc) = if ok { (l, w, dc) } else { (0.0, 0.0, 0) };
+        if w >= UNSAFE_WIND_MPS {
+            p.reason[2] += 1;
+            continue;
+        }
+        let d = dc as usize;
+        let t = l / model.speed_mps;
+        let sf = model.wind_factor(w);
+        let f = match fixed {
+            Some(f) => f,
+            None => best_formation(model, objective, d, t, sf),
+        };
+        let (fly, _, _) = model.check(f, d, t, sf, None);
+        let e = model.swarm_energy(f, d, t, sf);
+        p.formation[f] += 1;
+        p.selected_formation[f] += u64::from(fly);
+        p.reason[usize::from(!fly)] += 1;
+        // + 0.0 for an unselected service leaves the sum as it is (it is >= +0.0)
+        p.energy_j += if fly { e } else { 0.0 };
+    }
+    p
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn chunk_avx2(
+    model: &EnergyModel,
+    sv: &Services,
+    start: usize,
+    len: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+) -> Partial {
+    chunk_generic(model, sv, start, len, fixed, objective)
+}
+
+/// [`chunk_generic`], compiled for AVX2 too (no FMA: bit for bit the baseline results).
+fn chunk(
+    model: &EnergyModel,
+    sv: &Services,
+    start: usize,
+    len: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+) -> Partial {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { chunk_avx2(model, sv, start, len, fixed, objective) };
+    }
+    chunk_generic(model, sv, start, len, fixed, objective)
+}
+
+/// The aggregates of every scenario (see the module docs); the result does not depend on the
+/// number of threads.
+pub fn aggregate(
+    model: &EnergyModel,
+    sc: &Scenarios,
+    opts: &AggregateOptions,
+) -> Result<Aggregate, CoreError> {
+    aggregate_cancellable(model, sc, opts, &Cancel::new())
+}
+
+/// [`aggregate`], stopped by `cancel` (checked between chunks): `Err(Cancelled)`, no result.
+/// A bad value is reported as [`crate::select`] would for the first scenario that has one, its
+/// index into the flat (row-major) wind arrays (`scenario * n + service`; lengths: `service`).
+pub fn aggregate_cancellable(
+    model: &EnergyModel,
+    sc: &Scenarios,
+    opts: &AggregateOptions,
+    cancel: &Cancel,
+) -> Result<Aggregate, CoreError> {
+    check_shapes(sc)?;
+    let n = sc.length_m.len();
+    let ns = sc.n_scenarios;
+    let nf = model.n_formations;
+    let total = ns.saturating_mul(n);
+    let parallel = total > 0 && total >= opts.parallel_threshold;
+    let report = |s: usize, bad: Bad| -> CoreError {
+        let sv = sc.services(s);
+        match validate(model, &sv, parallel) {
+            Err(e) => shift(e, s * n),
+            Ok(()) => shift(bad.error(model.n_directions), s * n),
+        }
+    };
+    let fixed: Option<Vec<FixedChoice>> = match opts.mode {
+        Mode::Adaptive => None,
+        Mode::Fixed => {
+            let one = |s: usize| {
+                if cancel.is_cancelled() {
+                    return Ok(None);
+                }
+                fixed_choice_checked(model, &sc.services(s), opts.objective).map(Some)
+            };
+            let all: Vec<Result<Option<FixedChoice>, Bad>> = if parallel {
+                (0..ns).into_par_iter().map(one).collect()
+            } else {
+                (0..ns).map(one).collect()
+            };
+            cancel.check()?;
+            let mut out = Vec::with_capacity(ns);
+            for (s, r) in all.into_iter().enumerate() {
+                match r {
+                    Ok(c) => out.push(c.expect("not cancelled")),
+                    Err(bad) => return Err(report(s, bad)),
+                }
+            }
+            Some(out)
+        }
+    };
+    let per = n.div_ceil(AGGREGATE_CHUNK);
+    let item = |i: usize| -> Option<Partial> {
+        if cancel.is_cancelled() {
+            return None;
+        }
+        let (s, c) = (i / per, i % per);
+        let start = c * AGGREGATE_CHUNK;
+        let len = AGGREGATE_CHUNK.min(n - start);
+        // Fixed with no safe service: every service is unsafe and formation 0 is never read
+        // (a racing write that makes one safe is evaluated in formation 0, not out of range)
+        let f = fixed
+            .as_ref()
+            .map(|v| usize::try_from(v[s].formation).unwrap_or(0));
+        Some(chunk(model, &sc.services(s), start, len, f, opts.objective))
+    };
+    let parts: Vec<Option<Partial>> = if parallel {
+        (0..ns * per).into_par_iter().map(item).collect()
+    } else {
+        (0..ns * per).map(item).collect()
+    };
+    cancel.check()?;
+    let mut agg = Aggregate {
+        n_scenarios: ns,
+        n_services: n,
+        n_formations: nf,
+        reason_count: vec![0; ns * 3],
+        formation_count: vec![0; ns * nf],
+        selected_formation_count: vec![0; ns * nf],
+        selected_energy_j: vec![0.0; ns],
+        fixed,
+    };
+    // in (scenario, chunk) order: the first bad value, and the sums in the documented order
+    for (i, p) in parts.into_iter().enumerate() {
+        let p = p.expect("not cancelled");
+        let s = i / per;
+        if let Some(bad) = p.bad {
+            return Err(report(s, bad));
+        }
+        for r in 0..3 {
+            agg.reason_count[s * 3 + r] += p.reason[r];
+        }
+        for f in 0..nf {
+            agg.formation_count[s * nf + f] += p.formation[f];
+            agg.selected_formation_count[s * nf + f] += p.selected_formation[f];
+        }
+        agg.selected_energy_j[s] += p.energy_j;
+    }
+    Ok(agg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formation::FormationTable;
+    use crate::select::{select, Options};
+    use crate::{Scaling, Swarm};
+
+    fn model() -> EnergyModel {
+        EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(5), Scaling::Paper).unwrap()
+    }
+
+    /// Deterministic pseudo-random services (an LCG; no dependency).
+    fn winds(n: usize, ns: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<i64>) {
+        let mut x = seed;
+        let mut next = move || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let l = (0..n).map(|_| 5.0 + 4000.0 * next()).collect();
+        let w = (0..n * ns).map(|_| 15.0 * next()).collect();
+        let d = (0..n * ns).map(|_| (3.0 * next()) as i64).collect();
+        (l, w, d)
+    }
+
+    #[test]
+    fn equals_aggregating_select() {
+        let m = model();
+        let (n, ns) = (40_000, 3);
+        let (l, w, d) = winds(n, ns, 7);
+        for mode in [Mode::Fixed, Mode::Adaptive] {
+            for objective in [Objective::Energy, Objective::Reserve] {
+                for threshold in [0, usize::MAX] {
+                    let sc = Scenarios {
+                        length_m: &l,
+                        wind_mps: &w,
+                        wind_dir: &d,
+                        n_scenarios: ns,
+                    };
+                    let opts = AggregateOptions {
+                        mode,
+                        objective,
+                        parallel_threshold: threshold,
+                    };
+                    let a = aggregate(&m, &sc, &opts).unwrap();
+                    for s in 0..ns {
+                        let sv = sc.services(s);
+                        let o = Options {
+                            mode,
+                            objective,
+                            drone_energy: false,
+                            parallel_threshold: threshold,
+                        };
+                        let r = select(&m, &sv, &o).unwrap();
+                        let mut reason = [0u64; 3];
+                        let mut form = vec![0u64; m.n_formations];
+                        let mut sel_form = vec![0u64; m.n_formations];
+                        let mut total = 0.0;
+                        for part in 0..n.div_ceil(AGGREGATE_CHUNK) {
+                            let mut p = 0.0;
+                            let hi = ((part + 1) * AGGREGATE_CHUNK).min(n);
+                            for k in part * AGGREGATE_CHUNK..hi {
+                                reason[r.reason[k] as usize] += 1;
+                                if r.formation[k] >= 0 {
+                                    form[r.formation[k] as usize] += 1;
+                                }
+                                if r.selected[k] {
+                                    sel_form[r.formation[k] as usize] += 1;
+                                    p += r.energy_j[k];
+                                }
+                            }
+                            total += p;
+                        }
+                        assert_eq!(&a.reason_count[s * 3..s * 3 + 3], &reason);
+                        let nf = m.n_formations;
+                        assert_eq!(&a.formation_count[s * nf..(s + 1) * nf], &form[..]);
+                        assert_eq!(
+                            &a.selected_formation_count[s * nf..(s + 1) * nf],
+                            &sel_form[..]
+                        );
+                        assert_eq!(a.selected_energy_j[s].to_bits(), total.to_bits());
+                        assert_eq!(a.fixed.as_ref().map(|f| f[s]), r.fixed);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_values_name_the_flat_index() {
+        let m = model();
+        let (n, ns) = (1000, 4);
+        let (l, mut w, mut d) = winds(n, ns, 3);
+        w[2 * n + 17] = f64::NAN;
+        d[3 * n + 5] = 9;
+        let sc = Scenarios {
+            length_m: &l,
+            wind_mps: &w,
+            wind_dir: &d,
+            n_scenarios: ns,
+        };
+        for mode in [Mode::Fixed, Mode::Adaptive] {
+            let opts = AggregateOptions {
+                mode,
+                objective: Objective::Energy,
+                parallel_threshold: 0,
+            };
+            let e = aggregate(&m, &sc, &opts).unwrap_err();
+            assert_eq!((e.arg(), e.index()), ("wind_speed", Some(2 * n + 17)));
+        }
+        let sc = Scenarios {
+            wind_mps: &w[..3 * n],
+            ..sc
+        };
+        let opts = AggregateOptions {
+            mode: Mode::Adaptive,
+            objective: Objective::Energy,
+            parallel_threshold: 0,
+        };
+        assert_eq!(aggregate(&m, &sc, &opts).unwrap_err().arg(), "wind_speed");
+    }
+
+    #[test]
+    fn empty_and_cancelled() {
+        let m = model();
+        let sc = Scenarios {
+            length_m: &[],
+            wind_mps: &[],
+            wind_dir: &[],
+            n_scenarios: 2,
+        };
+        let opts = AggregateOptions {
+            mode: Mode::Fixed,
+            objective: Objective::Energy,
+            parallel_threshold: 0,
+        };
+        let a = aggregate(&m, &sc, &opts).unwrap();
+        assert_eq!(a.reason_count, vec![0; 6]);
+        assert_eq!(a.fixed.unwrap()[1].formation, -1);
+        let (l, w, d) = winds(100, 1, 1);
+        let sc = Scenarios {
+            length_m: &l,
+            wind_mps: &w,
+            wind_dir: &d,
+            n_scenarios: 1,
+        };
+        let c = Cancel::new();
+        c.cancel();
+        let e = aggregate_cancellable(&m, &sc, &opts, &c).unwrap_err();
+        assert_eq!(e, CoreError::Cancelled);
+    }
+}
