@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -278,6 +278,63 @@ impl PyEnergyModel {
             (&length_m, &wind_speed, &wind_dir),
             (mode, objective),
             drone_energy,
+            parallel_threshold,
+            threads,
+        )
+    }
+
+    /// Runs the selection into the numpy arrays of `out` (a dict of output name -> writable,
+    /// C-contiguous array of the output's dtype, one entry per service): only those outputs are
+    /// computed and written. Returns the `fixed_*` items (Fixed only).
+    #[pyo3(signature = (length_m, wind_speed, wind_dir, mode, objective, out,
+                        parallel_threshold=Int::from(select::DEFAULT_PARALLEL_THRESHOLD), threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn select_into<'py>(
+        &self,
+        py: Python<'py>,
+        length_m: PyReadonlyArray1<'py, f64>,
+        wind_speed: PyReadonlyArray1<'py, f64>,
+        wind_dir: PyReadonlyArray1<'py, i64>,
+        mode: &str,
+        objective: &str,
+        out: &Bound<'py, PyDict>,
+        parallel_threshold: Int,
+        threads: Option<Int>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        super::select::select_into(
+            py,
+            &self.inner,
+            (&length_m, &wind_speed, &wind_dir),
+            (mode, objective),
+            out,
+            parallel_threshold,
+            threads,
+        )
+    }
+
+    /// Per-scenario counts by reason and formation, selected energy totals and Fixed's choice
+    /// over `[S, n]` winds, with no per-service arrays; a dict of numpy arrays.
+    #[pyo3(signature = (length_m, wind_speed, wind_dir, mode, objective,
+                        parallel_threshold=Int::from(select::DEFAULT_PARALLEL_THRESHOLD), threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn select_aggregate<'py>(
+        &self,
+        py: Python<'py>,
+        length_m: PyReadonlyArray1<'py, f64>,
+        wind_speed: PyReadonlyArray2<'py, f64>,
+        wind_dir: PyReadonlyArray2<'py, i64>,
+        mode: &str,
+        objective: &str,
+        parallel_threshold: Int,
+        threads: Option<Int>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        super::select::select_aggregate(
+            py,
+            &self.inner,
+            &length_m,
+            &wind_speed,
+            &wind_dir,
+            (mode, objective),
             parallel_threshold,
             threads,
         )

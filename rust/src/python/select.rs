@@ -1,15 +1,21 @@
 //! `EnergyModel.select`: converts the arrays, runs the core selection with the GIL released (on
-//! a pool of `threads` when asked), and returns the result as a dict of numpy arrays.
+//! a pool of `threads` when asked), and returns the result as a dict of numpy arrays; the same
+//! into caller-owned arrays (`select_into`), and the per-scenario aggregate (`select_aggregate`).
 
-use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray1};
+use numpy::ndarray::{Dimension, Ix1, Ix2};
+use numpy::{
+    Element, IntoPyArray, PyArray, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyReadwriteArray, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::errors::{slice, Int, OrRaise};
 use super::{run_cancellable, thread_pool};
+use crate::aggregate::{self, AggregateOptions, Scenarios};
 use crate::energy::EnergyModel;
-use crate::error::threads_arg;
-use crate::select::{self, Mode, Objective, Options, Services};
+use crate::error::{threads_arg, CoreError};
+use crate::select::{self, Mode, Objective, Options, OutBuffers, Services};
 
 /// From this many values computed (services, or services x drones with `drone_energy`), a
 /// selection runs cancellable (Ctrl-C stops it); below, it runs in place (no thread hop).
@@ -86,10 +92,279 @@ pub(super) fn select<'py>(
         )?;
     }
     if let Some(fc) = sel.fixed {
-        out.set_item("fixed_formation", fc.formation)?;
-        out.set_item("fixed_wind_speed", fc.wind_mps)?;
-        out.set_item("fixed_wind_dir", fc.wind_dir)?;
-        out.set_item("fixed_length_m", fc.length_m)?;
+        set_fixed(&out, &fc)?;
     }
     Ok(out)
+}
+
+/// An `out` buffer that is not usable: InputError(arg="out").
+fn bad_out(py: Python<'_>, message: String) -> PyErr {
+    super::errors::to_py(
+        py,
+        CoreError::BadParameter {
+            arg: "out",
+            index: None,
+            message,
+        },
+    )
+}
+
+/// The names `select_into` accepts in `out`.
+const OUT_NAMES: [&str; 7] = [
+    "selected",
+    "formation",
+    "energy_j",
+    "reason",
+    "worst_fraction",
+    "min_reserve_j",
+    "drone_energy_j",
+];
+
+/// `out[name]` borrowed for writing: a writable array of `T` with `ndim` dimensions (else
+/// InputError naming `out`); None when `out` has no such key.
+fn out_array<'py, T: Element, D: Dimension>(
+    py: Python<'py>,
+    out: &Bound<'py, PyDict>,
+    name: &str,
+    dtype: &str,
+) -> PyResult<Option<PyReadwriteArray<'py, T, D>>> {
+    let Some(v) = out.get_item(name)? else {
+        return Ok(None);
+    };
+    let ndim = if name == "drone_energy_j" { 2 } else { 1 };
+    let a = v.cast::<PyArray<T, D>>().map_err(|_| {
+        bad_out(
+            py,
+            format!("{name} must be a {ndim}-D numpy array of {dtype}"),
+        )
+    })?;
+    let rw = a.try_readwrite().map_err(|e| {
+        let why = match e {
+            numpy::BorrowError::NotWriteable => "is not writable".to_string(),
+            numpy::BorrowError::AlreadyBorrowed => {
+                "shares memory with an input or another out array".to_string()
+            }
+            other => other.to_string(),
+        };
+        bad_out(py, format!("{name} {why}"))
+    })?;
+    Ok(Some(rw))
+}
+
+/// A buffer's data, or InputError naming `out` when it is not C-contiguous.
+fn out_slice<'a, T: Element, D: Dimension>(
+    py: Python<'_>,
+    a: &'a mut Option<PyReadwriteArray<'_, T, D>>,
+    name: &str,
+) -> PyResult<Option<&'a mut [T]>> {
+    match a {
+        None => Ok(None),
+        Some(a) => a
+            .as_slice_mut()
+            .map(Some)
+            .map_err(|_| bad_out(py, format!("{name} is not C-contiguous"))),
+    }
+}
+
+/// The Fixed choice as `fixed_*` items of `d`.
+fn set_fixed(d: &Bound<'_, PyDict>, fc: &select::FixedChoice) -> PyResult<()> {
+    d.set_item("fixed_formation", fc.formation)?;
+    d.set_item("fixed_wind_speed", fc.wind_mps)?;
+    d.set_item("fixed_wind_dir", fc.wind_dir)?;
+    d.set_item("fixed_length_m", fc.length_m)?;
+    Ok(())
+}
+
+/// `EnergyModel.select_into`: the selection into the arrays of `out` (only the outputs it
+/// holds are computed and written), GIL released. Returns the `fixed_*` items (Fixed only).
+pub(super) fn select_into<'py>(
+    py: Python<'py>,
+    model: &EnergyModel,
+    (length_m, wind_speed, wind_dir): Arrays<'_, 'py>,
+    (mode, objective): (&str, &str),
+    out: &Bound<'py, PyDict>,
+    parallel_threshold: Int,
+    threads: Option<Int>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let parallel_threshold = parallel_threshold
+        .0
+        .to_count("parallel_threshold", 0, usize::MAX, false)
+        .or_raise(py)?;
+    let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
+    let mode = Mode::parse(mode).or_raise(py)?;
+    let objective = Objective::parse(objective).or_raise(py)?;
+    for key in out.keys() {
+        let k: String = key
+            .extract()
+            .map_err(|_| bad_out(py, "keys must be output names (str)".to_string()))?;
+        if !OUT_NAMES.contains(&k.as_str()) {
+            return Err(bad_out(
+                py,
+                format!("unknown output {k:?}; expected some of {OUT_NAMES:?}"),
+            ));
+        }
+    }
+    let services = Services {
+        length_m: slice(py, "length_m", length_m)?,
+        wind_mps: slice(py, "wind_speed", wind_speed)?,
+        wind_dir: slice(py, "wind_dir", wind_dir)?,
+    };
+    let n = services.length_m.len();
+    let mut sel = out_array::<bool, Ix1>(py, out, "selected", "bool")?;
+    let mut frm = out_array::<i8, Ix1>(py, out, "formation", "int8")?;
+    let mut en = out_array::<f64, Ix1>(py, out, "energy_j", "float64")?;
+    let mut rsn = out_array::<u8, Ix1>(py, out, "reason", "uint8")?;
+    let mut wf = out_array::<f64, Ix1>(py, out, "worst_fraction", "float64")?;
+    let mut mr = out_array::<f64, Ix1>(py, out, "min_reserve_j", "float64")?;
+    let mut de = out_array::<f64, Ix2>(py, out, "drone_energy_j", "float64")?;
+    if let Some(a) = &de {
+        let shape = a.shape();
+        if shape != [n, model.n_drones()] {
+            return Err(bad_out(
+                py,
+                format!(
+                    "drone_energy_j has shape {shape:?}, expected [{n}, {}] (services, drones)",
+                    model.n_drones()
+                ),
+            ));
+        }
+    }
+    let buffers = OutBuffers {
+        selected: out_slice(py, &mut sel, "selected")?,
+        formation: out_slice(py, &mut frm, "formation")?,
+        energy_j: out_slice(py, &mut en, "energy_j")?,
+        reason: out_slice(py, &mut rsn, "reason")?,
+        worst_fraction: out_slice(py, &mut wf, "worst_fraction")?,
+        min_reserve_j: out_slice(py, &mut mr, "min_reserve_j")?,
+        drone_energy_j: out_slice(py, &mut de, "drone_energy_j")?,
+    };
+    let values = if buffers.drone_energy_j.is_some() {
+        n.saturating_mul(model.n_drones())
+    } else {
+        n
+    };
+    let opts = Options {
+        mode,
+        objective,
+        drone_energy: buffers.drone_energy_j.is_some(),
+        parallel_threshold,
+    };
+    let pool = match threads {
+        Some(k) if n >= parallel_threshold => Some(thread_pool(py, k)?),
+        _ => None,
+    };
+    let result = if values >= CANCELLABLE_FROM {
+        run_cancellable(py, pool.as_deref(), |cancel| {
+            select::select_into(model, &services, &opts, buffers, cancel)
+        })?
+    } else {
+        py.detach(|| {
+            let cancel = crate::error::Cancel::new();
+            match &pool {
+                Some(p) => {
+                    p.install(|| select::select_into(model, &services, &opts, buffers, &cancel))
+                }
+                None => select::select_into(model, &services, &opts, buffers, &cancel),
+            }
+        })
+    };
+    let fixed = result.or_raise(py)?;
+    let d = PyDict::new(py);
+    if let Some(fc) = fixed {
+        set_fixed(&d, &fc)?;
+    }
+    Ok(d)
+}
+
+/// `EnergyModel.select_aggregate`: per-scenario counts and totals over `[S, n]` winds, GIL
+/// released, cancellable on large inputs.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn select_aggregate<'py>(
+    py: Python<'py>,
+    model: &EnergyModel,
+    length_m: &PyReadonlyArray1<'py, f64>,
+    wind_speed: &PyReadonlyArray2<'py, f64>,
+    wind_dir: &PyReadonlyArray2<'py, i64>,
+    (mode, objective): (&str, &str),
+    parallel_threshold: Int,
+    threads: Option<Int>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let parallel_threshold = parallel_threshold
+        .0
+        .to_count("parallel_threshold", 0, usize::MAX, false)
+        .or_raise(py)?;
+    let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
+    let mode = Mode::parse(mode).or_raise(py)?;
+    let objective = Objective::parse(objective).or_raise(py)?;
+    let length = slice(py, "length_m", length_m)?;
+    let n = length.len();
+    let (s_shape, d_shape) = (wind_speed.shape().to_vec(), wind_dir.shape().to_vec());
+    for (arg, shape) in [("wind_speed", &s_shape), ("wind_dir", &d_shape)] {
+        if shape[1] != n || shape != &s_shape {
+            return Err(super::errors::to_py(
+                py,
+                CoreError::BadParameter {
+                    arg,
+                    index: None,
+                    message: format!(
+                        "has shape {shape:?}, expected [{}, {n}] (scenarios, services; \
+                         wind_speed and wind_dir of one shape)",
+                        s_shape[0]
+                    ),
+                },
+            ));
+        }
+    }
+    let not_contiguous = |arg| super::errors::to_py(py, CoreError::NotContiguous { arg });
+    let sc = Scenarios {
+        length_m: length,
+        wind_mps: wind_speed
+            .as_slice()
+            .map_err(|_| not_contiguous("wind_speed"))?,
+        wind_dir: wind_dir.as_slice().map_err(|_| not_contiguous("wind_dir"))?,
+        n_scenarios: s_shape[0],
+    };
+    let opts = AggregateOptions {
+        mode,
+        objective,
+        parallel_threshold,
+    };
+    let total = sc.n_scenarios.saturating_mul(n);
+    let pool = match threads {
+        Some(k) if total >= parallel_threshold => Some(thread_pool(py, k)?),
+        _ => None,
+    };
+    let result = if total >= CANCELLABLE_FROM {
+        run_cancellable(py, pool.as_deref(), |cancel| {
+            aggregate::aggregate_cancellable(model, &sc, &opts, cancel)
+        })?
+    } else {
+        py.detach(|| match &pool {
+            Some(p) => p.install(|| aggregate::aggregate(model, &sc, &opts)),
+            None => aggregate::aggregate(model, &sc, &opts),
+        })
+    };
+    let a = result.or_raise(py)?;
+    let (ns, nf) = (a.n_scenarios, a.n_formations);
+    let counts = |v: Vec<u64>, cols: usize| -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let v: Vec<i64> = v.into_iter().map(|c| c as i64).collect();
+        Ok(v.into_pyarray(py).reshape([ns, cols])?)
+    };
+    let d = PyDict::new(py);
+    d.set_item("reason_count", counts(a.reason_count, 3)?)?;
+    d.set_item("formation_count", counts(a.formation_count, nf)?)?;
+    d.set_item(
+        "selected_formation_count",
+        counts(a.selected_formation_count, nf)?,
+    )?;
+    d.set_item("selected_energy_j", a.selected_energy_j.into_pyarray(py))?;
+    if let Some(f) = a.fixed {
+        let col_i = |g: fn(&select::FixedChoice) -> i64| f.iter().map(g).collect::<Vec<_>>();
+        let col_f = |g: fn(&select::FixedChoice) -> f64| f.iter().map(g).collect::<Vec<_>>();
+        d.set_item("fixed_formation", col_i(|c| c.formation).into_pyarray(py))?;
+        d.set_item("fixed_wind_speed", col_f(|c| c.wind_mps).into_pyarray(py))?;
+        d.set_item("fixed_wind_dir", col_i(|c| c.wind_dir).into_pyarray(py))?;
+        d.set_item("fixed_length_m", col_f(|c| c.length_m).into_pyarray(py))?;
+    }
+    Ok(d)
 }
