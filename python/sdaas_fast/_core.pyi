@@ -7,13 +7,15 @@ InputError naming the argument, never a bare OverflowError). Long calls (``Compo
 0.1 s of Ctrl-C and raise ``KeyboardInterrupt``, keeping nothing of their work.
 """
 
-from typing import Final, final
+from typing import Any, Final, final
 
 import numpy as np
 import numpy.typing as npt
 
 from ._types import (
+    AggregateArrays,
     ComposerServices,
+    FixedItems,
     Method,
     Mode,
     Objective,
@@ -25,6 +27,7 @@ from ._types import (
 )
 
 __all__ = [
+    "AGGREGATE_CHUNK",
     "BEAUFORT_LOWER_MPS",
     "DEFAULT_MAX_LABELS",
     "DEFAULT_PARALLEL_THRESHOLD",
@@ -47,6 +50,8 @@ __all__ = [
 UNSAFE_WIND_MPS: Final[float]
 BEAUFORT_LOWER_MPS: Final[list[float]]
 DEFAULT_PARALLEL_THRESHOLD: Final[int]
+AGGREGATE_CHUNK: Final[int]
+"""Services per chunk of `select_aggregate`'s energy summation order (16384)."""
 DEFAULT_MAX_LABELS: Final[int]
 DEFAULT_STATION_GRAPH_MAX_ENTRIES: Final[int]
 MAX_THREADS: Final[int]
@@ -168,6 +173,32 @@ class EnergyModel:
         threads: int | None = None,
     ) -> SelectionArrays:
         """Runs Fixed or Adaptive selection; returns a dict of numpy arrays."""
+    def select_into(
+        self,
+        length_m: npt.NDArray[np.float64],
+        wind_speed: npt.NDArray[np.float64],
+        wind_dir: npt.NDArray[np.int64],
+        mode: Mode,
+        objective: Objective,
+        out: dict[str, npt.NDArray[Any]],
+        parallel_threshold: int = ...,
+        threads: int | None = None,
+    ) -> FixedItems:
+        """Runs the selection into the numpy arrays of `out` (a dict of output name -> writable,
+        C-contiguous array of the output's dtype, one entry per service): only those outputs are
+        computed and written. Returns the `fixed_*` items (Fixed only)."""
+    def select_aggregate(
+        self,
+        length_m: npt.NDArray[np.float64],
+        wind_speed: npt.NDArray[np.float64],
+        wind_dir: npt.NDArray[np.int64],
+        mode: Mode,
+        objective: Objective,
+        parallel_threshold: int = ...,
+        threads: int | None = None,
+    ) -> AggregateArrays:
+        """Per-scenario counts by reason and formation, selected energy totals and Fixed's choice
+        over `[S, n]` winds, with no per-service arrays; a dict of numpy arrays."""
 
 def beaufort(wind_mps: float) -> int:
     """Beaufort number (0..=6) of a wind speed (m/s); >= 10.8 m/s is 6. NaN, infinite or negative

@@ -17,7 +17,10 @@ __all__ = [
     "WindScaling",
     "RouteObjective",
     "Method",
+    "OutputName",
     "SelectionArrays",
+    "FixedItems",
+    "AggregateArrays",
     "StopArrays",
     "RouteArrays",
     "RouteBatchArrays",
@@ -34,6 +37,8 @@ RouteObjective = Literal["time", "energy"]
 """What a route minimises."""
 Method = Literal["exact", "dijkstra_check", "dijkstra_node_time"]
 """How a route is found: the exact search or one of the two baselines."""
+OutputName = Literal["selected", "formation", "energy_j", "reason", "worst_fraction", "min_reserve_j"]
+"""A per-service output of the selection (``select(..., outputs=...)``)."""
 
 
 class SelectionArrays(TypedDict):
@@ -50,6 +55,29 @@ class SelectionArrays(TypedDict):
     fixed_wind_speed: NotRequired[float]
     fixed_wind_dir: NotRequired[int]
     fixed_length_m: NotRequired[float]
+
+
+class FixedItems(TypedDict):
+    """``EnergyModel.select_into``: Fixed's choice (the keys only for Fixed)."""
+
+    fixed_formation: NotRequired[int]
+    fixed_wind_speed: NotRequired[float]
+    fixed_wind_dir: NotRequired[int]
+    fixed_length_m: NotRequired[float]
+
+
+class AggregateArrays(TypedDict):
+    """``EnergyModel.select_aggregate``: one row per wind scenario; the ``fixed_*`` keys only for
+    Fixed."""
+
+    reason_count: npt.NDArray[np.int64]
+    formation_count: npt.NDArray[np.int64]
+    selected_formation_count: npt.NDArray[np.int64]
+    selected_energy_j: npt.NDArray[np.float64]
+    fixed_formation: NotRequired[npt.NDArray[np.int64]]
+    fixed_wind_speed: NotRequired[npt.NDArray[np.float64]]
+    fixed_wind_dir: NotRequired[npt.NDArray[np.int64]]
+    fixed_length_m: NotRequired[npt.NDArray[np.float64]]
 
 
 class StopArrays(TypedDict):

@@ -13,16 +13,19 @@ from typing import Any, Literal, final
 import numpy as np
 
 from .. import _core
-from .._types import SelectionArrays
+from .._types import AggregateArrays, FixedItems, SelectionArrays
 from .._input import check_choice
 from ..errors import InputError
 from ..wind.scaling import SCALINGS, Scaling
 from .formation import FormationTable
 from .swarm import Swarm
 
-__all__ = ["DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "EnergyModel", "Mode", "Objective", "energy_model",
+__all__ = ["AGGREGATE_CHUNK", "DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "EnergyModel", "Mode", "Objective", "energy_model",
            "resolve"]
 
+AGGREGATE_CHUNK: int = _core.AGGREGATE_CHUNK
+"""Services per chunk of the aggregate's energy summation order (see
+:mod:`sdaas_fast.selection.scenarios`)."""
 DEFAULT_PARALLEL_THRESHOLD: int = _core.DEFAULT_PARALLEL_THRESHOLD
 """Selections of at least this many services run in parallel (rayon, GIL released)."""
 
@@ -161,6 +164,21 @@ class EnergyModel:
         direction codes; a dict of numpy arrays (use :func:`sdaas_fast.select` for a result)."""
         return self._handle.select(length_m, wind_speed, wind_dir, mode, objective, drone_energy,
                                    parallel_threshold, threads)
+
+    def select_into(self, length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, mode: Mode,
+                    objective: Objective, out: dict[str, np.ndarray],
+                    parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD, threads: int | None = None) -> FixedItems:
+        """The core's selection into the arrays of ``out`` (output name -> writable C-contiguous
+        array); only those outputs are computed. Returns Fixed's choice (``fixed_*`` items)."""
+        return self._handle.select_into(length_m, wind_speed, wind_dir, mode, objective, out,
+                                        parallel_threshold, threads)
+
+    def select_aggregate(self, length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, mode: Mode,
+                         objective: Objective, parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
+                         threads: int | None = None) -> AggregateArrays:
+        """The core's per-scenario aggregate over ``[S, n]`` wind speeds and direction codes."""
+        return self._handle.select_aggregate(length_m, wind_speed, wind_dir, mode, objective,
+                                             parallel_threshold, threads)
 
     @property
     def handle(self) -> _core.EnergyModel:

@@ -1,4 +1,5 @@
-"""The result of a selection: :class:`SelectionResult` (per-service arrays) and :class:`Reason`."""
+"""The result of a selection: :class:`SelectionResult` (per-service arrays), :class:`PartialSelection`
+(only the outputs asked for) and :class:`Reason`."""
 
 from __future__ import annotations
 
@@ -9,10 +10,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .._types import OutputName
     from ..energy.model import Mode, Objective
     from ..wind.scaling import Scaling
 
-__all__ = ["REASON_LABELS", "Reason", "SelectionResult"]
+__all__ = ["OUTPUTS", "REASON_LABELS", "PartialSelection", "Reason", "SelectionResult"]
+
+OUTPUTS: tuple[OutputName, ...] = ("selected", "formation", "energy_j", "reason", "worst_fraction", "min_reserve_j")
+"""The per-service outputs of a selection, in this order (``select(..., outputs=...)``)."""
 
 
 class Reason(enum.IntEnum):
@@ -106,3 +111,44 @@ class SelectionResult:
         if self.mode == "fixed":
             extra = f", fixed_formation={self.fixed_formation_name!r}"
         return f"SelectionResult(mode={self.mode!r}, objective={self.objective!r}, {self.counts()}{extra})"
+
+
+@dataclass(frozen=True, eq=False)
+class PartialSelection:
+    """The outputs of ``select(..., outputs=...)``: the arrays asked for (as in
+    :class:`SelectionResult`, bit for bit), None for the others, which were not computed.
+
+    Attributes:
+        outputs: the names of the outputs held, in :data:`OUTPUTS` order.
+        n_services: the number of services.
+        selected, formation, energy_j, reason, worst_fraction, min_reserve_j, drone_energy_j:
+            as in :class:`SelectionResult`, or None when not asked for.
+        mode, objective, wind_scaling, formations, directions, fixed_*: as in
+            :class:`SelectionResult` (Fixed's choice is always computed for Fixed).
+    """
+
+    outputs: tuple[OutputName, ...]
+    n_services: int
+    mode: Mode
+    objective: Objective
+    wind_scaling: Scaling
+    formations: tuple[str, ...]
+    directions: tuple[str, ...]
+    selected: np.ndarray | None = None
+    formation: np.ndarray | None = None
+    energy_j: np.ndarray | None = None
+    reason: np.ndarray | None = None
+    worst_fraction: np.ndarray | None = None
+    min_reserve_j: np.ndarray | None = None
+    drone_energy_j: np.ndarray | None = None
+    fixed_formation: int | None = None
+    fixed_wind_speed: float | None = None
+    fixed_wind_dir: int | None = None
+    fixed_length_m: float | None = field(default=None, repr=False)
+
+    def __len__(self) -> int:
+        return self.n_services
+
+    def __repr__(self) -> str:
+        return (f"PartialSelection(mode={self.mode!r}, objective={self.objective!r}, outputs={self.outputs!r}, "
+                f"n_services={self.n_services})")

@@ -4,10 +4,12 @@ Rust core through the one :class:`~sdaas_fast.energy.EnergyModel`. See
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Iterable
+from typing import Any, overload
 
 import numpy as np
 
+from .._types import OutputName
 from .._input import as_codes, as_float64, check_choice, check_lengths
 from ..energy.formation import FormationTable
 from ..energy.model import (
@@ -24,10 +26,10 @@ from ..energy.swarm import Swarm
 from ..errors import InputError
 from ..skyway import Skyway
 from ..wind.scaling import SCALINGS, Scaling
-from .result import SelectionResult
+from .result import OUTPUTS, PartialSelection, SelectionResult
 
-__all__ = ["DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "Mode", "Objective", "model_for", "prepare", "resolve",
-           "select"]
+__all__ = ["DEFAULT_PARALLEL_THRESHOLD", "DTYPES", "MODES", "OBJECTIVES", "Mode", "Objective", "check_outputs", "model_for",
+           "prepare", "resolve", "select"]
 
 
 def prepare(length_m: Any, wind_speed: Any, wind_dir: Any, mode: Any, objective: Any, wind_scaling: Any,
@@ -59,6 +61,23 @@ def model_for(model: EnergyModel | None, swarm: Swarm | None, table: FormationTa
     return cached_model(swarm, table, wind_scaling)
 
 
+DTYPES: dict[str, type] = {"selected": np.bool_, "formation": np.int8, "energy_j": np.float64, "reason": np.uint8,
+                           "worst_fraction": np.float64, "min_reserve_j": np.float64}
+"""The dtype of each per-service output."""
+
+
+def check_outputs(outputs: Any) -> tuple[OutputName, ...]:
+    """The output names asked for, in :data:`OUTPUTS` order (InputError(arg="outputs") otherwise)."""
+    if isinstance(outputs, (str, bytes)) or not isinstance(outputs, Iterable):
+        raise InputError(f"outputs: expected a sequence of output names from {OUTPUTS}, got {outputs!r}", arg="outputs")
+    asked = list(outputs)
+    for x in asked:
+        if not isinstance(x, str) or x not in OUTPUTS:
+            raise InputError(f"outputs: unknown output {x!r}; expected some of {OUTPUTS}", arg="outputs")
+    return tuple(name for name in OUTPUTS if name in asked)
+
+
+@overload
 def select(
     length_m: Any,
     wind_speed: Any = None,
@@ -73,7 +92,48 @@ def select(
     return_drone_energy: bool = False,
     parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
     threads: int | None = None,
-) -> SelectionResult:
+    out: SelectionResult | PartialSelection | None = None,
+    outputs: None = None,
+) -> SelectionResult: ...
+
+
+@overload
+def select(
+    length_m: Any,
+    wind_speed: Any = None,
+    wind_dir: Any = None,
+    *,
+    mode: Mode = "adaptive",
+    objective: Objective = "energy",
+    swarm: Swarm | None = None,
+    table: FormationTable | None = None,
+    wind_scaling: Scaling = "paper",
+    model: EnergyModel | None = None,
+    return_drone_energy: bool = False,
+    parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
+    threads: int | None = None,
+    out: SelectionResult | PartialSelection | None = None,
+    outputs: Iterable[OutputName],
+) -> PartialSelection: ...
+
+
+def select(
+    length_m: Any,
+    wind_speed: Any = None,
+    wind_dir: Any = None,
+    *,
+    mode: Mode = "adaptive",
+    objective: Objective = "energy",
+    swarm: Swarm | None = None,
+    table: FormationTable | None = None,
+    wind_scaling: Scaling = "paper",
+    model: EnergyModel | None = None,
+    return_drone_energy: bool = False,
+    parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
+    threads: int | None = None,
+    out: SelectionResult | PartialSelection | None = None,
+    outputs: Iterable[OutputName] | None = None,
+) -> SelectionResult | PartialSelection:
     """Selects the directed services the swarm can fly, and the formation for each.
 
     Args:
@@ -94,9 +154,22 @@ def select(
         return_drone_energy: also return the (services, drones) per-drone energies (J).
         parallel_threshold: run in parallel (rayon, GIL released) from this many services on.
         threads: number of threads (default: all cores). Results do not depend on it.
+        out: an earlier result (:class:`SelectionResult` or :class:`PartialSelection`) of the
+            same number of services whose arrays are reused: the core writes into them (GIL
+            released) instead of allocating new ones, and the result returned shares them. **The
+            earlier result is overwritten** (its arrays now hold the new values; on an error,
+            unspecified ones). It must hold every output asked for (and ``drone_energy_j`` with
+            ``return_drone_energy``); mode and objective may differ. Its arrays must be writable,
+            C-contiguous, of the output's dtype and length, and not share memory with the
+            inputs, else InputError(arg="out").
+        outputs: the names of the per-service outputs to compute (from :data:`OUTPUTS`:
+            ``"selected"``, ``"formation"``, ``"energy_j"``, ``"reason"``, ``"worst_fraction"``,
+            ``"min_reserve_j"``); the others are neither computed nor written, and the result is
+            a :class:`PartialSelection`. Default: all, and a :class:`SelectionResult`.
 
     Returns:
-        A :class:`SelectionResult`.
+        A :class:`SelectionResult` (a :class:`PartialSelection` when ``outputs`` is given); the
+        values are bit for bit the same with or without ``out`` and ``outputs``.
     """
     if isinstance(length_m, Skyway):
         if wind_speed is not None or wind_dir is not None:
@@ -123,7 +196,14 @@ def select(
         raise InputError(f"parallel_threshold: expected an integer >= 0, got {parallel_threshold!r}", arg="parallel_threshold")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
         raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
-    out = m.select(length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold), threads)
+    if out is not None or outputs is not None:
+        return _select_into(m, length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold),
+                            threads, out, outputs)
+    arrays = m.select(length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold), threads)
+    return _result(m, mode, objective, dict(arrays))
+
+
+def _result(m: EnergyModel, mode: Mode, objective: Objective, out: dict[str, Any]) -> SelectionResult:
     return SelectionResult(
         selected=out["selected"],
         formation=out["formation"],
@@ -141,4 +221,39 @@ def select(
         fixed_wind_speed=out.get("fixed_wind_speed"),
         fixed_wind_dir=out.get("fixed_wind_dir"),
         fixed_length_m=out.get("fixed_length_m"),
+    )
+
+
+def _select_into(m: EnergyModel, length: np.ndarray, speed: np.ndarray, codes: np.ndarray, mode: Mode,
+                 objective: Objective, drone_energy: bool, parallel_threshold: int, threads: int | None,
+                 out: SelectionResult | PartialSelection | None,
+                 outputs: Iterable[OutputName] | None) -> SelectionResult | PartialSelection:
+    """``select`` with ``out`` or ``outputs``: the core writes into the buffers of ``out`` (or
+    fresh uninitialised ones), only the outputs asked for."""
+    names = OUTPUTS if outputs is None else check_outputs(outputs)
+    n = len(length)
+    bufs: dict[str, np.ndarray] = {}
+    if out is not None:
+        if not isinstance(out, (SelectionResult, PartialSelection)):
+            raise TypeError(f"out: expected a SelectionResult or PartialSelection, got {type(out).__name__}")
+        for name in names + (("drone_energy_j",) if drone_energy else ()):
+            a = getattr(out, name)
+            if a is None:
+                raise InputError(f"out: has no {name} array to reuse (it was selected without that output)", arg="out")
+            bufs[name] = a
+    else:
+        bufs = {name: np.empty(n, dtype=DTYPES[name]) for name in names}
+        if drone_energy:
+            bufs["drone_energy_j"] = np.empty((n, m.n_drones), dtype=np.float64)
+    fixed = m.select_into(length, speed, codes, mode, objective, bufs, parallel_threshold, threads)
+    if outputs is None:
+        return _result(m, mode, objective, {**bufs, **fixed})
+    return PartialSelection(
+        outputs=names, n_services=n, mode=mode, objective=objective, wind_scaling=m.wind_scaling,
+        formations=m.table.formations, directions=m.table.directions,
+        selected=bufs.get("selected"), formation=bufs.get("formation"), energy_j=bufs.get("energy_j"),
+        reason=bufs.get("reason"), worst_fraction=bufs.get("worst_fraction"), min_reserve_j=bufs.get("min_reserve_j"),
+        drone_energy_j=bufs.get("drone_energy_j"), fixed_formation=fixed.get("fixed_formation"),
+        fixed_wind_speed=fixed.get("fixed_wind_speed"), fixed_wind_dir=fixed.get("fixed_wind_dir"),
+        fixed_length_m=fixed.get("fixed_length_m"),
     )

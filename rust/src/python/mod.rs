@@ -181,6 +181,7 @@ mod _core {
         use crate::{compose, error, formation, select, wind};
         m.add("UNSAFE_WIND_MPS", wind::UNSAFE_WIND_MPS)?;
         m.add("BEAUFORT_LOWER_MPS", wind::BEAUFORT_LOWER_MPS.to_vec())?;
+        m.add("AGGREGATE_CHUNK", crate::aggregate::AGGREGATE_CHUNK)?;
         m.add(
             "DEFAULT_PARALLEL_THRESHOLD",
             select::DEFAULT_PARALLEL_THRESHOLD,
