@@ -119,7 +119,10 @@ fn shift(e: CoreError, by: usize) -> CoreError {
 /// The arrays' shapes: winds of `n_scenarios x n` entries.
 fn check_shapes(sc: &Scenarios) -> Result<(), CoreError> {
     let want = sc.n_scenarios.checked_mul(sc.length_m.len());
-    for (arg, len) in [("wind_speed", sc.wind_mps.len()), ("wind_dir", sc.wind_dir.len())] {
+    for (arg, len) in [
+        ("wind_speed", sc.wind_mps.len()),
+        ("wind_dir", sc.wind_dir.len()),
+    ] {
         if want != Some(len) {
             return Err(CoreError::BadParameter {
                 arg,
@@ -333,14 +336,21 @@ mod tests {
     use crate::{Scaling, Swarm};
 
     fn model() -> EnergyModel {
-        EnergyModel::new(&FormationTable::paper(), &Swarm::phantom3(5), Scaling::Paper).unwrap()
+        EnergyModel::new(
+            &FormationTable::paper(),
+            &Swarm::phantom3(5),
+            Scaling::Paper,
+        )
+        .unwrap()
     }
 
     /// Deterministic pseudo-random services (an LCG; no dependency).
     fn winds(n: usize, ns: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<i64>) {
         let mut x = seed;
         let mut next = move || {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (x >> 11) as f64 / (1u64 << 53) as f64
         };
         let l = (0..n).map(|_| 5.0 + 4000.0 * next()).collect();

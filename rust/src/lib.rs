@@ -29,6 +29,9 @@ pub mod wind;
 #[cfg(feature = "python")]
 mod python;
 
+pub use aggregate::{
+    aggregate, aggregate_cancellable, Aggregate, AggregateOptions, Scenarios, AGGREGATE_CHUNK,
+};
 pub use compose::{
     charge_schedule, makespan, schedule, Composer, Method, Network, Options as ComposeOptions,
     Route, RouteObjective, Schedule, ServiceArrays, Stations, Status, Stop,
@@ -36,11 +39,8 @@ pub use compose::{
 pub use energy::{EnergyModel, Swarm};
 pub use error::{check_threads, threads_arg, Cancel, CoreError, IntArg, MAX_THREADS};
 pub use formation::FormationTable;
-pub use aggregate::{
-    aggregate, aggregate_cancellable, Aggregate, AggregateOptions, Scenarios, AGGREGATE_CHUNK,
-};
 pub use select::{
-    select, select_cancellable, select_into, FixedChoice, Mode, Objective, OutBuffers,
-    Options as SelectOptions, Selection, Services,
+    select, select_cancellable, select_into, FixedChoice, Mode, Objective,
+    Options as SelectOptions, OutBuffers, Selection, Services,
 };
 pub use wind::{beaufort, beaufort_checked, Scaling};

@@ -495,7 +495,11 @@ fn run_chunk_generic<const READ: u8>(
         if need_check {
             let (ok, worst, res) = model.check(f, d, t, sf, row);
             put(&mut out.selected, j, ok);
-            put(&mut out.reason, j, if ok { REASON_OK } else { REASON_BATTERY });
+            put(
+                &mut out.reason,
+                j,
+                if ok { REASON_OK } else { REASON_BATTERY },
+            );
             put(&mut out.worst_fraction, j, worst);
             put(&mut out.min_reserve_j, j, res);
         }

@@ -409,7 +409,9 @@ fn select_into_equals_select_bit_for_bit() {
     let n = 70_000;
     let mut x = 12345u64;
     let mut next = move || {
-        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (x >> 11) as f64 / (1u64 << 53) as f64
     };
     let l: Vec<f64> = (0..n).map(|_| 4000.0 * next()).collect();

@@ -4,8 +4,8 @@
 
 use numpy::ndarray::{Dimension, Ix1, Ix2};
 use numpy::{
-    Element, IntoPyArray, PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyReadwriteArray, PyUntypedArrayMethods,
+    Element, IntoPyArray, PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1,
+    PyReadonlyArray2, PyReadwriteArray, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -96,7 +96,9 @@ pub(super) fn select<'py>(
         py.detach(|| {
             let cancel = crate::error::Cancel::new();
             match &pool {
-                Some(p) => p.install(|| select::select_out(model, &services, &opts, buffers, &cancel)),
+                Some(p) => {
+                    p.install(|| select::select_out(model, &services, &opts, buffers, &cancel))
+                }
                 None => select::select_out(model, &services, &opts, buffers, &cancel),
             }
         })
@@ -122,14 +124,14 @@ pub(super) fn select<'py>(
 /// The data of a fresh C-contiguous array that nothing else refers to yet, as slots to write.
 ///
 /// # Safety
-/// `a` must be C-contiguous and not accessed otherwise while the slice lives.
+/// `a` must be C-contiguous, outlive `'a`, and not be accessed otherwise while the slice lives.
 unsafe fn slots<'a, T: Element, D: Dimension>(
-    a: &'a Bound<'_, PyArray<T, D>>,
+    a: &Bound<'_, PyArray<T, D>>,
 ) -> &'a mut [std::mem::MaybeUninit<T>] {
-    let len = a.len();
-    // SAFETY: the array owns `len` elements of T, contiguous from `data()` (fresh from
+    let (data, len) = (a.data(), a.len());
+    // SAFETY: the array owns `len` elements of T, contiguous from `data` (fresh from
     // PyArray::new); MaybeUninit slots are valid for any content; the caller has the only access.
-    unsafe { std::slice::from_raw_parts_mut(a.data() as *mut std::mem::MaybeUninit<T>, len) }
+    unsafe { std::slice::from_raw_parts_mut(data as *mut std::mem::MaybeUninit<T>, len) }
 }
 
 /// An `out` buffer that is not usable: InputError(arg="out").
@@ -356,7 +358,9 @@ pub(super) fn select_aggregate<'py>(
         wind_mps: wind_speed
             .as_slice()
             .map_err(|_| not_contiguous("wind_speed"))?,
-        wind_dir: wind_dir.as_slice().map_err(|_| not_contiguous("wind_dir"))?,
+        wind_dir: wind_dir
+            .as_slice()
+            .map_err(|_| not_contiguous("wind_dir"))?,
         n_scenarios: s_shape[0],
     };
     let opts = AggregateOptions {
@@ -383,7 +387,7 @@ pub(super) fn select_aggregate<'py>(
     let (ns, nf) = (a.n_scenarios, a.n_formations);
     let counts = |v: Vec<u64>, cols: usize| -> PyResult<Bound<'py, PyArray2<i64>>> {
         let v: Vec<i64> = v.into_iter().map(|c| c as i64).collect();
-        Ok(v.into_pyarray(py).reshape([ns, cols])?)
+        v.into_pyarray(py).reshape([ns, cols])
     };
     let d = PyDict::new(py);
     d.set_item("reason_count", counts(a.reason_count, 3)?)?;

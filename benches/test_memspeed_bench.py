@@ -1,0 +1,87 @@
+"""Selection at memory speed (issue 13, item 5), each beside its baseline in one group:
+
+* at 10,000,000 services: one numpy copy of the three inputs (the baseline), the default
+  ``select``, ``select(out=...)`` into preallocated buffers (all outputs, and formation + energy
+  only), and the aggregate-only path (one scenario);
+* over 100 wind scenarios of the 164,754 Porto services: one ``aggregate`` call against 100
+  default ``select`` calls (skipped, with the reason, when the Porto network is not found).
+
+Run: ``pytest benches/test_memspeed_bench.py --benchmark-only`` (release build); compare the
+ratios within one run. ``docs/performance_memory.md`` has the numbers.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+import sdaas_fast as sf
+from conftest import services
+from sdaas_fast.selection import aggregate
+
+N = 10_000_000
+ROUNDS = {"rounds": 7, "iterations": 1, "warmup_rounds": 1}
+
+
+@pytest.mark.parametrize("mode", ["adaptive", "fixed"])
+@pytest.mark.parametrize("impl", ["copy_inputs", "default", "out", "out_formation_energy", "aggregate"])
+def test_memspeed_10m(benchmark, impl: str, mode: str) -> None:  # type: ignore[no-untyped-def]
+    L, W, D = services(N)
+    benchmark.group = f"memory speed {mode} n={N:,}"
+    benchmark.extra_info["services"] = N
+    if impl == "copy_inputs":  # the baseline: read 24 B and write 24 B per service
+        benchmark.pedantic(lambda: (L.copy(), W.copy(), D.copy()), **ROUNDS)
+        return
+    if impl == "default":
+        r = benchmark.pedantic(lambda: sf.select(L, W, D, mode=mode), **ROUNDS)
+        assert r.n_selected > 0.5 * N
+        return
+    if impl == "out":
+        prev = sf.select(L, W, D, mode=mode)
+        r = benchmark.pedantic(lambda: sf.select(L, W, D, mode=mode, out=prev), **ROUNDS)  # type: ignore[arg-type]
+        assert r.energy_j is prev.energy_j
+        return
+    if impl == "out_formation_energy":
+        fe = ("formation", "energy_j")
+        part = sf.select(L, W, D, mode=mode, outputs=fe)  # type: ignore[arg-type]
+        p = benchmark.pedantic(lambda: sf.select(L, W, D, mode=mode, outputs=fe, out=part), **ROUNDS)  # type: ignore[arg-type]
+        assert p.energy_j is part.energy_j
+        return
+    W2, D2 = W[None, :], D[None, :]
+    a = benchmark.pedantic(lambda: aggregate(L, (W2, D2), mode=mode), **ROUNDS)  # type: ignore[arg-type]
+    assert a.n_selected[0] > 0.5 * N
+
+
+@pytest.fixture(scope="module")
+def porto_winds() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if "SDAAS_NETWORKS" not in os.environ:
+        pytest.skip("SDAAS_NETWORKS is not set and ../shared/data/networks was not found: no Porto network")
+    try:
+        sky = sf.datasets.resolve("porto")
+    except Exception as e:  # not found on the search path
+        pytest.skip(f"the Porto network is not available: {e}")
+    ws = [sky.paper_wind(seed=k).wind for k in range(100)]
+    assert all(w is not None for w in ws)
+    model = sf.EnergyModel()
+    speed = np.stack([w.select_speed_mps for w in ws if w is not None])
+    codes = np.stack([w.codes_for(model.table) for w in ws if w is not None])
+    return np.ascontiguousarray(sky.length_m, dtype=np.float64), speed, codes
+
+
+@pytest.mark.parametrize("mode", ["adaptive", "fixed"])
+@pytest.mark.parametrize("impl", ["select_x100", "aggregate_x100"])
+def test_porto_sweep_100(benchmark, porto_winds, impl: str, mode: str) -> None:  # type: ignore[no-untyped-def]
+    L, W, D = porto_winds
+    benchmark.group = f"Porto sweep {mode}: 100 scenarios x {len(L):,} services"
+    benchmark.extra_info["services"] = len(L)
+    benchmark.extra_info["scenarios"] = W.shape[0]
+    if impl == "select_x100":  # the baseline: 100 default calls, totals from the result
+        def run() -> list[float]:
+            return [sf.select(L, W[i], D[i], mode=mode).total_energy_j() for i in range(W.shape[0])]  # type: ignore[arg-type]
+        totals = benchmark.pedantic(run, rounds=5, iterations=1, warmup_rounds=1)
+        assert len(totals) == 100
+        return
+    a = benchmark.pedantic(lambda: aggregate(L, (W, D), mode=mode), rounds=5, iterations=1, warmup_rounds=1)  # type: ignore[arg-type]
+    assert len(a) == 100
