@@ -2,7 +2,7 @@
 KeyboardInterrupt long before the call would have finished, and leave nothing half-done (the
 planner still answers; an interrupted station graph is simply built again on next use).
 
-The core checks a cancel flag between chunks (select), between requests and every 1,024 search
+The core checks a cancel flag between chunks (select, aggregate), between requests and every 1,024 search
 steps (routing) and per station (the station graph), and the calling thread polls for signals
 every 50 ms. The design latency is well under a second (measured 10-110 ms); the assertion below
 only separates "cancelled" from "waited for the batch" (each call runs for tens of seconds
@@ -38,6 +38,13 @@ pairs = rng.integers(0, sky.n_nodes, (20_000, 2))
 if scenario == "select":
     n = 20_000_000
     L, W, D = np.full(n, 1000.0), np.full(n, 9.35), np.zeros(n, dtype=np.int64)
+if scenario == "aggregate":  # 120 formations make each service slow: seconds per scenario
+    nf, s, n = 120, 40, 1_000_000
+    table = sf.FormationTable(formations=tuple(f"f{i}" for i in range(nf)), directions=("front", "right", "left"),
+                              drag_n=np.linspace(1.0, 2.0, nf * 15).reshape(nf, 3, 5), upwash_w=np.zeros((nf, 5)),
+                              reference_wind_speed_mps=9.35, drone_speed_mps=15.6)
+    L = np.full(n, 1000.0)
+    W, D = np.full((s, n), 9.35), np.zeros((s, n), dtype=np.int64)
 print("READY", flush=True)
 t0 = time.perf_counter()
 try:
@@ -45,6 +52,8 @@ try:
         planner.route_many(pairs, by_index=True, full=False)
     elif scenario == "station_graph":
         planner.prepare()
+    elif scenario == "aggregate":
+        sf.selection.aggregate(L, (W, D), table=table)
     else:
         sf.select(L, W, D, return_drone_energy=True)
     print("FINISHED", time.perf_counter() - t0, flush=True)
@@ -56,7 +65,7 @@ except KeyboardInterrupt:
 '''
 
 
-@pytest.mark.parametrize("scenario", ["route_many", "station_graph", "select"])
+@pytest.mark.parametrize("scenario", ["route_many", "station_graph", "select", "aggregate"])
 def test_sigint_stops_a_long_call(scenario: str) -> None:
     p = subprocess.Popen([sys.executable, "-c", CHILD, scenario], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})
