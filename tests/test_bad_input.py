@@ -184,8 +184,10 @@ def test_core_rejects_bad_calls_without_panicking() -> None:
         m.select(L, W, D, mode="x", objective="energy")
     with pytest.raises(InputError, match="threads: must be >= 1"):
         m.select(L, W, D, **ok, threads=0)
-    with pytest.raises(OverflowError):
+    # 0.1 raised a bare OverflowError here; issue 10 asks for an InputError naming the argument
+    with pytest.raises(InputError, match="parallel_threshold: must be >= 0") as e:
         m.select(L, W, D, **ok, parallel_threshold=-1)
+    assert e.value.arg == "parallel_threshold"
     # The compiled core takes a table, a swarm and a scaling (one model handle); each is checked
     # where it is built, and the model checks that they fit together.
     args = [np.ones(75), np.zeros(25), 5, 3, 5, 9.35, 15.6, 15.6, 4480.0, 15.2, 1.28, 177.0, np.zeros(5), np.ones(5), np.zeros(5), "paper"]
