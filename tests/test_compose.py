@@ -182,8 +182,12 @@ def test_cli_route(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     assert "total:" in text and "charge_s" in text
     g = json.loads(out.read_text())
     assert g["features"][0]["geometry"]["type"] == "LineString"
-    assert cli_route.main(["55.68,12.57", "55.70,12.52", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["feasible"] is True
+    # 55.70,12.52 is 1.6 km from the 2,732-node piece: refused since issue 11, unless --max-snap allows it
+    assert cli_route.main(["55.68,12.57", "55.70,12.52", "--json"]) == 2
+    assert "1,638 m from the nearest node" in capsys.readouterr().err
+    assert cli_route.main(["55.68,12.57", "55.70,12.52", "--json", "--max-snap", "2000"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["feasible"] is True and 1600 < out["snap_m"]["target"] < 1700
     assert cli_route.main(["0", "999999"]) == 2
     assert "target: node '999999'" in capsys.readouterr().err
 

@@ -15,7 +15,7 @@ PACKAGE = Path(sdaas_fast.__file__).resolve().parent
 
 
 def test_available_and_files_inside_the_package() -> None:
-    assert datasets.available() == ["copenhagen-2732", "copenhagen-full"]
+    assert datasets.available() == ["copenhagen-2732", "copenhagen-full", "london-2732", "london-full"]
     for name in datasets.available():
         nodes, edges = datasets.files(name)
         assert nodes.is_file() and edges.is_file()
@@ -24,8 +24,8 @@ def test_available_and_files_inside_the_package() -> None:
             assert f.readline().strip() == "id,lat,lon,osmid"
         with gzip.open(edges, "rt") as f:
             assert f.readline().strip() == "u,v,length_m,highway"
-    with pytest.raises(ValueError, match="unknown network 'london'"):
-        datasets.files("london")
+    with pytest.raises(ValueError, match="unknown network 'paris'"):
+        datasets.files("paris")
 
 
 @pytest.mark.parametrize("part,nodes,roads", [("2732", 2732, 3744), ("full", 4679, 6274)])
@@ -55,7 +55,20 @@ def test_attribution() -> None:
     assert "© OpenStreetMap contributors, ODbL 1.0" in note and "opendatacommons.org/licenses/odbl" in note
 
 
-@pytest.mark.parametrize("stem", ["copenhagen_drive_2732", "copenhagen_drive"])
+@pytest.mark.parametrize("part,nodes,roads", [("2732", 2732, 3406), ("full", 3888, 4866)])
+def test_london(part: str, nodes: int, roads: int) -> None:
+    sky = datasets.london(part)
+    assert (sky.n_nodes, sky.n_roads, sky.n_services) == (nodes, roads, 2 * roads)
+    assert sky.name == f"london-{part}" and sky.has_coordinates
+    s = sky.summary()
+    assert 51.4 < s["bbox"][0] < s["bbox"][2] < 51.6 and -0.2 < s["bbox"][1] < s["bbox"][3] < 0.0
+    assert datasets.resolve("london").name == "london-full" and datasets.resolve("london-2732").n_nodes == 2732
+    piece = datasets.london("2732")
+    assert set(piece.node_ids.tolist()) <= set(datasets.london("full").node_ids.tolist())
+    assert "london_all_2732_nodes.csv.gz" in datasets.attribution()
+
+
+@pytest.mark.parametrize("stem", ["copenhagen_drive_2732", "copenhagen_drive", "london_all_2732", "london_all"])
 def test_shipped_files_are_the_shared_data(stem: str) -> None:
     src = SHARED / "data" / "networks"
     if not src.is_dir():

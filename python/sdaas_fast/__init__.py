@@ -36,6 +36,7 @@ from .energy import (  # noqa: E402
     energy_model,
 )
 from .errors import InputError, SkywayWarning  # noqa: E402
+from .io import read_wind  # noqa: E402
 from .routing import Route, Stations, compose, compose_many  # noqa: E402
 from .selection import Reason, SelectionResult, select  # noqa: E402
 from .skyway import Skyway  # noqa: E402
@@ -81,6 +82,7 @@ __all__ = [
     "io",
     "measured_wind",
     "paper_wind",
+    "read_wind",
     "reference",
     "routing",
     "select",

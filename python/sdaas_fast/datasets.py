@@ -8,6 +8,14 @@ in the package:
   3,744 roads, 7,488 directed services). The default network of ``sdaas select``.
 * ``copenhagen("full")``: 4,679 nodes, 6,274 roads.
 
+Two of central London (the City of London and around), the paper's own city, every highway
+way (roads, footways, paths, steps: a skyway need not follow drivable roads, and the drivable
+roads of the extract alone give only 1,368 nodes):
+
+* ``london("2732")`` (``london-2732``): a connected 2,732-node piece, the paper's city at the
+  paper's size (3,406 roads);
+* ``london("full")`` (``london``, ``london-full``): the whole extract, 3,888 nodes, 4,866 roads.
+
 Map data © OpenStreetMap contributors, ODbL 1.0 (:data:`ATTRIBUTION`; the full note is in
 ``sdaas_fast/data/networks/ATTRIBUTION.md``). The 62,764-node Porto network is too large for
 the wheel: put the folder holding ``porto_drive_edges.csv.gz`` and ``porto_drive_nodes.csv.gz``
@@ -29,7 +37,7 @@ from .io.osm import OSM_SUFFIXES, read_osm
 from .skyway import Skyway
 
 __all__ = ["ATTRIBUTION", "NETWORKS", "NETWORKS_ENV", "NetworkName", "attribution", "available", "copenhagen", "files",
-           "find", "load", "resolve", "search_path"]
+           "find", "load", "london", "resolve", "search_path"]
 
 ATTRIBUTION = "Map data © OpenStreetMap contributors, ODbL 1.0 (https://www.openstreetmap.org/copyright)"
 """The attribution every use or copy of the shipped networks must carry."""
@@ -37,19 +45,22 @@ ATTRIBUTION = "Map data © OpenStreetMap contributors, ODbL 1.0 (https://www.ope
 NETWORKS: dict[str, str] = {
     "copenhagen-2732": "copenhagen_drive_2732",
     "copenhagen-full": "copenhagen_drive",
+    "london-2732": "london_all_2732",
+    "london-full": "london_all",
 }
 """Shipped networks: name -> file stem in ``sdaas_fast/data/networks``."""
 
 EXTERNAL: dict[str, str] = {"porto": "porto_drive"}
 """Networks found in the folders of :data:`NETWORKS_ENV`: name -> file stem."""
 
-ALIASES: dict[str, str] = {"copenhagen": "copenhagen-2732"}
+ALIASES: dict[str, str] = {"copenhagen": "copenhagen-2732", "london": "london-full"}
 
 NETWORKS_ENV = "SDAAS_NETWORKS"
 """The environment setting listing folders (``os.pathsep`` separated) searched for networks not
 shipped in the package (Porto: ``porto_drive_edges.csv.gz`` and ``porto_drive_nodes.csv.gz``)."""
 
-NetworkName = Literal["copenhagen", "copenhagen-2732", "copenhagen-full", "porto"]
+NetworkName = Literal["copenhagen", "copenhagen-2732", "copenhagen-full", "london", "london-2732", "london-full",
+                      "porto"]
 """The network names :func:`resolve` accepts."""
 
 _PARTS = {"2732": "copenhagen-2732", "full": "copenhagen-full"}
@@ -98,6 +109,16 @@ def copenhagen(part: Literal["2732", "full"] = "2732") -> Skyway:
     return load(_PARTS[part])
 
 
+def london(part: Literal["2732", "full"] = "2732") -> Skyway:
+    """Central London (every highway way): ``"2732"`` (the 2,732-node piece) or ``"full"``.
+
+    Map data © OpenStreetMap contributors, ODbL 1.0.
+    """
+    if part not in _PARTS:
+        raise InputError(f"part: expected one of {tuple(_PARTS)}, got {part!r}", arg="part")
+    return load(f"london-{part}")
+
+
 def search_path() -> list[Path]:
     """The folders of :data:`NETWORKS_ENV`, in order (empty when it is not set)."""
     raw = os.environ.get(NETWORKS_ENV, "")
@@ -135,8 +156,8 @@ def resolve(spec: str | os.PathLike[str], *, nodes: str | os.PathLike[str] | Non
 
     ``spec`` is one of:
 
-    * a name: ``copenhagen`` (= ``copenhagen-2732``), ``copenhagen-full``, or ``porto`` (found
-      through :data:`NETWORKS_ENV`);
+    * a name: ``copenhagen`` (= ``copenhagen-2732``), ``copenhagen-full``, ``london-2732``,
+      ``london`` (= ``london-full``), or ``porto`` (found through :data:`NETWORKS_ENV`);
     * a CSV edges file (``*_edges.csv[.gz]``; its nodes file ``*_nodes.csv[.gz]`` beside it, or
       ``nodes``), or the nodes file of such a pair, or the stem ``path/porto_drive``;
     * a GraphML file (``.graphml``, ``.graphml.gz``);

@@ -16,12 +16,14 @@ from typing import Any, NoReturn, TextIO
 import numpy as np
 
 from ..datasets import resolve
+from ..energy.formation import FormationTable
+from ..energy.swarm import Swarm
 from ..errors import InputError
-from ..io.csv import read_wind_csv
+from ..io.wind import read_wind_csv
 from ..skyway import Skyway
 
-__all__ = ["DEFAULT_NETWORK", "EXIT_USAGE", "PROG", "UserError", "load_network", "network_args", "one_line",
-           "read_wind_csv", "show_warning"]
+__all__ = ["DEFAULT_NETWORK", "EXIT_USAGE", "PROG", "UserError", "apply_wind", "build_model", "load_network",
+           "model_args", "network_args", "one_line", "read_wind_csv", "show_warning", "swarm_args", "wind_args"]
 
 PROG = "sdaas"
 DEFAULT_NETWORK = "copenhagen-2732"
@@ -142,6 +144,103 @@ def _jsonable(x: Any) -> Any:
         return None
     return x
 
+
+
+# ----------------------------------------------------------------------------- shared option groups
+def wind_args(p: argparse.ArgumentParser, *, calm: bool = False) -> None:
+    """The wind options of ``select`` and ``route`` (``calm``: also ``--wind calm`` and ``--calm``)."""
+    g = p.add_argument_group("wind")
+    choices = ("paper", "field", "measured", "calm") if calm else ("paper", "field", "measured")
+    g.add_argument("--wind", choices=choices, default=None,
+                   help="paper: Beaufort class per service uniform 0..6, direction uniform (default); field: a "
+                        "prevailing wind varying smoothly in space; measured: from --wind-file"
+                        + ("; calm: no wind" if calm else ""))
+    if calm:
+        g.add_argument("--calm", action="store_true", help="no wind (the same as --wind calm)")
+    g.add_argument("--seed", *(("--wind-seed",) if calm else ()), dest="seed", type=int, default=0,
+                   help="seed of the synthesized wind (default 0)")
+    g.add_argument("--beaufort-weights", type=_floats_list, metavar="W0,...,W6",
+                   help="paper wind: weights of Beaufort classes 0..6 (default uniform)")
+    g.add_argument("--direction-weights", type=_floats_list, metavar="F,R,L",
+                   help="paper wind: weights of front, right, left (default uniform)")
+    g.add_argument("--wind-speed", type=_number, default=8.0, metavar="M/S", help="field wind: prevailing speed (m/s, default 8)")
+    g.add_argument("--wind-from", type=_number, default=270.0, metavar="DEG",
+                   help="field wind: prevailing meteorological from-bearing (degrees, 270 = westerly; default 270)")
+    g.add_argument("--speed-variation", type=_number, default=0.2, metavar="F",
+                   help="field wind: relative amplitude of the speed variation, in [0, 1) (default 0.2)")
+    g.add_argument("--direction-variation", type=_number, default=30.0, metavar="DEG",
+                   help="field wind: amplitude of the direction variation (degrees, default 30)")
+    g.add_argument("--length-scale", type=_number, default=2000.0, metavar="M",
+                   help="field wind: shortest wavelength of the variation (m, default 2000)")
+    g.add_argument("--wind-file", metavar="CSV",
+                   help="measured wind (sdaas_fast.read_wind): CSV with speed_mps and direction (front/right/left or "
+                        "0..2) or from_bearing_deg, keyed by u,v node ids (one row per service, or with bearings one "
+                        "row per road in either direction), by a road column, or one row per service in order")
+
+
+def apply_wind(sky: Skyway, a: argparse.Namespace) -> Skyway:
+    """The skyway with the wind the options ask for (``--wind`` unset: measured with a
+    ``--wind-file``, else paper)."""
+    from ..io.wind import read_wind
+    from ..wind.synth import field_wind, paper_wind
+
+    kind = a.wind
+    if getattr(a, "calm", False):
+        if kind not in (None, "calm"):
+            raise UserError(f"--calm and --wind {kind} contradict each other", arg="--calm")
+        kind = "calm"
+    if a.wind_file and kind not in (None, "measured"):
+        raise UserError("--wind-file gives measured wind; use it with --wind measured (or leave --wind out)", arg="--wind-file")
+    if kind is None:
+        kind = "measured" if a.wind_file else "paper"
+    if kind == "calm":
+        return sky.with_wind(None)
+    if kind == "paper":
+        return sky.with_wind(paper_wind(sky, seed=a.seed, weights=a.beaufort_weights, direction_weights=a.direction_weights))
+    if kind == "field":
+        return sky.with_wind(field_wind(sky, speed_mps=a.wind_speed, from_bearing_deg=a.wind_from, seed=a.seed,
+                                        speed_variation=a.speed_variation, direction_variation_deg=a.direction_variation,
+                                        length_scale_m=a.length_scale))
+    if not a.wind_file:
+        raise UserError("--wind measured needs --wind-file FILE (CSV with speed_mps and direction or from_bearing_deg)",
+                        arg="--wind")
+    return sky.with_wind(read_wind(sky, a.wind_file))
+
+
+def model_args(g: argparse._ArgumentGroup) -> None:
+    """``--wind-scaling`` and ``--table``."""
+    g.add_argument("--wind-scaling", choices=("paper", "quadratic"), default="paper",
+                   help="paper: drag doubles per Beaufort number (default); quadratic: (w / 9.35)^2")
+    g.add_argument("--table", metavar="FILE", help="formation table (JSON or TOML; default: the paper's Tables 3-4)")
+
+
+def swarm_args(p: argparse.ArgumentParser) -> None:
+    """The swarm options of ``select`` and ``route``."""
+    g = p.add_argument_group("swarm (default: five DJI Phantom 3, full batteries, no payload)")
+    g.add_argument("--payload", type=_floats_list, metavar="KG[,KG...]", help="payload per drone (kg): one value or one per drone")
+    g.add_argument("--battery-level", type=_floats_list, metavar="F[,F...]", help="battery level per drone, fraction in (0, 1]")
+    g.add_argument("--reserve", type=_floats_list, metavar="F[,F...]", help="energy reserve per drone, fraction of capacity")
+    g.add_argument("--speed", type=_number, metavar="M/S", help="swarm air speed (m/s, default 15.6)")
+    g.add_argument("--battery-mah", type=_number, metavar="MAH", help="battery capacity (mAh, default 4480)")
+    g.add_argument("--voltage", type=_number, metavar="V", help="battery voltage (V, default 15.2)")
+    g.add_argument("--drone-mass", type=_number, metavar="KG", help="drone mass without payload (kg, default 1.28)")
+    g.add_argument("--base-power", type=_number, metavar="W", help="base flight power of an unloaded drone (W, default 177.6)")
+
+
+def build_model(a: argparse.Namespace) -> tuple[FormationTable, Swarm]:
+    """The formation table (``--table``) and the swarm of the swarm options."""
+    table = FormationTable.load(a.table) if a.table else FormationTable.paper()
+    swarm_kw: dict[str, Any] = {"n_drones": table.n_drones}
+    for opt, key in (("speed", "speed_mps"), ("battery_mah", "battery_mah"), ("voltage", "voltage_v"),
+                     ("drone_mass", "drone_mass_kg"), ("base_power", "base_power_w")):
+        val = getattr(a, opt)
+        if val is not None:
+            swarm_kw[key] = val
+    for opt, key in (("payload", "payload_kg"), ("battery_level", "battery_level"), ("reserve", "reserve")):
+        val = _one_or_list(getattr(a, opt))
+        if val is not None:
+            swarm_kw[key] = val
+    return table, Swarm(**swarm_kw)
 
 
 def network_args(p: argparse.ArgumentParser) -> None:

@@ -49,11 +49,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sdaas`` command; returns the exit status."""
     args = list(sys.argv[1:] if argv is None else argv)
+    command = next((w for w in args if not w.startswith("-")), None)
+    if command == "route":  # places such as -37.8,122.3 are values, not options
+        args = route.protect_points(args)
     parser = build_parser()
     a = parser.parse_args(args)
-    a.wind_explicit = getattr(a, "wind", None) is not None
-    if getattr(a, "command", None) == "select" and a.wind is None:
-        a.wind = "paper"
     old = warnings.showwarning
     warnings.showwarning = show_warning
     try:

@@ -11,14 +11,11 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from ..energy.formation import FormationTable
-from ..energy.swarm import Swarm
 from ..io.csv import write_csv
 from ..io.table import result_table
 from ..io.writer import write
 from ..selection import SelectionResult, select
 from ..skyway import Skyway
-from ..wind.synth import field_wind, paper_wind
 from .common import (
     UserError,
     _counter,
@@ -30,9 +27,13 @@ from .common import (
     _print_kv,
     _progress_enabled,
     _Stage,
+    apply_wind,
+    build_model,
     load_network,
+    model_args,
     network_args,
-    read_wind_csv,
+    swarm_args,
+    wind_args,
 )
 
 __all__ = ["add_parser", "run"]
@@ -45,46 +46,16 @@ def add_parser(sub: Any) -> None:
                        description="Select directed services (two per road) and the formation for each; print a "
                                    "summary and optionally write one row per service.")
     network_args(p)
-    g = p.add_argument_group("wind")
-    g.add_argument("--wind", choices=("paper", "field", "measured"), default=None,
-                   help="paper: Beaufort class per service uniform 0..6, direction uniform (default); field: a "
-                        "prevailing wind varying smoothly in space; measured: from --wind-file")
-    g.add_argument("--seed", type=int, default=0, help="seed of the synthesized wind (default 0)")
-    g.add_argument("--beaufort-weights", type=_floats_list, metavar="W0,...,W6",
-                   help="paper wind: weights of Beaufort classes 0..6 (default uniform)")
-    g.add_argument("--direction-weights", type=_floats_list, metavar="F,R,L",
-                   help="paper wind: weights of front, right, left (default uniform)")
-    g.add_argument("--wind-speed", type=_number, default=8.0, metavar="M/S", help="field wind: prevailing speed (m/s, default 8)")
-    g.add_argument("--wind-from", type=_number, default=270.0, metavar="DEG",
-                   help="field wind: prevailing meteorological from-bearing (degrees, 270 = westerly; default 270)")
-    g.add_argument("--speed-variation", type=_number, default=0.2, metavar="F",
-                   help="field wind: relative amplitude of the speed variation, in [0, 1) (default 0.2)")
-    g.add_argument("--direction-variation", type=_number, default=30.0, metavar="DEG",
-                   help="field wind: amplitude of the direction variation (degrees, default 30)")
-    g.add_argument("--length-scale", type=_number, default=2000.0, metavar="M",
-                   help="field wind: shortest wavelength of the variation (m, default 2000)")
-    g.add_argument("--wind-file", metavar="CSV",
-                   help="measured wind: CSV with speed_mps and direction (front/right/left) or from_bearing_deg, keyed "
-                        "by u,v node ids (or one row per service in order)")
+    wind_args(p)
     g = p.add_argument_group("selection")
     g.add_argument("--mode", choices=("adaptive", "fixed"), default="adaptive",
                    help="adaptive: best formation per service (the paper's Algorithm 2, default); fixed: one formation "
                         "from the averaged wind (Algorithm 1)")
     g.add_argument("--objective", choices=("energy", "reserve"), default="energy",
                    help="energy: least swarm energy (the paper's, default); reserve: largest worst-drone reserve")
-    g.add_argument("--wind-scaling", choices=("paper", "quadratic"), default="paper",
-                   help="paper: drag doubles per Beaufort number (default); quadratic: (w / 9.35)^2")
-    g.add_argument("--table", metavar="FILE", help="formation table (JSON or TOML; default: the paper's Tables 3-4)")
+    model_args(g)
     g.add_argument("--largest-component", action="store_true", help="keep only the largest connected component")
-    g = p.add_argument_group("swarm (default: five DJI Phantom 3, full batteries, no payload)")
-    g.add_argument("--payload", type=_floats_list, metavar="KG[,KG...]", help="payload per drone (kg): one value or one per drone")
-    g.add_argument("--battery-level", type=_floats_list, metavar="F[,F...]", help="battery level per drone, fraction in (0, 1]")
-    g.add_argument("--reserve", type=_floats_list, metavar="F[,F...]", help="energy reserve per drone, fraction of capacity")
-    g.add_argument("--speed", type=_number, metavar="M/S", help="swarm air speed (m/s, default 15.6)")
-    g.add_argument("--battery-mah", type=_number, metavar="MAH", help="battery capacity (mAh, default 4480)")
-    g.add_argument("--voltage", type=_number, metavar="V", help="battery voltage (V, default 15.2)")
-    g.add_argument("--drone-mass", type=_number, metavar="KG", help="drone mass without payload (kg, default 1.28)")
-    g.add_argument("--base-power", type=_number, metavar="W", help="base flight power of an unloaded drone (W, default 177.6)")
+    swarm_args(p)
     g = p.add_argument_group("output")
     g.add_argument("-o", "--output", metavar="PATH",
                    help="write one row per service: .csv, .csv.gz, .parquet (needs pyarrow) or .graphml; '-' for CSV "
@@ -100,32 +71,8 @@ def run(a: argparse.Namespace) -> int:
     sky = load_network(a.network, a.nodes, progress=progress)
     if a.largest_component:
         sky = sky.largest_component()
-    table = FormationTable.load(a.table) if a.table else FormationTable.paper()
-    swarm_kw: dict[str, Any] = {"n_drones": table.n_drones}
-    for opt, key in (("speed", "speed_mps"), ("battery_mah", "battery_mah"), ("voltage", "voltage_v"),
-                     ("drone_mass", "drone_mass_kg"), ("base_power", "base_power_w")):
-        val = getattr(a, opt)
-        if val is not None:
-            swarm_kw[key] = val
-    for opt, key in (("payload", "payload_kg"), ("battery_level", "battery_level"), ("reserve", "reserve")):
-        val = _one_or_list(getattr(a, opt))
-        if val is not None:
-            swarm_kw[key] = val
-    swarm = Swarm(**swarm_kw)
-    if a.wind_file and a.wind != "measured":
-        if a.wind_explicit:
-            raise UserError("--wind-file gives measured wind; use it with --wind measured (or leave --wind out)", arg="--wind-file")
-        a.wind = "measured"
-    if a.wind == "paper":
-        sky = sky.with_wind(paper_wind(sky, seed=a.seed, weights=a.beaufort_weights, direction_weights=a.direction_weights))
-    elif a.wind == "field":
-        sky = sky.with_wind(field_wind(sky, speed_mps=a.wind_speed, from_bearing_deg=a.wind_from, seed=a.seed,
-                              speed_variation=a.speed_variation, direction_variation_deg=a.direction_variation,
-                              length_scale_m=a.length_scale))
-    else:
-        if not a.wind_file:
-            raise UserError("--wind measured needs --wind-file FILE (CSV with speed_mps and direction or from_bearing_deg)", arg="--wind")
-        sky = sky.with_wind(read_wind_csv(sky, a.wind_file))
+    table, swarm = build_model(a)
+    sky = apply_wind(sky, a)
     with _Stage("selecting", progress):
         res = select(sky, mode=a.mode, objective=a.objective, swarm=swarm, table=table, wind_scaling=a.wind_scaling)
     to_stdout = a.output == "-"

@@ -5,13 +5,15 @@
 
 from __future__ import annotations
 
-from .csv import read_csv, read_wind_csv, write_csv
+from .csv import read_csv, write_csv
 from .graphml import read_graphml, write_graphml
 from .networkx import from_networkx, to_networkx
 from .osm import OSM_SUFFIXES, read_osm
 from .parquet import write_parquet
+from .stations import read_stations
 from .table import result_table
+from .wind import read_wind, read_wind_csv
 from .writer import FORMATS, Format, format_from_name, write
 
-__all__ = ["FORMATS", "Format", "OSM_SUFFIXES", "format_from_name", "from_networkx", "read_csv", "read_graphml", "read_osm",
-           "read_wind_csv", "result_table", "to_networkx", "write", "write_csv", "write_graphml", "write_parquet"]
+__all__ = ["FORMATS", "Format", "OSM_SUFFIXES", "format_from_name", "from_networkx", "read_csv", "read_graphml", "read_osm", "read_stations",
+           "read_wind", "read_wind_csv", "result_table", "to_networkx", "write", "write_csv", "write_graphml", "write_parquet"]

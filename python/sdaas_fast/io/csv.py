@@ -1,5 +1,5 @@
 """CSV networks (plain or gzipped, the format of ``shared/data/networks``), CSV service tables,
-and measured wind from CSV. Read in C by numpy, no Python loop per row."""
+(measured wind from CSV: :mod:`sdaas_fast.io.wind`). Read in C by numpy, no Python loop per row."""
 
 from __future__ import annotations
 
@@ -20,12 +20,8 @@ from .._atomic import atomic_open
 from ..errors import InputError
 from ..skyway import Skyway
 from ..skyway.build import PADS_KEYS, POWER_KEYS, build, lookup, node_id, stations_arrays
-from ..wind.measured import measured_wind
 
-if TYPE_CHECKING:  # pragma: no cover
-    from ..wind.service import ServiceWind
-
-__all__ = ["Progress", "read_csv", "read_csv_columns", "read_wind_csv", "write_csv"]
+__all__ = ["Progress", "read_csv", "read_csv_columns", "write_csv"]
 
 Progress = Callable[[int], None]
 
@@ -217,54 +213,3 @@ def write_csv(path: str | os.PathLike[str] | io.TextIOBase, cols: Mapping[str, n
     gz = p.name.lower().endswith(".gz") if gzipped is None else bool(gzipped)
     with atomic_open(p, "w", encoding="utf-8", newline="", gzipped=gz) as f:
         emit(f)
-
-
-def read_wind_csv(sky: Skyway, path: str | os.PathLike[str]) -> ServiceWind:
-    """Measured wind from a CSV: ``speed_mps`` and either ``direction`` (front/right/left or code
-    0..2) or ``from_bearing_deg``; keyed by ``u,v`` node-id columns, or one row per service in
-    the skyway's order when there are none."""
-    cols = read_csv_columns(path, "wind", {"speed": ("speed_mps", "wind_speed_mps", "speed")},
-                             {"direction": ("direction", "wind_dir"), "from": ("from_bearing_deg", "wind_from_deg"),
-                              "u": ("u",), "v": ("v",)})
-    if ("direction" in cols) == ("from" in cols):
-        raise InputError(f"wind file {path}: needs exactly one of the columns 'direction' or 'from_bearing_deg'", arg="path")
-    speed = parse_float_column(cols["speed"], "wind", path, "speed_mps")
-    n = sky.n_services
-    if "u" in cols and "v" in cols:
-        ids = sky.node_ids
-        (eu, ev) = parse_ids(cols["u"], cols["v"])
-        if ids.dtype == object:
-            eu = np.array([str(x) for x in cols["u"].tolist()], dtype=object)
-            ev = np.array([str(x) for x in cols["v"].tolist()], dtype=object)
-        iu = lookup(ids, eu, "wind file u")
-        iv = lookup(ids, ev, "wind file v")
-        key = sky.u * max(sky.n_nodes, 1) + sky.v
-        order = np.argsort(key)
-        q = iu * max(sky.n_nodes, 1) + iv
-        pos = np.minimum(np.searchsorted(key[order], q), max(n - 1, 0))
-        found = key[order][pos] == q if n else np.zeros(q.size, bool)
-        if not np.all(found):
-            i = int(np.argmax(~found))
-            raise InputError(f"wind file {path}: row {i + 1} ({cols['u'][i]}, {cols['v'][i]}) is not a service of the network", arg="path")
-        svc = order[pos]
-        counts = np.bincount(svc, minlength=n)
-        if np.any(counts > 1):
-            s = int(np.argmax(counts > 1))
-            raise InputError(f"wind file {path}: service {s} ({ids[sky.u[s]]}, {ids[sky.v[s]]}) has {counts[s]} rows", arg="path")
-        if np.any(counts == 0):
-            miss = np.flatnonzero(counts == 0)
-            raise InputError(f"wind file {path}: no wind for {miss.size} of {n} services, e.g. "
-                            f"({ids[sky.u[miss[0]]]}, {ids[sky.v[miss[0]]]})", arg="path")
-        inv = np.empty(n, dtype=np.int64)
-        inv[svc] = np.arange(n)
-    else:
-        if speed.size != n:
-            raise InputError(f"wind file {path}: has {speed.size} rows but the network has {n} services "
-                            "(add u,v columns to key rows by node ids)", arg="path")
-        inv = np.arange(n)
-    if "direction" in cols:
-        d = cols["direction"][inv]
-        dirs: Any = d.astype(np.int64) if np.all(np.char.isdigit(d)) else np.array(d.tolist(), dtype=object)
-        return measured_wind(sky, speed[inv], direction=dirs)
-    bearing = parse_float_column(cols["from"], "wind", path, "from_bearing_deg")
-    return measured_wind(sky, speed[inv], from_bearing_deg=bearing[inv])

@@ -1,5 +1,5 @@
 """Composition: the best delivery route of a swarm through directed skyway services, with
-charging stations of limited pads (MODEL.md section 8; the model is in ``docs/compose.md``).
+charging stations of limited pads (the model is in ``docs/compose.md``; ``docs/model.md`` section 8).
 
 The Rust core (``rust/src/compose/``) runs an exact multi-criteria label-setting search over
 (node, per-drone battery vector) states, in A* order with admissible bounds that count the stops
@@ -31,6 +31,7 @@ from ..energy.model import MODES, OBJECTIVES, EnergyModel, Mode, Objective, reso
 from ..energy.swarm import Swarm
 from ..errors import InputError
 from ..skyway import Skyway
+from ..skyway.places import DEFAULT_MAX_SNAP_M, check_max_snap, is_point, snap
 from ..wind.scaling import SCALINGS, Scaling
 from ..wind.service import ServiceWind
 from .defaults import (
@@ -109,7 +110,9 @@ class Planner:
     Args: see :func:`compose`. ``formation`` (Fixed only) names the formation for the whole trip
     instead of the core's Fixed choice from the averaged wind of all the skyway's services.
     ``station_graph_max_entries`` is the memory budget of the station graph
-    (:data:`DEFAULT_STATION_GRAPH_MAX_ENTRIES`; see :meth:`prepare`).
+    (:data:`DEFAULT_STATION_GRAPH_MAX_ENTRIES`; see :meth:`prepare`). ``max_snap_m``: a place
+    given as ``(lat, lon)`` is snapped to its nearest node, and refused (InputError naming the
+    distance) when that node is farther than this (m; default 500; ``math.inf``: no limit).
     """
 
     def __init__(self, skyway: Skyway, *, swarm: Swarm | None = None, table: FormationTable | None = None,
@@ -118,7 +121,7 @@ class Planner:
                  wind_scaling: Scaling = "paper", formation: str | None = None,
                  max_labels: int = DEFAULT_MAX_LABELS,
                  station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES,
-                 model: EnergyModel | None = None) -> None:
+                 model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M) -> None:
         if not isinstance(skyway, Skyway):
             raise TypeError(f"skyway: expected a Skyway, got {type(skyway).__name__}")
         check_choice("mode", mode, MODES)
@@ -156,6 +159,7 @@ class Planner:
         self.formation_objective: Objective = formation_objective
         self.wind_scaling: Scaling = model.wind_scaling
         self.capacity_j = float(swarm.capacity_j)
+        self.max_snap_m = check_max_snap(max_snap_m)
         self.options = _core.ComposeOptions(mode, formation_objective, fixed, int(max_labels),
                                             int(station_graph_max_entries))
         self._core = _core.Composer(
@@ -177,14 +181,23 @@ class Planner:
         return self._core.services()
 
     def index(self, arg: str, node: Any) -> int:
+        """The node index of a node id, or of the node a place ``(lat, lon)`` snaps to."""
+        return self.locate(arg, node)[0]
+
+    def locate(self, arg: str, node: Any) -> tuple[int, float | None]:
+        """(node index, snap distance in m) of a node id (distance None) or of a place
+        ``(lat, lon)``, snapped to its nearest node within :attr:`max_snap_m`."""
+        if is_point(node):
+            return snap(self.skyway, node[0], node[1], self.max_snap_m, arg)
         try:
-            return self.skyway.node_index(node)
+            return self.skyway.node_index(node), None
         except KeyError:
             raise KeyError(f"{arg}: node {node!r} is not in this skyway") from None
         except TypeError as e:
             raise TypeError(f"{arg}: {e}") from None
 
-    def _route(self, d: RouteArrays, source: Any, target: Any, objective: RouteObjective, method: Method) -> Route:
+    def _route(self, d: RouteArrays, source: Any, target: Any, objective: RouteObjective, method: Method,
+               snap_m: tuple[float | None, float | None] = (None, None)) -> Route:
         sky = self.skyway
         status = int(d["status"])
         idx = np.asarray(d["nodes"], dtype=np.int64)
@@ -204,7 +217,7 @@ class Planner:
             capacity_j=self.capacity_j, stops=stops, total_time_s=float(d["total_time_s"]),
             total_energy_j=float(d["total_energy_j"]), travel_time_s=float(d["travel_time_s"]),
             node_time_s=float(d["node_time_s"]), labels=int(d["labels"]), optimal=bool(d["optimal"]), length_m=np.asarray(sky.length_m)[svc],
-            lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx],
+            lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx], source_snap_m=snap_m[0], target_snap_m=snap_m[1],
         )
 
     def prepare(self) -> int:
@@ -217,12 +230,16 @@ class Planner:
         return int(self._core.station_graph_legs())
 
     def route(self, source: Any, target: Any, *, objective: RouteObjective = "time", method: Method = "exact") -> Route:
-        """One route between two node ids."""
+        """One route between two nodes: node ids, or places ``(lat, lon)`` snapped to the nearest
+        node (``route.source`` is then the node id and ``route.source_snap_m`` the distance)."""
         check_choice("objective", objective, ROUTE_OBJECTIVES)
         check_choice("method", method, METHODS)
-        s, t = self.index("source", source), self.index("target", target)
+        (s, ds), (t, dt) = self.locate("source", source), self.locate("target", target)
         d = self._core.route(s, t, objective, method)
-        return self._route(d, source, target, objective, method)
+        sky = self.skyway
+        a = sky.node_id(s) if ds is not None else source
+        b = sky.node_id(t) if dt is not None else target
+        return self._route(d, a, b, objective, method, (ds, dt))
 
     def route_many(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, *, objective: RouteObjective = "time", method: Method = "exact",
                    full: bool = True, threads: int | None = None, by_index: bool = False) -> RouteBatch:
@@ -276,12 +293,15 @@ def compose(
     method: Method = "exact",
     max_labels: int = DEFAULT_MAX_LABELS,
     model: EnergyModel | None = None,
+    max_snap_m: float = DEFAULT_MAX_SNAP_M,
 ) -> Route:
-    """The best delivery route of the swarm from ``source`` to ``target`` (node ids).
+    """The best delivery route of the swarm from ``source`` to ``target`` (node ids or places).
 
     Args:
         skyway: the network (:class:`~sdaas_fast.Skyway`).
-        source, target: node ids; an unknown id is a KeyError naming it.
+        source, target: node ids (an unknown id is a KeyError naming it), or places
+            ``(lat, lon)`` in degrees, snapped to the nearest node (:meth:`Skyway.nearest_node`);
+            the route reports the distance in ``source_snap_m`` / ``target_snap_m``.
         swarm, table: the swarm (battery levels, reserves, payloads) and formation table
             (defaults: the paper's five DJI Phantom 3 at full battery, Table 3).
         mode: ``"adaptive"``: each service in the formation the selection picks for its own wind;
@@ -302,13 +322,15 @@ def compose(
             (see :mod:`sdaas_fast.experiments.baselines`).
         max_labels: stop the search beyond this many labels (status 'label limit').
         model: an :class:`~sdaas_fast.energy.EnergyModel` instead of swarm, table and wind_scaling.
+        max_snap_m: a place farther than this (m, default 500) from every node is an
+            :class:`~sdaas_fast.InputError` naming the distance (``math.inf``: no limit).
 
     Returns:
         A :class:`Route`; ``route.feasible`` is False with ``route.reason`` when there is none.
     """
     p = Planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
                 formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
-                max_labels=max_labels, model=model)
+                max_labels=max_labels, model=model, max_snap_m=max_snap_m)
     return p.route(source, target, objective=objective, method=method)
 
 

@@ -58,6 +58,9 @@ class Route:
         optimal: the exact search proved the route optimal. False for the baselines, and for
             the exact search when it reached ``max_labels`` and returned the best route it knew
             (the better baseline's); ``status`` is then 'ok'.
+        source_snap_m, target_snap_m: when the source (target) was given as a place
+            ``(lat, lon)``, the distance (m) from it to the node it was snapped to; None for a
+            node id.
     """
 
     feasible: bool
@@ -87,6 +90,8 @@ class Route:
     length_m: np.ndarray = field(repr=False)
     lat: np.ndarray = field(repr=False)
     lon: np.ndarray = field(repr=False)
+    source_snap_m: float | None = None
+    target_snap_m: float | None = None
 
     @property
     def battery_level(self) -> np.ndarray:

@@ -26,6 +26,7 @@ from ..wind.measured import measured_wind
 from ..wind.service import ServiceWind
 from ..wind.synth import field_wind, paper_wind
 from .build import Roads, components, fmt_items, from_arrays, node_id
+from .places import nearest
 
 __all__ = ["REMOVED", "Skyway"]
 
@@ -284,6 +285,12 @@ class Skyway(metaclass=_SkywayType):
         except TypeError:  # unhashable: a list, a dict, an array
             raise TypeError(f"node {node_id!r}: a node id is one hashable value (an int or a str), "
                             f"got {type(node_id).__name__}") from None
+
+    def nearest_node(self, lat: float, lon: float) -> tuple[Any, float]:
+        """(node id, distance in m) of the node nearest to the place (lat, lon) in degrees, by
+        great-circle distance. An :class:`InputError` when the network has no coordinates."""
+        i, d = nearest(self, lat, lon)
+        return self.node_id(i), d
 
     def out_services(self, node: int) -> np.ndarray:
         """Services leaving node index ``node`` (CSR slice)."""
