@@ -58,9 +58,11 @@ def add_parser(sub: Any) -> None:
     swarm_args(p)
     g = p.add_argument_group("output")
     g.add_argument("-o", "--output", metavar="PATH",
-                   help="write one row per service: .csv, .csv.gz, .parquet (needs pyarrow) or .graphml; '-' for CSV "
+                   help="write one row per service: .csv, .csv.gz, .parquet (needs pyarrow), .graphml, .geojson or "
+                        ".geoparquet (needs geopandas); '-' for CSV "
                         "on standard output")
-    g.add_argument("--format", choices=("csv", "parquet", "graphml"), help="output format (default: from the extension)")
+    g.add_argument("--format", choices=("csv", "parquet", "graphml", "geojson", "geoparquet"),
+                   help="output format (default: from the extension)")
     g.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 

@@ -167,7 +167,7 @@ def write_graphml(path: str | os.PathLike[str], sky: Skyway, result: SelectionRe
         node_cols["pads"] = sky.pads
     if np.any(~np.isnan(sky.charge_power_w)):
         node_cols["charge_power_w"] = sky.charge_power_w
-    edge_cols = {("length" if k == "length_m" else k): np.asarray(v) for k, v in result_table(sky, result, wind).items()
+    edge_cols = {("length" if k == "length_m" else k): np.asarray(v) for k, v in result_table(sky, result, wind, coordinates=False).items()
                  if k not in ("u", "v")}
 
     def text(vals: list[Any], kind: str) -> list[str]:

@@ -104,19 +104,28 @@ def from_networkx(G: nx.Graph[Any], *, length: str = "length", name: str | None 
 
 
 def to_networkx(sky: Skyway, result: SelectionResult | None = None, *, wind: ServiceWind | None = None,
-                progress: Progress | None = None) -> nx.DiGraph[Any]:
-    """A networkx DiGraph with one edge per directed service, osmnx-style: nodes carry ``x``
+                progress: Progress | None = None, multigraph: bool = False) -> nx.DiGraph[Any]:
+    """A networkx graph with one edge per directed service, osmnx-style: nodes carry ``x``
     (lon), ``y`` (lat), and ``pads``/``charge_power_w`` for stations; edges carry
     ``length`` (m) and every column of :func:`result_table` (the selection results when there
     is a result). ``G.graph['crs']`` is ``'EPSG:4326'`` when there are coordinates.
-    ``progress`` is called with the number of edges added, chunk by chunk."""
+
+    ``multigraph=True`` gives an osmnx graph: a MultiDiGraph with edge keys (0: a skyway has
+    one service per direction of a road), ``crs``, node ``x``/``y`` and ``street_count``, and edge
+    ``length``, ``osmid`` (the road) and ``oneway`` (False), so that ``ox.plot_graph``,
+    ``ox.graph_to_gdfs`` and ``ox.routing.shortest_path`` work on it. The default, a DiGraph,
+    is the 0.2 form. ``progress`` is called with the number of edges added, chunk by chunk."""
     import networkx as nx  # type: ignore[import-untyped, unused-ignore]
 
     if not isinstance(sky, Skyway):
         raise TypeError(f"sky: expected a Skyway, got {type(sky).__name__}")
-    G: nx.DiGraph[Any] = nx.DiGraph(name=sky.name)
+    if not isinstance(multigraph, bool):
+        raise TypeError(f"multigraph: expected True or False, got {multigraph!r}")
+    G: nx.DiGraph[Any] = nx.MultiDiGraph(name=sky.name) if multigraph else nx.DiGraph(name=sky.name)
     if sky.has_coordinates:
         G.graph["crs"] = "EPSG:4326"
+    if multigraph:
+        G.graph["simplified"] = True
     ids = np.asarray(sky.node_ids).tolist()
     node_attrs: dict[str, list[Any]] = {"component": sky.component.tolist()}
     if sky.has_coordinates:
@@ -127,12 +136,18 @@ def to_networkx(sky: Skyway, result: SelectionResult | None = None, *, wind: Ser
         node_attrs["pads"] = sky.pads.tolist()
     if np.any(~np.isnan(sky.charge_power_w)):
         node_attrs["charge_power_w"] = sky.charge_power_w.tolist()
+    if multigraph:
+        node_attrs["street_count"] = np.bincount(np.concatenate([sky.road_u, sky.road_v]),
+                                                 minlength=sky.n_nodes).tolist()
     keys = list(node_attrs)
     G.add_nodes_from(
         (i, {k: v for k, v in zip(keys, vals, strict=True) if not (k == "charge_power_w" and v != v)})
         for i, *vals in zip(ids, *node_attrs.values(), strict=True))
-    cols = result_table(sky, result, wind)
+    cols = result_table(sky, result, wind, coordinates=False)
     cols = {("length" if k == "length_m" else k): v for k, v in cols.items() if k not in ("u", "v")}
+    if multigraph:
+        cols["osmid"] = sky.road
+        cols["oneway"] = np.zeros(sky.n_services, dtype=bool)
     us = sky.node_ids[sky.u].tolist()
     vs = sky.node_ids[sky.v].tolist()
     names = list(cols)
@@ -140,8 +155,12 @@ def to_networkx(sky: Skyway, result: SelectionResult | None = None, *, wind: Ser
     chunk = 20_000
     for start in range(0, sky.n_services, chunk):
         stop = min(start + chunk, sky.n_services)
-        G.add_edges_from(
-            (us[i], vs[i], {nm: lst[i] for nm, lst in zip(names, lists, strict=True)}) for i in range(start, stop))
+        if multigraph:
+            G.add_edges_from(
+                (us[i], vs[i], 0, {nm: lst[i] for nm, lst in zip(names, lists, strict=True)}) for i in range(start, stop))
+        else:
+            G.add_edges_from(
+                (us[i], vs[i], {nm: lst[i] for nm, lst in zip(names, lists, strict=True)}) for i in range(start, stop))
         if progress is not None:
             progress(stop - start)
     return G

@@ -16,11 +16,14 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["result_table"]
 
 
-def result_table(sky: Skyway, result: SelectionResult | None = None, wind: ServiceWind | None = None) -> dict[str, np.ndarray]:
+def result_table(sky: Skyway, result: SelectionResult | None = None, wind: ServiceWind | None = None, *,
+                 coordinates: bool = True) -> dict[str, np.ndarray]:
     """One row per service: ids, geometry, wind (``wind``, default the skyway's) and the
     selection result (when given).
 
-    Columns: service, u, v (node ids), road, length_m, heading_deg; with wind: wind_speed_mps,
+    Columns: service, u, v (node ids), road, length_m, heading_deg; with coordinates (and
+    ``coordinates``): u_lat, u_lon, v_lat, v_lon (the endpoints, degrees) and mid_lat, mid_lon
+    (:meth:`Skyway.service_midpoints`); with wind: wind_speed_mps,
     wind_dir, head_mps, cross_mps, drag_wind_mps (and wind_from_deg when known); with a result:
     selected, formation, energy_j, reason, worst_fraction, min_reserve_j.
     """
@@ -41,6 +44,10 @@ def result_table(sky: Skyway, result: SelectionResult | None = None, wind: Servi
         "length_m": sky.length_m,
         "heading_deg": sky.heading_deg,
     }
+    if coordinates and sky.has_coordinates:
+        cols["u_lat"], cols["u_lon"] = sky.lat[sky.u], sky.lon[sky.u]
+        cols["v_lat"], cols["v_lon"] = sky.lat[sky.v], sky.lon[sky.v]
+        cols["mid_lat"], cols["mid_lon"] = sky.service_midpoints()
     if sky.highway is not None:
         cols["highway"] = sky.highway[sky.road]
     w = wind if wind is not None else sky.wind
