@@ -241,11 +241,38 @@ class Planner:
         b = sky.node_id(t) if dt is not None else target
         return self._route(d, a, b, objective, method, (ds, dt))
 
+    def _route_many_chunked(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method,
+                            full: bool, threads: int | None, progress: bool) -> dict[str, Any]:
+        n = int(src.shape[0])
+        size = max(64, -(-n // 100))
+        if n <= size:
+            return dict(self._core.route_many(src, tgt, objective, method, full, threads))
+        bar = _bar(n, progress)
+        parts: list[dict[str, Any]] = []
+        try:
+            for a in range(0, n, size):
+                b = min(a + size, n)
+                parts.append(dict(self._core.route_many(np.ascontiguousarray(src[a:b]), np.ascontiguousarray(tgt[a:b]),
+                                                        objective, method, full, threads)))
+                if bar is not None:
+                    bar.update(b - a)
+        finally:
+            if bar is not None:
+                bar.close()
+        out: dict[str, Any] = {}
+        for k, v in parts[0].items():
+            out[k] = [x for p in parts for x in p[k]] if isinstance(v, list) else np.concatenate([p[k] for p in parts])
+        return out
+
     def route_many(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, *, objective: RouteObjective = "time", method: Method = "exact",
-                   full: bool = True, threads: int | None = None, by_index: bool = False) -> RouteBatch:
+                   full: bool = True, threads: int | None = None, by_index: bool = False,
+                   progress: bool = True) -> RouteBatch:
         """Many routes in parallel in Rust (rayon, GIL released); results do not depend on
-        ``threads``. ``pairs`` are (source, target) node ids, or node indices with ``by_index``.
-        With ``full`` the batch also holds every :class:`Route`."""
+        ``threads`` (nor on the chunks). ``pairs`` are (source, target) node ids or places, or
+        node indices with ``by_index``. With ``full`` the batch also holds every :class:`Route`
+        (``batch[k]``, ``for route in batch``). ``progress``: a tqdm bar on stderr for a batch
+        that takes more than 1 s (the requests run in chunks of ``max(64, n / 100)``, each one
+        GIL-free core call; Ctrl-C stops between and inside chunks)."""
         check_choice("objective", objective, ROUTE_OBJECTIVES)
         check_choice("method", method, METHODS)
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
@@ -262,7 +289,7 @@ class Planner:
                     raise TypeError(f"pairs[{k}]: expected a (source, target) pair, got {p!r}")
             src = np.array([self.index(f"pairs[{k}] source", p[0]) for k, p in enumerate(plist)], dtype=np.int64)
             tgt = np.array([self.index(f"pairs[{k}] target", p[1]) for k, p in enumerate(plist)], dtype=np.int64)
-        out = self._core.route_many(src, tgt, objective, method, bool(full), threads)
+        out = self._route_many_chunked(src, tgt, objective, method, bool(full), threads, progress)
         routes = None
         if full:
             sky = self.skyway
@@ -274,6 +301,17 @@ class Planner:
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
                           labels=out["labels"], optimal=out["optimal"], routes=routes)
+
+
+def _bar(total: int, enabled: bool) -> Any:
+    """A tqdm bar on stderr shown after 1 s (None when disabled)."""
+    if not isinstance(enabled, bool):
+        raise TypeError(f"progress: expected True or False, got {enabled!r}")
+    if not enabled:
+        return None
+    from tqdm import tqdm  # type: ignore[import-untyped, unused-ignore]
+
+    return tqdm(total=total, desc="routes", unit="route", delay=1.0, leave=False)
 
 
 def compose(
@@ -351,13 +389,15 @@ def compose_many(
     max_labels: int = DEFAULT_MAX_LABELS,
     threads: int | None = None,
     model: EnergyModel | None = None,
-) -> list[Route]:
-    """:func:`compose` for many (source, target) pairs of node ids, run in parallel in Rust
-    (rayon, GIL released). Results do not depend on ``threads``. For summary arrays only (faster
-    on large batches) use ``Planner(...).route_many(pairs, full=False)``."""
+    max_snap_m: float = DEFAULT_MAX_SNAP_M,
+    progress: bool = True,
+) -> RouteBatch:
+    """:func:`compose` for many (source, target) pairs of node ids or places, run in parallel in
+    Rust (rayon, GIL released). Results do not depend on ``threads``. Returns a
+    :class:`RouteBatch` with every route: ``len(batch)``, ``batch[k]`` (a :class:`Route`),
+    ``for route in batch``, and the summary arrays. ``progress``: a tqdm bar after 1 s. For
+    summary arrays only (faster on large batches) use ``Planner(...).route_many(pairs, full=False)``."""
     p = Planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
                 formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
-                max_labels=max_labels, model=model)
-    batch = p.route_many(pairs, objective=objective, method=method, full=True, threads=threads)
-    assert batch.routes is not None
-    return batch.routes
+                max_labels=max_labels, model=model, max_snap_m=max_snap_m)
+    return p.route_many(pairs, objective=objective, method=method, full=True, threads=threads, progress=progress)

@@ -4,7 +4,8 @@ none) and :class:`RouteBatch` (summary arrays of many)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Iterator
+from typing import Any, overload
 
 import numpy as np
 
@@ -200,9 +201,11 @@ def _jsonable(x: Any) -> Any:
     return x if isinstance(x, (int, float, str)) else str(x)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class RouteBatch:
-    """Per-request summary arrays of :meth:`Planner.route_many` (one entry per request).
+    """Many routes: what :meth:`Planner.route_many` and :func:`compose_many` return. Per-request
+    summary arrays (one entry per request), and with ``full`` every :class:`Route`: the batch is
+    a sequence of them (``len(batch)``, ``batch[k]``, ``batch[a:b]`` (a list), ``for r in batch``).
 
     ``status`` codes index :data:`STATUS` ('ok', 'unreachable', 'battery', 'label limit');
     times (s) and energies (J) are NaN where infeasible."""
@@ -222,7 +225,34 @@ class RouteBatch:
 
     @property
     def feasible(self) -> np.ndarray:
+        """Per request: a route exists."""
         return np.asarray(self.status == 0)
+
+    def __len__(self) -> int:
+        return int(self.status.shape[0])
+
+    def _full(self) -> list[Route]:
+        if self.routes is None:
+            raise TypeError("this batch holds summary arrays only (route_many(..., full=False)); use full=True for "
+                            "the routes")
+        return self.routes
+
+    @overload
+    def __getitem__(self, k: int) -> Route: ...
+
+    @overload
+    def __getitem__(self, k: slice) -> list[Route]: ...
+
+    def __getitem__(self, k: int | slice) -> Route | list[Route]:
+        return self._full()[k]
+
+    def __iter__(self) -> Iterator[Route]:
+        return iter(self._full())
+
+    def __repr__(self) -> str:
+        c = self.counts()
+        return (f"RouteBatch({len(self)} requests: " + ", ".join(f"{k} {v}" for k, v in c.items() if v)
+                + ("" if self.routes is not None else "; summary only") + ")")
 
     def counts(self) -> dict[str, int]:
         c = np.bincount(self.status.astype(np.int64), minlength=len(STATUS))

@@ -1,0 +1,78 @@
+"""Issue 11, long batches: `compose_many` and `Planner.route_many` run in chunks from Python
+with a tqdm bar after 1 s (`progress=`), give the same results as one core call, and return one
+batch type that is a sequence of routes."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+import sdaas_fast as sf
+from sdaas_fast.experiments.baselines import random_requests
+from sdaas_fast.routing import Planner, RouteBatch, Stations
+from sdaas_fast.routing import planner as planner_mod
+
+
+@pytest.fixture(scope="module")
+def planner() -> Planner:
+    sky = sf.datasets.copenhagen().paper_wind(seed=0)
+    return Planner(sky, stations=Stations.random(sky, seed=0))
+
+
+def test_chunks_give_the_results_of_one_core_call(planner: Planner) -> None:
+    pairs = random_requests(planner.skyway.n_nodes, 700, seed=5)  # 700 > 64: 11 chunks of 64
+    src, tgt = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
+    one = planner._core.route_many(src, tgt, "time", "exact", True, None)
+    b = planner.route_many(pairs, by_index=True, progress=False)
+    for k in ("status", "total_time_s", "total_energy_j", "n_stops", "labels", "optimal"):
+        np.testing.assert_array_equal(getattr(b, k), np.asarray(one[k]), err_msg=k)
+    assert [r.nodes for r in b] == [[planner.skyway.node_id(i) for i in d["nodes"]] for d in one["routes"]]
+
+
+def test_progress_bar_after_a_second(planner: Planner, monkeypatch: pytest.MonkeyPatch,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
+    calls: list[tuple[int, bool]] = []
+    real = planner_mod._bar
+
+    def spy(total: int, enabled: bool):  # type: ignore[no-untyped-def]
+        calls.append((total, enabled))
+        return real(total, enabled)
+
+    monkeypatch.setattr(planner_mod, "_bar", spy)
+    pairs = random_requests(planner.skyway.n_nodes, 3000, seed=1)
+    t = time.perf_counter()
+    planner.route_many(pairs, by_index=True, full=False)
+    took = time.perf_counter() - t
+    err = capsys.readouterr().err
+    assert calls == [(3000, True)]
+    if took > 2.0:  # the bar appears only after 1 s
+        assert "routes:" in err
+    planner.route_many(pairs[:200], by_index=True, full=False, progress=False)
+    assert calls[-1] == (200, False) and capsys.readouterr().err == ""
+    planner.route_many(pairs[:10], by_index=True, full=False)  # one chunk: no bar at all
+    assert len(calls) == 2
+    with pytest.raises(TypeError, match="progress: expected True or False"):
+        planner.route_many(pairs[:100], by_index=True, progress="yes")  # type: ignore[arg-type]
+
+
+def test_one_batch_type_iterable_and_indexable(planner: Planner) -> None:
+    sky = planner.skyway
+    pairs = [(0, 1500), (2189, 2311), (5, 5)]
+    many = sf.compose_many(sky, pairs, stations=planner.stations)
+    batch = planner.route_many(pairs)
+    for b in (many, batch):
+        assert isinstance(b, RouteBatch) and len(b) == 3
+        assert [r.nodes for r in b] == [planner.route(*p).nodes for p in pairs]
+        assert b[1].total_time_s == b.total_time_s[1] and b[-1].source == 5
+        assert [r.target for r in b[:2]] == [1500, 2311]
+        assert b.routes is not None and b.routes[0] is b[0]  # the old attribute access
+    assert "RouteBatch(3 requests: ok 3)" == repr(many)
+    summary = planner.route_many(pairs, full=False)
+    assert len(summary) == 3 and summary.counts()["ok"] == 3
+    with pytest.raises(TypeError, match="summary arrays only"):
+        summary[0]
+    # places in a batch
+    lat, lon = float(sky.lat[0]), float(sky.lon[0])
+    assert sf.compose_many(sky, [((lat, lon), 1500)], stations=planner.stations)[0].nodes == many[0].nodes
