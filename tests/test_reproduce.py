@@ -46,10 +46,23 @@ def test_reproduce_command_end_to_end(tmp_path: Path) -> None:
     scaling = _rows(out / "scaling.csv")
     assert {r["implementation"] for r in scaling} >= {"rust", "numpy", "reference", "numpy-copy-inputs"}
     assert {r["network"] for r in scaling} >= {"copenhagen-2732", "copenhagen-full"}
+    # issue 11: the paper's own city, in its own folder (the main CSVs stay those of 0.1.0), side by side
+    assert "## 6. London and Copenhagen side by side" in report and "(london/map.png)" in report
+    assert "| london-2732 | 2,732 | 6,812 |" in report and "| copenhagen-2732 | 2,732 | 7,488 |" in report
+    assert "The main figures stay on Copenhagen" in report
+    for name in ("energy_by_distance", "energy_by_wind", "map"):
+        png = (out / "london" / f"{name}.png").read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000, name
+    lon = _rows(out / "london" / "energy_by_distance.csv")
+    assert sum(int(r["selected_services"]) for r in lon if r["objective"] == "energy" and r["mode"] == "adaptive") == 6812
+    assert "# Sections 3 and 5 on london-2732" in (out / "london" / "report.md").read_text()
+    p = subprocess.run([sys.executable, "-m", "sdaas_fast.cli", "reproduce", "--out", str(tmp_path / "x"), "--quick",
+                        "--city", "paris"], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 2 and "--city: 'paris' is not a shipped network" in p.stderr
 
 
 def test_reproduce_is_deterministic_except_timings(tmp_path: Path) -> None:
-    st = Settings.quick(progress=False, synthetic_sizes=(1000,), subnetwork_sizes=(100,))
+    st = Settings.quick(progress=False, synthetic_sizes=(1000,), subnetwork_sizes=(100,), cities=())
     a, b = reproduce(tmp_path / "a", st).parent, reproduce(tmp_path / "b", st).parent
     for name in ("table3", "table4", "beaufort", "energy_by_distance", "energy_by_wind", "fixed_vs_adaptive_sensitivity"):
         assert (a / f"{name}.csv").read_text() == (b / f"{name}.csv").read_text(), name
@@ -57,7 +70,8 @@ def test_reproduce_is_deterministic_except_timings(tmp_path: Path) -> None:
 
 def test_energy_csv_matches_a_direct_selection(tmp_path: Path) -> None:
     """The figure data is the core's output, binned: recompute one bin by hand."""
-    out = reproduce(tmp_path, Settings.quick(progress=False, synthetic_sizes=(1000,), subnetwork_sizes=(100,))).parent
+    out = reproduce(tmp_path, Settings.quick(progress=False, synthetic_sizes=(1000,), subnetwork_sizes=(100,),
+                                             cities=())).parent
     import sdaas_fast as sf
 
     sky = datasets.copenhagen("2732").paper_wind(seed=2020)

@@ -30,6 +30,9 @@ def add_parser(sub: Any) -> None:
                         "when found; 'none' to leave it out)")
     p.add_argument("--max-services", type=int, default=10_000_000, metavar="N",
                    help="largest synthetic service array to time (default 10,000,000)")
+    p.add_argument("--city", action="append", metavar="NAME",
+                   help="another shipped network on which the energy and map sections run too, into a sub-folder "
+                        "(default: london-2732; may be repeated; 'none' for Copenhagen only)")
     p.add_argument("--no-progress", action="store_true", help="never show the progress bar")
     p.set_defaults(func=run)
 
@@ -47,10 +50,17 @@ def run(a: argparse.Namespace) -> int:
             raise UserError(f"--porto: {porto}: no such file", arg="--porto")
     if a.max_services < 1:
         raise UserError("--max-services must be >= 1", arg="--max-services")
+    cities = tuple(c for c in (a.city or ["london-2732"]) if c.lower() != "none")
+    from ..datasets import NETWORKS
+
+    for c in cities:
+        if c not in NETWORKS:
+            raise UserError(f"--city: {c!r} is not a shipped network ({', '.join(NETWORKS)})", arg="--city")
     base = Settings.quick() if a.quick else Settings()
     sizes = tuple(n for n in base.synthetic_sizes if n <= a.max_services)
     st = Settings(**{**base.__dict__, "seed": a.seed, "porto": None if a.quick else porto,
-                     "synthetic_sizes": sizes, "progress": _progress_enabled(a)})
+                     "synthetic_sizes": sizes, "progress": _progress_enabled(a),
+                     "cities": cities})
     report = reproduce(a.out, st)
     files = sorted(p.name for p in report.parent.iterdir() if p.suffix in (".png", ".csv", ".md"))
     print(f"wrote {len(files)} files to {report.parent}: {', '.join(files)}")

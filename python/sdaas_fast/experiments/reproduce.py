@@ -73,6 +73,10 @@ class Settings:
     reference_budget_s: float = REFERENCE_BUDGET_S
     porto: Path | None = None
     progress: bool = True
+    cities: Sequence[str] = ("london-2732",)
+    """More shipped networks on which sections 3 and 5 (energy, map) run too, each into its own
+    sub-folder (``london/``) so that the main CSVs stay those of 0.1.0; the report sets them side
+    by side with Copenhagen (section 6)."""
 
     @classmethod
     def quick(cls, **kw: Any) -> Settings:
@@ -570,6 +574,70 @@ battery limits the longer segments. {' '.join(lines)}
 """)
 
 
+# ----------------------------------------------------------------------------- 6. other cities
+def _city(outdir: Path, name: str, seed: int) -> dict[str, Any]:
+    """Sections 3 and 5 on another shipped network, into ``outdir / <city>`` with its own
+    report.md; returns the energy summary, the network and the folder."""
+    sky = datasets.resolve(name).paper_wind(seed=seed)
+    folder = outdir / name.split("-")[0]
+    folder.mkdir(parents=True, exist_ok=True)
+    rep = _Report()
+    summary = _energy(folder, sky, rep)
+    _map(folder, sky, rep)
+    write_text(folder / "report.md", f"# Sections 3 and 5 on {sky.name}\n\nMade by `sdaas reproduce` with seed {seed}; "
+               f"the main report is `../report.md`. {datasets.ATTRIBUTION}.\n\n" + "\n".join(rep.sections))
+    return {"sky": sky, "summary": summary, "folder": folder.name}
+
+
+def _side_by_side(rep: _Report, piece: Skyway, summary: dict[str, Any], others: list[dict[str, Any]]) -> None:
+    def row(sky: Skyway, s: dict[str, Any]) -> str:
+        e, r = s["energy"], s["reserve"]
+        med = float(np.median(sky.length_m[0::2]))
+        return (f"| {sky.name} | {sky.n_nodes:,} | {sky.n_services:,} | {med:.0f} m | {e['fixed_formation']} | "
+                f"{100 * e['saving']:.1f} % | {100 * r['saving']:.1f} % | {e['selected'][0]:,} / {e['selected'][1]:,} |")
+
+    rows = [row(piece, summary), *(row(o["sky"], o["summary"]) for o in others)]
+
+    def short_long(sky: Skyway) -> str:
+        ln = sky.length_m
+        return (f"{100 * float(np.mean(ln < 25)):.0f} % of the services of {sky.name} are under 25 m and "
+                f"{int(np.count_nonzero(ln > 200)):,} over 200 m")
+
+    shapes = "; ".join(short_long(x) for x in (piece, *(o["sky"] for o in others)))
+    loaded = Swarm(payload_kg=MAP_PAYLOAD_KG, battery_level=MAP_BATTERY_LEVEL)
+
+    def left_out(sky: Skyway) -> str:
+        r = select(sky, swarm=loaded)
+        return f"{len(r) - r.n_selected:,} of {len(r):,} on {sky.name}"
+
+    limits = ", ".join(left_out(x) for x in (piece, *(o["sky"] for o in others)))
+    maps = " ".join(f"![{o['sky'].name}]({o['folder']}/map.png)" for o in others)
+    names = ", ".join(f"`{o['folder']}/`" for o in others)
+    rep.add(f"""
+## 6. London and Copenhagen side by side
+
+The paper's network is a 2,732-node piece of London. `london-2732` is a real 2,732-node piece of
+central London from OpenStreetMap (every highway way: roads, footways, paths and steps; the
+drivable roads of the extract alone give only 1,368 nodes), so sections 3 and 5 ran on it too
+with the same seed: {names} holds its CSVs, figures and report.
+
+| network | nodes | services | median segment | Fixed flies | Adaptive saves (energy) | (reserve) | selected Adaptive / Fixed |
+|---|---:|---:|---:|---|---:|---:|---:|
+{chr(10).join(rows)}
+
+{maps}
+
+The savings are close on both cities: they are set by the formation table and the wind's
+direction mix, not by the street plan (section 3). The main figures stay on Copenhagen, because
+they read better there: its drivable roads have segments of typical street length, while London's
+piece is mostly short footway and path segments ({shapes}). So London's by-distance figure has
+nearly empty long-segment bins, and on its map the loaded swarm ({MAP_PAYLOAD_KG:g} kg per drone at
+{MAP_BATTERY_LEVEL:.0%} battery) meets almost no battery limit: Adaptive leaves out {limits}. The
+battery limit, which the lower map row is there to show, shows on Copenhagen only. The 0.1.0
+results (`tests/test_reproduce_regression.py`) are also on Copenhagen.
+""")
+
+
 # ----------------------------------------------------------------------------- main
 def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
     """Runs the evaluation and writes every figure, CSV and ``report.md`` into ``out``.
@@ -578,7 +646,8 @@ def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
     _plt()  # fail early, with the install hint, when matplotlib is missing
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
-    n_steps = 4 + len(st.subnetwork_sizes) + 2 + len(st.synthetic_sizes) + (len(st.porto_sizes) + 1 if st.porto else 0)
+    n_steps = (4 + len(st.subnetwork_sizes) + 2 + len(st.synthetic_sizes) + (len(st.porto_sizes) + 1 if st.porto else 0)
+               + len(st.cities))
     prog = _Progress(n_steps, st.progress)
     rep = _Report()
     t_start = time.perf_counter()
@@ -596,6 +665,12 @@ def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
         timing = _scaling(outdir, st, full, piece, prog, rep)
         with prog.step("map"):
             _map(outdir, piece, rep)
+        others = []
+        for city in st.cities:
+            with prog.step(city):
+                others.append(_city(outdir, city, st.seed))
+        if others:
+            _side_by_side(rep, piece, summary, others)
     finally:
         prog.close()
     e = summary["energy"]
