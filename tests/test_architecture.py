@@ -30,7 +30,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("sdaas_fast.skyway",),
     ("sdaas_fast.selection", "sdaas_fast.routing", "sdaas_fast.io"),
     ("sdaas_fast.datasets",),
-    ("sdaas_fast.reference", "sdaas_fast.experiments"),
+    ("sdaas_fast.reference", "sdaas_fast.experiments", "sdaas_fast.plot"),
     ("sdaas_fast.cli",),
     ("sdaas_fast", "sdaas_fast.__main__"),
 ]

@@ -149,7 +149,7 @@ def test_exact_equals_brute_force_hypothesis(seed: int) -> None:
 
 
 def test_makespan_model_md_example() -> None:
-    """MODEL.md: charge times 60, 50, 40, 30, 20 min: 1 pad 200 min, 3 pads 70, 5 pads 60."""
+    """docs/compose.md: charge times 60, 50, 40, 30, 20 min: 1 pad 200 min, 3 pads 70, 5 pads 60."""
     jobs = [60 * 60.0, 50 * 60.0, 40 * 60.0, 30 * 60.0, 20 * 60.0]
     for pads, minutes in ((1, 200), (3, 70), (5, 60), (2, 100), (8, 60)):
         assert charge_schedule(jobs, pads)[0] == minutes * 60.0

@@ -1,5 +1,5 @@
 """The paper is the first oracle: Tables 3 and 4, the derived upwash terms, and the best
-formation per wind direction (MODEL.md section 2)."""
+formation per wind direction (docs/model.md, "Formation table")."""
 
 from __future__ import annotations
 
@@ -71,7 +71,7 @@ def test_upwash_terms_are_derived_from_the_tables() -> None:
     assert np.all(np.ptp(derived, axis=1) < 0.05)  # one constant per formation
     np.testing.assert_allclose(t.upwash_w[:, 0], derived.mean(axis=1), atol=0.005)
     assert np.all(t.upwash_w == t.upwash_w[:, :1])  # shared by all drones
-    # MODEL.md's values, to 0.1 W
+    # docs/model.md's values, to 0.1 W
     np.testing.assert_array_equal(np.round(t.upwash_w[:, 0], 1), [363.2, 0.0, -1063.3, -1063.3, -881.7])
 
 
@@ -96,7 +96,7 @@ def test_best_formation_per_direction(objective: str, expected: dict[str, str]) 
 
 def test_worst_drone_powers_quoted_in_model_md() -> None:
     p = FormationTable.paper().aero_power_w.max(axis=2)  # (formation, direction)
-    # vee 1813.5 W front, echelon 1860.0 W right, 1860.9 W left (MODEL.md section 2)
+    # vee 1813.5 W front, echelon 1860.0 W right, 1860.9 W left (docs/model.md, "Formation table")
     assert p[3, 0] == pytest.approx(1813.5, abs=0.1)
     assert p[2, 0] == pytest.approx(1860.0, abs=0.1)
     assert p[2, 1] == pytest.approx(1860.0, abs=0.1)

@@ -109,7 +109,7 @@ def test_adaptive_vs_fixed_on_random_wind(p_front: float, min_saving: float, max
 
 
 def test_wind_scaling_quadratic_vs_paper() -> None:
-    """Within ~15 % over B3-B6 at the class mid-speeds (MODEL.md section 3)."""
+    """Within ~15 % over B3-B6 at the class mid-speeds (docs/model.md, "Wind speed")."""
     for w in (4.45, 6.7, 9.35, 12.3):
         paper = sf.wind_factor(w, scaling="paper")
         quad = sf.wind_factor(w, scaling="quadratic")

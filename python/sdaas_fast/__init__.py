@@ -24,7 +24,7 @@ from . import _moved
 
 _moved.install()
 
-from . import datasets, energy, errors, io, reference, routing, selection, skyway, wind  # noqa: E402
+from . import datasets, energy, errors, io, plot, reference, routing, selection, skyway, wind  # noqa: E402
 from ._version import __version__  # noqa: E402
 from .energy import (  # noqa: E402
     DEFAULT_PARALLEL_THRESHOLD,
@@ -82,6 +82,7 @@ __all__ = [
     "io",
     "measured_wind",
     "paper_wind",
+    "plot",
     "read_wind",
     "reference",
     "routing",

@@ -193,7 +193,7 @@ class FormationTable:
     @classmethod
     def paper(cls) -> FormationTable:
         """The paper's Tables 3 and 4 (5 drones, 9.35 m/s wind, 15.6 m/s drone speed), with the
-        upwash terms derived from Table 4 (MODEL.md section 2). Loaded once; tables are immutable."""
+        upwash terms derived from Table 4 (``docs/model.md``, "Formation table"). Loaded once; tables are immutable."""
         return _paper_table()
 
     @classmethod

@@ -3,7 +3,7 @@
 Defaults are the paper's swarm of five DJI Phantom 3 (Professional/Advanced) drones flying at
 15.6 m/s with 4480 mAh, 15.2 V batteries (245,145.6 J each).
 
-Base flight power (the paper's undefined ``E_fr``; our decision, MODEL.md section 4): momentum
+Base flight power (the paper's undefined ``E_fr``; our decision, ``docs/model.md``, "Energy and feasibility"): momentum
 theory, induced power grows with total mass to the power 1.5,
 ``P_fr(m) = P0 * ((m_drone + payload) / m_drone) ** 1.5``, with ``P0`` calibrated from the spec
 endurance: 245,145.6 J over 23 min = 177.64 W for a 1.28 kg drone.
@@ -67,7 +67,9 @@ class Swarm:
     """A swarm of identical drones flying together.
 
     Args:
-        n_drones: swarm size; must match the formation table's.
+        n_drones: swarm size; must match the formation table's. Left out, it is the length of
+            the per-drone lists (``Swarm(payload_kg=[0.2, 0.5, 0.0])`` is 3 drones; lists of
+            different lengths are an error), else 5, the paper's.
         speed_mps: air speed of the swarm (m/s); sets the travel time ``t = L / v``.
         battery_mah: battery capacity per drone (mAh).
         voltage_v: battery voltage (V). Capacity in J is ``mAh * 3.6 * V``.
@@ -79,7 +81,7 @@ class Swarm:
             [0, battery_level).
     """
 
-    n_drones: int = 5
+    n_drones: int = None  # type: ignore[assignment]  # inferred in __post_init__ (5 without per-drone lists)
     speed_mps: float = 15.6
     battery_mah: float = 4480.0
     voltage_v: float = 15.2
@@ -90,6 +92,14 @@ class Swarm:
     reserve: float | Sequence[float] | np.ndarray = 0.0
 
     def __post_init__(self) -> None:
+        if self.n_drones is None:
+            lens = {name: len(v) for name in ("payload_kg", "battery_level", "reserve")
+                    if not isinstance(v := getattr(self, name), (str, bytes)) and hasattr(v, "__len__")
+                    and np.ndim(v) == 1}
+            if len(set(lens.values())) > 1:
+                raise InputError(f"n_drones: the per-drone lists have different lengths {lens}; give lists of one "
+                                 "length, or n_drones", arg="n_drones")
+            object.__setattr__(self, "n_drones", next(iter(lens.values())) if lens else 5)
         n = self.n_drones
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= int(n) <= 64:
             raise InputError(f"n_drones: expected an integer 1 to 64, got {n!r}", arg="n_drones")

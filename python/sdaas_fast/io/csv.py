@@ -145,7 +145,15 @@ def read_csv(nodes: str | os.PathLike[str] | None, edges: str | os.PathLike[str]
     haversine) and ``highway``. Undirected. Read in C by numpy, no Python loop per edge.
     """
     e = read_csv_columns(edges, "edges", {"u": ("u", "source", "from"), "v": ("v", "target", "to")},
-                          {"length": ("length_m", "length"), "highway": ("highway",)})
+                          {"length": ("length_m", "length"), "highway": ("highway",),
+                           "other_unit": ("length_km", "length_mi", "length_ft", "length_miles", "km")})
+    if "other_unit" in e and "length" not in e:
+        header = next(csv.reader([_read_text(edges, "edges")[0]]))
+        col = next(h.strip() for h in header if h.strip() in ("length_km", "length_mi", "length_ft", "length_miles", "km"))
+        raise InputError(f"edges file {edges}: column {col!r} is not read: sdaas_fast reads edge lengths in metres from "
+                         f"a 'length_m' (or 'length') column. Convert it to metres under that name, or drop it to "
+                         "use haversine lengths from the node coordinates", arg="edges")
+    e.pop("other_unit", None)
     if e["u"].size == 0:
         raise InputError(f"edges file {edges}: has no rows", arg="edges")
     length = parse_float_column(e["length"], "edges", edges, "length_m") if "length" in e else np.full(e["u"].size, np.nan)

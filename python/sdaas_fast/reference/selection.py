@@ -4,7 +4,7 @@ Slow and obvious on purpose; it is the oracle the Rust core is tested against. O
 service, plain floats, no numpy inside the loops (numpy only converts the inputs and packs the
 result). Same signature and result as :func:`sdaas_fast.select`.
 
-The model (MODEL.md sections 2 to 4), per drone ``i`` in formation ``f`` with wind from ``d``::
+The model (``docs/model.md``: "Formation table", "Wind speed", "Energy and feasibility"), per drone ``i`` in formation ``f`` with wind from ``d``::
 
     t        = L / v
     P_fr[i]  = P0 * ((m + payload[i]) / m) ** 1.5

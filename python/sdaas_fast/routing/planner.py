@@ -287,16 +287,25 @@ class Planner:
             for k, p in enumerate(plist):
                 if not (isinstance(p, (tuple, list)) and len(p) == 2):
                     raise TypeError(f"pairs[{k}]: expected a (source, target) pair, got {p!r}")
-            src = np.array([self.index(f"pairs[{k}] source", p[0]) for k, p in enumerate(plist)], dtype=np.int64)
-            tgt = np.array([self.index(f"pairs[{k}] target", p[1]) for k, p in enumerate(plist)], dtype=np.int64)
+            locs = [(self.locate(f"pairs[{k}] source", p[0]), self.locate(f"pairs[{k}] target", p[1]))
+                    for k, p in enumerate(plist)]
+            src = np.array([a[0] for a, _ in locs], dtype=np.int64)
+            tgt = np.array([b[0] for _, b in locs], dtype=np.int64)
         out = self._route_many_chunked(src, tgt, objective, method, bool(full), threads, progress)
         routes = None
         if full:
             sky = self.skyway
             routes = []
             for k, d in enumerate(out["routes"]):
-                a, b = (ids[k][0], ids[k][1]) if ids is not None else (sky._id(sky.node_ids, src[k]), sky._id(sky.node_ids, tgt[k]))
-                routes.append(self._route(d, a, b, objective, method))
+                snaps: tuple[float | None, float | None] = (None, None)
+                if ids is not None:
+                    (_, ds), (_, dt) = locs[k]
+                    snaps = (ds, dt)
+                    a = sky.node_id(int(src[k])) if ds is not None else ids[k][0]
+                    b = sky.node_id(int(tgt[k])) if dt is not None else ids[k][1]
+                else:
+                    a, b = sky._id(sky.node_ids, src[k]), sky._id(sky.node_ids, tgt[k])
+                routes.append(self._route(d, a, b, objective, method, snaps))
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],

@@ -46,7 +46,8 @@ class SelectionResult:
         drone_energy_j: (services, drones) per-drone energy (J), when asked for.
         fixed_formation, fixed_wind_speed, fixed_wind_dir, fixed_length_m: for Fixed, the formation
             chosen and the averaged wind (mean speed m/s, modal direction code) and mean length
-            (m) it was chosen from, over the services with safe wind; None for Adaptive.
+            (m) it was chosen from, over the services with safe wind; None for Adaptive. The
+            name forms: ``fixed_formation_name``, ``fixed_wind_dir_name``.
     """
 
     selected: np.ndarray
@@ -91,6 +92,13 @@ class SelectionResult:
         """Name of the formation Fixed chose, or None."""
         f = self.fixed_formation
         return None if f is None or f < 0 else self.formations[f]
+
+    @property
+    def fixed_wind_dir_name(self) -> str | None:
+        """Name of the modal wind direction Fixed chose from (``front``, ``right``, ``left``),
+        or None for Adaptive."""
+        d = self.fixed_wind_dir
+        return None if d is None or d < 0 else self.directions[d]
 
     def counts(self) -> dict[str, int]:
         """How many services were kept and why the others were left out."""
