@@ -283,9 +283,7 @@ def test_installed_entry_point() -> None:
 
 def test_select_on_osm_xml_through_osmnx(tmp_path: Path) -> None:
     pytest.importorskip("osmnx")
-    osm = SHARED / "data" / "osm" / "west_oakland.osm.bz2"
-    if not osm.is_file():
-        pytest.skip("../shared/data/osm is not beside the checkout")
+    osm = Path(__file__).resolve().parent / "data" / "osm" / "west_oakland.osm.bz2"  # ODbL; tests/data/osm/README.md
     p = sdaas("select", str(osm), "--wind", "field", "--json", "-o", str(tmp_path / "wo.graphml"))
     assert p.returncode == 0, p.stderr
     s = json.loads(p.stdout)

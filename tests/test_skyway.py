@@ -21,7 +21,7 @@ from sdaas_fast.skyway import EARTH_RADIUS_M, bearing_deg, haversine_m
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 NETWORKS = SHARED / "data" / "networks"
-OSM = SHARED / "data" / "osm" / "west_oakland.osm.bz2"
+OSM = Path(__file__).resolve().parent / "data" / "osm" / "west_oakland.osm.bz2"  # ODbL; tests/data/osm/README.md
 
 
 def shared_pair(stem: str) -> tuple[Path, Path]:
@@ -466,7 +466,7 @@ def test_porto_csv_loads_fast_and_round_trips(tmp_path: Path) -> None:
 def osmnx_graph() -> nx.MultiDiGraph:
     ox = pytest.importorskip("osmnx")
     if not OSM.is_file():
-        pytest.skip("../shared/data/osm is not beside the checkout")
+        pytest.fail(f"{OSM}: the test OSM extract is missing from the repository")
     try:
         return ox.graph_from_xml(OSM)
     except ValueError as err:
