@@ -17,6 +17,7 @@
 //! # Ok::<(), sdaas_fast::CoreError>(())
 //! ```
 
+pub mod assign;
 pub mod compose;
 pub mod energy;
 pub mod error;
@@ -28,6 +29,7 @@ pub mod wind;
 #[cfg(feature = "python")]
 mod python;
 
+pub use assign::{bottleneck, Assignment};
 pub use compose::{
     charge_schedule, makespan, schedule, Composer, Method, Network, Options as ComposeOptions,
     Route, RouteObjective, Schedule, ServiceArrays, Stations, Status, Stop,
@@ -35,6 +37,7 @@ pub use compose::{
 pub use energy::{EnergyModel, Swarm};
 pub use error::{check_threads, threads_arg, Cancel, CoreError, IntArg, MAX_THREADS};
 pub use formation::FormationTable;
+pub use select::assigned::{select_assigned, AssignedSelection};
 pub use select::{
     select, select_cancellable, FixedChoice, Mode, Objective, Options as SelectOptions, Selection,
     Services,

@@ -657,6 +657,10 @@ pub fn select_cancellable(
     Ok(sel)
 }
 
+/// Selection with drones assigned to positions (`assignment="best"`), in its own file.
+#[path = "select_assign.rs"]
+pub mod assigned;
+
 #[cfg(test)]
 #[path = "select_tests.rs"]
 mod tests;
