@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._types import (
+    Assignment,
     ComposerServices,
     Method,
     Mode,
@@ -166,8 +167,10 @@ class EnergyModel:
         drone_energy: bool = False,
         parallel_threshold: int = ...,
         threads: int | None = None,
+        assignment: Assignment = "fixed",
     ) -> SelectionArrays:
-        """Runs Fixed or Adaptive selection; returns a dict of numpy arrays."""
+        """Runs Fixed or Adaptive selection, drones on positions by ``assignment``; returns a dict
+        of numpy arrays (``assignment`` only with ``"best"``)."""
 
 def beaufort(wind_mps: float) -> int:
     """Beaufort number (0..=6) of a wind speed (m/s); >= 10.8 m/s is 6. NaN, infinite or negative

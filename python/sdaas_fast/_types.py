@@ -14,6 +14,7 @@ import numpy.typing as npt
 __all__ = [
     "Mode",
     "Objective",
+    "Assignment",
     "WindScaling",
     "RouteObjective",
     "Method",
@@ -28,6 +29,8 @@ Mode = Literal["adaptive", "fixed"]
 """Selection mode: per service the best formation (Adaptive) or one for all (Fixed)."""
 Objective = Literal["energy", "reserve"]
 """What picks a formation: least swarm energy, or largest worst-drone reserve."""
+Assignment = Literal["fixed", "best"]
+"""Who flies where: drone i in position i (the paper), or per service the bottleneck assignment."""
 WindScaling = Literal["paper", "quadratic"]
 """How the aerodynamic power scales with wind speed."""
 RouteObjective = Literal["time", "energy"]
@@ -46,6 +49,7 @@ class SelectionArrays(TypedDict):
     worst_fraction: npt.NDArray[np.float64]
     min_reserve_j: npt.NDArray[np.float64]
     drone_energy_j: NotRequired[npt.NDArray[np.float64]]
+    assignment: NotRequired[npt.NDArray[np.int8]]
     fixed_formation: NotRequired[int]
     fixed_wind_speed: NotRequired[float]
     fixed_wind_dir: NotRequired[int]

@@ -72,6 +72,11 @@ def add_parser(sub: Any) -> None:
                         "from the averaged wind (Algorithm 1)")
     g.add_argument("--objective", choices=("energy", "reserve"), default="energy",
                    help="energy: least swarm energy (the paper's, default); reserve: largest worst-drone reserve")
+    g.add_argument("--assignment", choices=("fixed", "best"), default="fixed",
+                   help="who flies where: fixed: drone i flies position i of the formation (the paper, default); "
+                        "best: per service, the assignment of drones to positions with the largest worst-drone "
+                        "reserve, so a drone low on charge or heavily loaded does not take the position with the "
+                        "most drag (Table 3); keeps every service fixed keeps")
     g.add_argument("--wind-scaling", choices=("paper", "quadratic"), default="paper",
                    help="paper: drag doubles per Beaufort number (default); quadratic: (w / 9.35)^2")
     g.add_argument("--table", metavar="FILE", help="formation table (JSON or TOML; default: the paper's Tables 3-4)")
@@ -127,7 +132,8 @@ def run(a: argparse.Namespace) -> int:
             raise UserError("--wind measured needs --wind-file FILE (CSV with speed_mps and direction or from_bearing_deg)", arg="--wind")
         sky = sky.with_wind(read_wind_csv(sky, a.wind_file))
     with _Stage("selecting", progress):
-        res = select(sky, mode=a.mode, objective=a.objective, swarm=swarm, table=table, wind_scaling=a.wind_scaling)
+        res = select(sky, mode=a.mode, objective=a.objective, swarm=swarm, table=table, wind_scaling=a.wind_scaling,
+                     assignment=a.assignment)
     to_stdout = a.output == "-"
     info = sys.stderr if to_stdout else sys.stdout
     summary = _select_summary(sky, res, a)
@@ -172,6 +178,11 @@ def _select_summary(sky: Skyway, res: SelectionResult, a: argparse.Namespace) ->
         "total_energy_j": res.total_energy_j(),
         "formations": {str(f): int(c) for f, c in zip(forms, counts, strict=True)},
     }
+    if res.assignment is not None:
+        s["assignment"] = res.assignment_rule
+        safe = res.formation >= 0
+        ident = np.arange(res.assignment.shape[1], dtype=res.assignment.dtype)
+        s["reassigned"] = int(np.count_nonzero(np.any(res.assignment[safe] != ident, axis=1)))
     if res.mode == "fixed":
         s["fixed_formation"] = res.fixed_formation_name
         s["fixed_wind_speed_mps"] = res.fixed_wind_speed
@@ -197,7 +208,9 @@ def _print_select(out: TextIO, s: dict[str, Any]) -> None:
         ("network", f"{n['name']}: {_fmt_int(n['nodes'])} nodes, {_fmt_int(n['roads'])} roads, {_fmt_int(n['services'])} services"),
         ("wind", wind),
         ("selection", f"{s['mode']}, objective {s['objective']}, wind scaling {s['wind_scaling']}"
-                      + (f", fixed formation {s['fixed_formation']}" if s.get("fixed_formation") else "")),
+                      + (f", fixed formation {s['fixed_formation']}" if s.get("fixed_formation") else "")
+                      + (f", assignment best ({_fmt_int(s['reassigned'])} services with drones moved)"
+                         if "assignment" in s else "")),
         ("selected", f"{_fmt_int(c['selected'])} of {_fmt_int(c['total'])} services "
                      f"(left out: battery {_fmt_int(c['battery'])}, unsafe wind {_fmt_int(c['unsafe wind'])})"),
         ("energy", f"{s['total_energy_j'] / 1e6:.3f} MJ over the selected services"),

@@ -20,8 +20,8 @@ from ..wind.scaling import SCALINGS, Scaling
 from .formation import FormationTable
 from .swarm import Swarm
 
-__all__ = ["DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "EnergyModel", "Mode", "Objective", "energy_model",
-           "resolve"]
+__all__ = ["ASSIGNMENTS", "DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "Assignment", "EnergyModel", "Mode",
+           "Objective", "energy_model", "resolve"]
 
 DEFAULT_PARALLEL_THRESHOLD: int = _core.DEFAULT_PARALLEL_THRESHOLD
 """Selections of at least this many services run in parallel (rayon, GIL released)."""
@@ -30,7 +30,11 @@ Mode = Literal["adaptive", "fixed"]
 """Selection mode: Adaptive (the paper's Algorithm 2) or Fixed (Algorithm 1)."""
 Objective = Literal["energy", "reserve"]
 """Formation objective: least swarm energy, or largest worst-drone reserve."""
+Assignment = Literal["fixed", "best"]
+"""Who flies where: ``"fixed"``, drone i flies position i (the paper); ``"best"``, per service the
+assignment of drones to positions with the largest worst-drone reserve (docs/model.md)."""
 MODES: tuple[Mode, ...] = ("adaptive", "fixed")
+ASSIGNMENTS: tuple[Assignment, ...] = ("fixed", "best")
 OBJECTIVES: tuple[Objective, ...] = ("energy", "reserve")
 
 
@@ -156,11 +160,12 @@ class EnergyModel:
 
     def select(self, length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, mode: Mode,
                objective: Objective, drone_energy: bool = False,
-               parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD, threads: int | None = None) -> SelectionArrays:
+               parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD, threads: int | None = None,
+               assignment: Assignment = "fixed") -> SelectionArrays:
         """The core's selection on C-contiguous float64 lengths (m) and wind speeds (m/s) and int64
         direction codes; a dict of numpy arrays (use :func:`sdaas_fast.select` for a result)."""
         return self._handle.select(length_m, wind_speed, wind_dir, mode, objective, drone_energy,
-                                   parallel_threshold, threads)
+                                   parallel_threshold, threads, assignment)
 
     @property
     def handle(self) -> _core.EnergyModel:

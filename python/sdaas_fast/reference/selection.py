@@ -12,10 +12,17 @@ The model (MODEL.md sections 2 to 4), per drone ``i`` in formation ``f`` with wi
     E_i      = t * (P_fr[i] + s(w) * P_a[f][d][i])
     E_swarm  = t * (sum_i P_fr[i] + s(w) * sum_i P_a[f][d][i])
     feasible = E_i <= (level[i] - reserve[i]) * capacity for every drone
+
+With ``assignment="best"`` (docs/model.md, "Who flies where") drone ``i`` flies position
+``sigma(i)``: ``E_i = t * (P_fr[i] + s(w) * P_a[f][d][sigma(i)])``, and ``sigma`` maximises the worst
+reserve ``min_i (available[i] - E_i)``, the lexicographically smallest among the optimal ones. For
+swarms of up to 6 drones every permutation is enumerated, in lexicographic order; larger swarms
+use the textbook bottleneck assignment (thresholds sorted, binary search, augmenting paths).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any
 
@@ -23,7 +30,8 @@ import numpy as np
 
 from .._input import check_values
 from ..energy.formation import FormationTable
-from ..energy.model import Mode, Objective
+from .._input import check_choice
+from ..energy.model import ASSIGNMENTS, Assignment, Mode, Objective
 from ..selection.result import Reason, SelectionResult
 from ..selection.selector import prepare
 from ..energy.swarm import Swarm
@@ -76,6 +84,25 @@ class _Model:
     def min_reserve(self, f: int, d: int, t: float, s: float) -> float:
         return float(min(a - e for a, e in zip(self.available, self.drone_energies(f, d, t, s))))
 
+    def reserves(self, f: int, d: int, t: float, s: float) -> list[list[float]]:
+        """R[i][p]: drone i's reserve after the flight in position p."""
+        return [[self.available[i] - t * (self.base[i] + s * self.aero[f][d][p]) for p in range(self.n)]
+                for i in range(self.n)]
+
+    def best_assignment(self, f: int, d: int, t: float, s: float) -> tuple[list[int], float]:
+        """The bottleneck assignment of formation f: (sigma, min_i R[i][sigma[i]])."""
+        r = self.reserves(f, d, t, s)
+        return _enumerate(r) if self.n <= 6 else _matching(r)
+
+    def select_formation_assigned(self, d: int, t: float, s: float) -> int:
+        """Formation and assignment together: the first formation with the largest best reserve."""
+        best, best_value = 0, self.best_assignment(0, d, t, s)[1]
+        for f in range(1, self.n_formations):
+            value = self.best_assignment(f, d, t, s)[1]
+            if value > best_value:
+                best, best_value = f, value
+        return best
+
     def select_formation(self, objective: str, d: int, t: float, s: float) -> int:
         """SelectFormation(WindS, WindDir): the best formation; ties go to the first."""
         best = 0
@@ -94,6 +121,60 @@ class _Model:
         return best
 
 
+def _enumerate(r: list[list[float]]) -> tuple[list[int], float]:
+    """Every permutation, in lexicographic order; the first with the largest minimum."""
+    best: list[int] = []
+    best_value = -math.inf
+    for sigma in itertools.permutations(range(len(r))):
+        value = min(r[i][p] for i, p in enumerate(sigma))
+        if not best or value > best_value:
+            best, best_value = list(sigma), value
+    return best, best_value
+
+
+def _matchable(r: list[list[float]], v: float, fixed: list[int]) -> bool:
+    """Whether drones len(fixed).. can take the positions not in ``fixed`` with every R >= v
+    (Kuhn's augmenting paths)."""
+    n = len(r)
+    owner: list[int | None] = [None] * n
+    for i, p in enumerate(fixed):
+        owner[p] = i
+    locked = set(fixed)
+
+    def augment(i: int, seen: set[int]) -> bool:
+        for p in range(n):
+            if p in seen or p in locked or r[i][p] < v:
+                continue
+            seen.add(p)
+            o = owner[p]
+            if o is None or augment(o, seen):
+                owner[p] = i
+                return True
+        return False
+
+    return all(augment(i, set()) for i in range(len(fixed), n))
+
+
+def _matching(r: list[list[float]]) -> tuple[list[int], float]:
+    """The bottleneck assignment by thresholds: the largest v with a perfect matching in R >= v
+    (binary search over the sorted distinct values), then drone by drone the lowest position that
+    leaves a perfect matching for the rest."""
+    n = len(r)
+    values = sorted({x for row in r for x in row})
+    lo, hi = 0, len(values)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if _matchable(r, values[mid], []):
+            lo = mid
+        else:
+            hi = mid
+    v = values[lo]
+    sigma: list[int] = []
+    for i in range(n):
+        sigma.append(next(p for p in range(n) if p not in sigma and r[i][p] >= v and _matchable(r, v, sigma + [p])))
+    return sigma, v
+
+
 def select(
     length_m: Any,
     wind_speed: Any,
@@ -107,9 +188,15 @@ def select(
     return_drone_energy: bool = False,
     parallel_threshold: int = 0,
     threads: int | None = None,
+    assignment: Assignment = "fixed",
 ) -> SelectionResult:
     """Algorithm 1 (``mode="fixed"``) or Algorithm 2 (``mode="adaptive"``), literally.
-    ``parallel_threshold`` and ``threads`` are accepted for signature compatibility and ignored."""
+    ``parallel_threshold`` and ``threads`` are accepted for signature compatibility and ignored.
+    ``assignment="best"``: per service the bottleneck assignment of drones to positions; the formation
+    as with ``"fixed"``, except for Adaptive with ``objective="reserve"``, where formation and
+    assignment are chosen together."""
+    check_choice("assignment", assignment, ASSIGNMENTS)
+    best = assignment == "best"
     length_a, speed_a, codes_a, swarm, table = prepare(length_m, wind_speed, wind_dir, mode, objective, wind_scaling, swarm, table)
     check_values(length_a, speed_a, codes_a, len(table.directions))
     model = _Model(swarm, table, wind_scaling)
@@ -143,6 +230,7 @@ def select(
             fixed = {"fixed_formation": -1, "fixed_wind_speed": math.nan, "fixed_wind_dir": -1, "fixed_length_m": math.nan}
 
     sel, form, energy, reason, worst, reserve, drones = [], [], [], [], [], [], []
+    sigmas: list[list[int]] = []
     for length, w, d in all_sdaas:
         if w >= UNSAFE_WIND_MPS:
             sel.append(False)
@@ -153,11 +241,22 @@ def select(
             reserve.append(math.nan)
             if return_drone_energy:
                 drones.append([math.nan] * model.n)
+            sigmas.append([-1] * model.n)
             continue
         t = length / model.v
         s = model.s(w)
-        f = selected_formation if mode == "fixed" else model.select_formation(objective, d, t, s)
-        e_c = model.drone_energies(f, d, t, s)
+        if mode == "fixed":
+            f = selected_formation
+        elif best and objective == "reserve":
+            f = model.select_formation_assigned(d, t, s)
+        else:
+            f = model.select_formation(objective, d, t, s)
+        if best:
+            sigma = model.best_assignment(f, d, t, s)[0]
+            e_c = [t * (model.base[i] + s * model.aero[f][d][sigma[i]]) for i in range(model.n)]
+            sigmas.append(sigma)
+        else:
+            e_c = model.drone_energies(f, d, t, s)
         ok = all(e <= a for e, a in zip(e_c, model.available))
         sel.append(ok)
         form.append(f)
@@ -176,6 +275,8 @@ def select(
         worst_fraction=np.array(worst, dtype=np.float64),
         min_reserve_j=np.array(reserve, dtype=np.float64),
         drone_energy_j=np.array(drones, dtype=np.float64).reshape(len(drones), model.n) if return_drone_energy else None,
+        assignment_rule=assignment,
+        assignment=np.array(sigmas, dtype=np.int8).reshape(len(sigmas), model.n) if best else None,
         mode=mode,
         objective=objective,
         wind_scaling=wind_scaling,

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..energy.model import Mode, Objective
+    from ..energy.model import Assignment, Mode, Objective
     from ..wind.scaling import Scaling
 
 __all__ = ["REASON_LABELS", "Reason", "SelectionResult"]
@@ -44,6 +44,10 @@ class SelectionResult:
             batteries and no reserve this is the fraction of battery used. NaN if unsafe.
         min_reserve_j: the worst drone's energy left above its reserve after the flight (J).
         drone_energy_j: (services, drones) per-drone energy (J), when asked for.
+        assignment_rule: ``"fixed"`` (drone i flies position i, the paper) or ``"best"``.
+        assignment: with ``assignment_rule="best"``, (services, drones) int8: the formation
+            position each drone flies on the service (a permutation per row); rows of -1 where
+            the wind is unsafe (not evaluated). None with ``"fixed"`` (the identity).
         fixed_formation, fixed_wind_speed, fixed_wind_dir, fixed_length_m: for Fixed, the formation
             chosen and the averaged wind (mean speed m/s, modal direction code) and mean length
             (m) it was chosen from, over the services with safe wind; None for Adaptive.
@@ -61,6 +65,8 @@ class SelectionResult:
     formations: tuple[str, ...]
     directions: tuple[str, ...]
     drone_energy_j: np.ndarray | None = None
+    assignment_rule: Assignment = "fixed"
+    assignment: np.ndarray | None = None
     fixed_formation: int | None = None
     fixed_wind_speed: float | None = None
     fixed_wind_dir: int | None = None
@@ -102,7 +108,7 @@ class SelectionResult:
         return float(self.energy_j[self.selected].sum())
 
     def __repr__(self) -> str:
-        extra = ""
+        extra = "" if self.assignment_rule == "fixed" else f", assignment={self.assignment_rule!r}"
         if self.mode == "fixed":
-            extra = f", fixed_formation={self.fixed_formation_name!r}"
+            extra += f", fixed_formation={self.fixed_formation_name!r}"
         return f"SelectionResult(mode={self.mode!r}, objective={self.objective!r}, {self.counts()}{extra})"

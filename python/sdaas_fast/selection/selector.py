@@ -11,9 +11,11 @@ import numpy as np
 from .._input import as_codes, as_float64, check_choice, check_lengths
 from ..energy.formation import FormationTable
 from ..energy.model import (
+    ASSIGNMENTS,
     DEFAULT_PARALLEL_THRESHOLD,
     MODES,
     OBJECTIVES,
+    Assignment,
     EnergyModel,
     Mode,
     Objective,
@@ -26,8 +28,8 @@ from ..skyway import Skyway
 from ..wind.scaling import SCALINGS, Scaling
 from .result import SelectionResult
 
-__all__ = ["DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "Mode", "Objective", "model_for", "prepare", "resolve",
-           "select"]
+__all__ = ["ASSIGNMENTS", "DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "Assignment", "Mode", "Objective",
+           "model_for", "prepare", "resolve", "select"]
 
 
 def prepare(length_m: Any, wind_speed: Any, wind_dir: Any, mode: Any, objective: Any, wind_scaling: Any,
@@ -73,6 +75,7 @@ def select(
     return_drone_energy: bool = False,
     parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
     threads: int | None = None,
+    assignment: Assignment = "fixed",
 ) -> SelectionResult:
     """Selects the directed services the swarm can fly, and the formation for each.
 
@@ -94,6 +97,11 @@ def select(
         return_drone_energy: also return the (services, drones) per-drone energies (J).
         parallel_threshold: run in parallel (rayon, GIL released) from this many services on.
         threads: number of threads (default: all cores). Results do not depend on it.
+        assignment: who flies where. ``"fixed"`` (the paper): drone i flies position i of the
+            formation. ``"best"``: per service, the assignment of drones to positions with the
+            largest worst-drone reserve (ties: the lexicographically smallest); it keeps every
+            service ``"fixed"`` keeps, never with a lower reserve, and the positions flown are in
+            :attr:`SelectionResult.assignment`. See docs/model.md, "Who flies where".
 
     Returns:
         A :class:`SelectionResult`.
@@ -121,9 +129,11 @@ def select(
         length, speed, codes, _, _ = prepare(length_m, wind_speed, wind_dir, mode, objective, m.wind_scaling, m.swarm, m.table)
     if isinstance(parallel_threshold, bool) or not isinstance(parallel_threshold, (int, np.integer)) or parallel_threshold < 0:
         raise InputError(f"parallel_threshold: expected an integer >= 0, got {parallel_threshold!r}", arg="parallel_threshold")
+    check_choice("assignment", assignment, ASSIGNMENTS)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
         raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
-    out = m.select(length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold), threads)
+    out = m.select(length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold), threads,
+                   assignment)
     return SelectionResult(
         selected=out["selected"],
         formation=out["formation"],
@@ -132,6 +142,8 @@ def select(
         worst_fraction=out["worst_fraction"],
         min_reserve_j=out["min_reserve_j"],
         drone_energy_j=out.get("drone_energy_j"),
+        assignment_rule=assignment,
+        assignment=out.get("assignment"),
         mode=mode,
         objective=objective,
         wind_scaling=m.wind_scaling,

@@ -256,9 +256,11 @@ impl PyEnergyModel {
         Ok(self.inner.wind_factor(w))
     }
 
-    /// Runs Fixed or Adaptive selection; returns a dict of numpy arrays.
+    /// Runs Fixed or Adaptive selection, drones on positions by `assignment` ("fixed": drone i
+    /// flies position i; "best": the bottleneck assignment); returns a dict of numpy arrays.
     #[pyo3(signature = (length_m, wind_speed, wind_dir, mode, objective, drone_energy=false,
-                        parallel_threshold=Int::from(select::DEFAULT_PARALLEL_THRESHOLD), threads=None))]
+                        parallel_threshold=Int::from(select::DEFAULT_PARALLEL_THRESHOLD), threads=None,
+                        assignment="fixed"))]
     #[allow(clippy::too_many_arguments)]
     fn select<'py>(
         &self,
@@ -271,12 +273,13 @@ impl PyEnergyModel {
         drone_energy: bool,
         parallel_threshold: Int,
         threads: Option<Int>,
+        assignment: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
         super::select::select(
             py,
             &self.inner,
             (&length_m, &wind_speed, &wind_dir),
-            (mode, objective),
+            (mode, objective, assignment),
             drone_energy,
             parallel_threshold,
             threads,

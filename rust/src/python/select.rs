@@ -8,8 +8,10 @@ use pyo3::types::PyDict;
 use super::errors::{slice, Int, OrRaise};
 use super::{run_cancellable, thread_pool};
 use crate::energy::EnergyModel;
-use crate::error::threads_arg;
-use crate::select::{self, Mode, Objective, Options, Services};
+use crate::error::{threads_arg, Cancel};
+use crate::assign::Assignment;
+use crate::select::assigned::select_assigned;
+use crate::select::{Mode, Objective, Options, Services};
 
 /// From this many values computed (services, or services x drones with `drone_energy`), a
 /// selection runs cancellable (Ctrl-C stops it); below, it runs in place (no thread hop).
@@ -25,7 +27,7 @@ pub(super) fn select<'py>(
     py: Python<'py>,
     model: &EnergyModel,
     (length_m, wind_speed, wind_dir): Arrays<'_, 'py>,
-    (mode, objective): (&str, &str),
+    (mode, objective, assignment): (&str, &str, &str),
     drone_energy: bool,
     parallel_threshold: Int,
     threads: Option<Int>,
@@ -37,6 +39,7 @@ pub(super) fn select<'py>(
     let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
     let mode = Mode::parse(mode).or_raise(py)?;
     let objective = Objective::parse(objective).or_raise(py)?;
+    let assignment = Assignment::parse(assignment).or_raise(py)?;
     let dirs = slice(py, "wind_dir", wind_dir)?;
     let services = Services {
         length_m: slice(py, "length_m", length_m)?,
@@ -55,22 +58,24 @@ pub(super) fn select<'py>(
         Some(k) if n >= parallel_threshold => Some(thread_pool(py, k)?),
         _ => None,
     };
-    let values = if drone_energy {
+    let values = if drone_energy || assignment == Assignment::Best {
         n.saturating_mul(model.n_drones())
     } else {
         n
     };
     let result = if values >= CANCELLABLE_FROM {
         run_cancellable(py, pool.as_deref(), |cancel| {
-            select::select_cancellable(model, &services, &opts, cancel)
+            select_assigned(model, &services, &opts, assignment, cancel)
         })?
     } else {
+        let run = || select_assigned(model, &services, &opts, assignment, &Cancel::new());
         py.detach(|| match &pool {
-            Some(p) => p.install(|| select::select(model, &services, &opts)),
-            None => select::select(model, &services, &opts),
+            Some(p) => p.install(run),
+            None => run(),
         })
     };
-    let sel = result.or_raise(py)?;
+    let assigned = result.or_raise(py)?;
+    let sel = assigned.selection;
     let n = sel.selected.len();
     let out = PyDict::new(py);
     out.set_item("selected", sel.selected.into_pyarray(py))?;
@@ -83,6 +88,12 @@ pub(super) fn select<'py>(
         out.set_item(
             "drone_energy_j",
             de.into_pyarray(py).reshape([n, model.n_drones()])?,
+        )?;
+    }
+    if let Some(a) = assigned.assignment {
+        out.set_item(
+            "assignment",
+            a.into_pyarray(py).reshape([n, model.n_drones()])?,
         )?;
     }
     if let Some(fc) = sel.fixed {
