@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Compare two `sdaas reproduce` output folders: every CSV must hold the same rows, apart from the
+"""Compare two `sdaas reproduce` output folders: every CSV of the first must be in the second (which
+may add new ones) and hold the same rows, apart from the
 timing columns (`seconds`, `services_per_second`), which differ from run to run.
 
     python scripts/compare_reproduce.py BEFORE_DIR AFTER_DIR
@@ -31,8 +32,10 @@ def compare(before: Path, after: Path) -> list[str]:
     names_b = sorted(p.name for p in after.glob("*.csv"))
     if not names_a:
         problems.append(f"{before}: no CSV files")
-    if names_a != names_b:
-        problems.append(f"CSV files differ: {names_a} vs {names_b}")
+    missing = sorted(set(names_a) - set(names_b))
+    if missing:
+        # a later version may add CSVs (assignment.csv, issue 14); it may not drop or change one
+        problems.append(f"CSV files missing: {missing} (before {names_a}, after {names_b})")
     for name in sorted(set(names_a) & set(names_b)):
         cols_a, rows_a = _rows(before / name)
         cols_b, rows_b = _rows(after / name)

@@ -15,8 +15,9 @@ pytest.importorskip("matplotlib")
 from sdaas_fast import datasets  # noqa: E402
 from sdaas_fast.experiments.reproduce import Settings, connected_subnetwork, reproduce  # noqa: E402
 
-FIGURES = ["beaufort", "energy_by_distance", "energy_by_wind", "scaling"]
-CSVS = ["table3", "table4", "beaufort", "energy_by_distance", "energy_by_wind", "scaling", "fixed_vs_adaptive_sensitivity"]
+FIGURES = ["beaufort", "energy_by_distance", "energy_by_wind", "scaling", "assignment"]
+CSVS = ["table3", "table4", "beaufort", "energy_by_distance", "energy_by_wind", "scaling", "fixed_vs_adaptive_sensitivity",
+        "assignment"]
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -38,11 +39,16 @@ def test_reproduce_command_end_to_end(tmp_path: Path) -> None:
     t4 = _rows(out / "table4.csv")
     assert len(t4) == 15 and max(abs(float(r["diff_W"])) for r in t4) < 0.05
     report = (out / "report.md").read_text()
-    for heading in ("## 1. Tables 3 and 4", "## 2. Drag on the Vee", "## 3. Energy", "## 4. Execution time", "## 5. Map"):
+    for heading in ("## 1. Tables 3 and 4", "## 2. Drag on the Vee", "## 3. Energy", "## 4. Execution time", "## 5. Map",
+                    "## 6. Who flies where"):
         assert heading in report
     for name in [*FIGURES, "map"]:
         assert f"({name}.png)" in report
     assert "agrees" in report
+    # who flies where: a measured gain on Copenhagen, never a loss
+    gains = [float(r["gain_points"]) for r in _rows(out / "assignment.csv")]
+    assert len(gains) == 15 and min(gains) >= 0 and max(gains) > 5
+    assert "## 6. Who flies where" in report and "largest for" in report
     scaling = _rows(out / "scaling.csv")
     assert {r["implementation"] for r in scaling} >= {"rust", "numpy", "reference", "numpy-copy-inputs"}
     assert {r["network"] for r in scaling} >= {"copenhagen-2732", "copenhagen-full"}

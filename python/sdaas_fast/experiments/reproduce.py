@@ -13,6 +13,9 @@ as CSV, and ``report.md`` which puts them together with a sentence on each:
    sub-networks of Copenhagen, and Porto when ``../shared`` has it) and against the number of
    services (synthetic arrays up to 10,000,000), Rust beside numpy and the pure-Python reference.
 5. ``map.png``: the network with each service coloured by its formation, unselected marked.
+6. ``assignment.png/.csv``: who flies where (issue 14): a heterogeneous swarm on delivery round
+   trips, the share of services feasible with drone i in position i and with the best assignment,
+   by formation and wind direction.
 
 Everything except the execution times is deterministic for a given seed.
 """
@@ -33,9 +36,10 @@ import numpy as np
 
 from .. import datasets
 from .._atomic import atomic_open, write_text
+from .._geo import haversine_m
 from .._version import __version__
 from ..energy.formation import FormationTable
-from ..energy.model import Mode, Objective, energy_model
+from ..energy.model import ASSIGNMENTS, Mode, Objective, energy_model
 from ..energy.swarm import Swarm
 from ..errors import InputError
 from ..io.csv import read_csv
@@ -570,6 +574,87 @@ battery limits the longer segments. {' '.join(lines)}
 """)
 
 
+# ----------------------------------------------------------------------------- 6. assignment
+ASSIGNMENT_SWARM = dict(battery_level=(0.5, 0.625, 0.75, 0.875, 1.0), payload_kg=(0.5, 0.0, 0.25, 0.5, 0.0))
+"""The heterogeneous swarm of the assignment figure: drone 1 (the leader under ``fixed``) is the
+weakest, half charged with the heaviest payload."""
+
+
+def _assignment(out: Path, sky: Skyway, rep: _Report) -> dict[str, Any]:
+    plt = _plt()
+    table = FormationTable.paper()
+    swarm = Swarm(**ASSIGNMENT_SWARM)  # type: ignore[arg-type]
+    w = sky.wind
+    assert w is not None
+    # delivery round trips: from the depot (the node nearest the centre) to each service's midpoint
+    # and back, flown in the service's wind
+    lat0, lon0 = float(np.median(sky.lat)), float(np.median(sky.lon))
+    depot = int(np.argmin(haversine_m(sky.lat, sky.lon, lat0, lon0)))
+    mlat, mlon = sky.service_midpoints()
+    trip = 2.0 * haversine_m(sky.lat[depot], sky.lon[depot], mlat, mlon) + sky.length_m
+    speed = w.select_speed_mps
+    codes = w.codes_for(table)
+    safe = speed < 13.8
+    rows: list[list[Any]] = []
+    share: dict[tuple[str, str], tuple[float, float]] = {}
+    for f, fname in enumerate(table.formations):
+        one = FormationTable(formations=(fname,), directions=table.directions, drag_n=table.drag_n[f:f + 1],
+                             upwash_w=table.upwash_w[f:f + 1], reference_wind_speed_mps=table.reference_wind_speed_mps,
+                             drone_speed_mps=table.drone_speed_mps)
+        res = {a: select(trip, speed, codes, swarm=swarm, table=one, assignment=a) for a in ASSIGNMENTS}
+        for d, dname in enumerate(table.directions):
+            m = safe & (codes == d)
+            n = int(m.sum())
+            kf, kb = int(res["fixed"].selected[m].sum()), int(res["best"].selected[m].sum())
+            sf_, sb = (kf / n, kb / n) if n else (math.nan, math.nan)
+            share[(fname, dname)] = (sf_, sb)
+            rows.append([fname, dname, n, kf, kb, sf_, sb, 100.0 * (sb - sf_) if n else math.nan])
+    _write_csv(out / "assignment.csv", ["formation", "direction", "safe_services", "feasible_fixed", "feasible_best",
+                                        "share_fixed", "share_best", "gain_points"], rows)
+    fig, axes = plt.subplots(1, len(table.directions), figsize=(12, 4), sharey=True)
+    x = np.arange(len(table.formations))
+    for ax, dname in zip(axes, table.directions):
+        ax.bar(x - 0.2, [100 * share[(f, dname)][0] for f in table.formations], 0.4, label="fixed (drone i in position i)")
+        ax.bar(x + 0.2, [100 * share[(f, dname)][1] for f in table.formations], 0.4, label="best assignment")
+        ax.set_xticks(x, table.formations)
+        ax.set_title(f"{dname} wind")
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[0].set_ylabel("services feasible (%)")
+    axes[0].legend(loc="lower left", fontsize=8)
+    fig.suptitle(f"{sky.name}: who flies where, heterogeneous swarm on depot round trips")
+    fig.tight_layout()
+    savefig(fig, out / "assignment.png", dpi=130)
+    plt.close(fig)
+    gains = {k: 100.0 * (b - a) for k, (a, b) in share.items() if math.isfinite(a)}
+    top = sorted(gains.items(), key=lambda kv: -kv[1])
+    nil = [k for k, g in gains.items() if g == 0.0]
+    big = ", ".join(f"{f} in a {d} wind (+{g:.1f} points)" for (f, d), g in top[:3] if g > 0) or "nowhere"
+    aero = table.drag_n * table.drone_speed_mps + table.upwash_w[:, None, :]
+    lead_cheapest = [(f, d) for f, d in nil
+                     if np.argmin(aero[table.formations.index(f), table.directions.index(d)]) == 0]
+    nil_text = ("; it is nil for " + ", ".join(f"{f} in a {d} wind" for f, d in nil)) if nil else "; it is positive everywhere"
+    if nil:
+        nil_text += (f" ({len(lead_cheapest)} of these {len(nil)}: there drone 1's own position already has the least "
+                     "drag in Table 3, so the weakest drone gains nothing by moving)")
+    level = ", ".join(f"{b:g}" for b in ASSIGNMENT_SWARM["battery_level"])
+    payload = ", ".join(f"{p:g}" for p in ASSIGNMENT_SWARM["payload_kg"])
+    rep.add(f"""
+## 6. Who flies where: assigning drones to formation positions
+
+![assignment](assignment.png)
+
+`assignment.csv`: the paper's Table 3 gives the drag per formation position. A heterogeneous
+swarm (battery levels {level}; payloads {payload} kg) flies a delivery round trip from the depot
+(the node nearest the centre of {sky.name}) to each of the {int(safe.sum()):,} services with safe
+wind and back ({np.median(trip[safe]) / 1000:.1f} km median), in the service's wind, in each
+formation. `fixed` is the paper (drone i flies position i, so the weakest drone leads);
+`best` is the bottleneck assignment (`select(..., assignment="best")`). The gain in the share of
+services feasible is largest for {big}{nil_text}. The gain comes from moving the weak drone off a
+position with much more drag than the cheapest one.
+""")
+    return {"gains": gains}
+
+
 # ----------------------------------------------------------------------------- main
 def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
     """Runs the evaluation and writes every figure, CSV and ``report.md`` into ``out``.
@@ -578,7 +663,7 @@ def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
     _plt()  # fail early, with the install hint, when matplotlib is missing
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
-    n_steps = 4 + len(st.subnetwork_sizes) + 2 + len(st.synthetic_sizes) + (len(st.porto_sizes) + 1 if st.porto else 0)
+    n_steps = 5 + len(st.subnetwork_sizes) + 2 + len(st.synthetic_sizes) + (len(st.porto_sizes) + 1 if st.porto else 0)
     prog = _Progress(n_steps, st.progress)
     rep = _Report()
     t_start = time.perf_counter()
@@ -596,6 +681,8 @@ def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
         timing = _scaling(outdir, st, full, piece, prog, rep)
         with prog.step("map"):
             _map(outdir, piece, rep)
+        with prog.step("assignment"):
+            _assignment(outdir, piece, rep)
     finally:
         prog.close()
     e = summary["energy"]
