@@ -40,7 +40,7 @@ def test_reproduce_command_end_to_end(tmp_path: Path) -> None:
     assert len(t4) == 15 and max(abs(float(r["diff_W"])) for r in t4) < 0.05
     report = (out / "report.md").read_text()
     for heading in ("## 1. Tables 3 and 4", "## 2. Drag on the Vee", "## 3. Energy", "## 4. Execution time", "## 5. Map",
-                    "## 6. Who flies where"):
+                    "## 7. Who flies where"):
         assert heading in report
     for name in [*FIGURES, "map"]:
         assert f"({name}.png)" in report
@@ -48,7 +48,7 @@ def test_reproduce_command_end_to_end(tmp_path: Path) -> None:
     # who flies where: a measured gain on Copenhagen, never a loss
     gains = [float(r["gain_points"]) for r in _rows(out / "assignment.csv")]
     assert len(gains) == 15 and min(gains) >= 0 and max(gains) > 5
-    assert "## 6. Who flies where" in report and "largest for" in report
+    assert "## 7. Who flies where" in report and "largest for" in report
     scaling = _rows(out / "scaling.csv")
     assert {r["implementation"] for r in scaling} >= {"rust", "numpy", "reference", "numpy-copy-inputs"}
     assert {r["network"] for r in scaling} >= {"copenhagen-2732", "copenhagen-full"}

@@ -750,14 +750,14 @@ def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
         timing = _scaling(outdir, st, full, piece, prog, rep)
         with prog.step("map"):
             _map(outdir, piece, rep)
-        with prog.step("assignment"):
-            _assignment(outdir, piece, rep)
         others = []
         for city in st.cities:
             with prog.step(city):
                 others.append(_city(outdir, city, st.seed))
         if others:
             _side_by_side(rep, piece, summary, others)
+        with prog.step("assignment"):
+            _assignment(outdir, piece, rep)
     finally:
         prog.close()
     e = summary["energy"]
