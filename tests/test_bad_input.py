@@ -161,7 +161,8 @@ def test_bad_swarm_parameters_name_the_field() -> None:
     with pytest.raises(ValueError, match=r"reserve\[0\]: must be below battery_level\[0\]"):
         sf.Swarm(battery_level=0.5, reserve=0.5)
     with pytest.raises(ValueError, match=r"payload_kg: expected a number or 5 values"):
-        sf.Swarm(payload_kg=[1.0, 2.0])
+        sf.Swarm(n_drones=5, payload_kg=[1.0, 2.0])
+    assert sf.Swarm(payload_kg=[1.0, 2.0]).n_drones == 2  # issue 11: the list gives the swarm size
     with pytest.raises(ValueError, match=r"payload_kg\[1\]: must be in \[0.0, inf\]"):
         sf.Swarm(payload_kg=[0, -1, 0, 0, 0])
     with pytest.raises(ValueError, match="n_drones: expected an integer 1 to 64"):

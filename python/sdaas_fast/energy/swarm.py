@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -62,6 +63,16 @@ def _power(p0: float, m: float, payload: float) -> float:
         return math.inf
 
 
+def _list_len(v: Any) -> int | None:
+    """The length of a per-drone list or 1-D array (None for a number or anything else; the
+    field's own check reports what is wrong with it)."""
+    if isinstance(v, np.ndarray):
+        return int(v.shape[0]) if v.ndim == 1 else None
+    if isinstance(v, (list, tuple)):
+        return len(v)
+    return None
+
+
 @dataclass(frozen=True, eq=False)
 class Swarm:
     """A swarm of identical drones flying together.
@@ -93,9 +104,8 @@ class Swarm:
 
     def __post_init__(self) -> None:
         if self.n_drones is None:
-            lens = {name: len(v) for name in ("payload_kg", "battery_level", "reserve")
-                    if not isinstance(v := getattr(self, name), (str, bytes)) and hasattr(v, "__len__")
-                    and np.ndim(v) == 1}
+            lens = {name: n for name in ("payload_kg", "battery_level", "reserve")
+                    if (n := _list_len(getattr(self, name))) is not None}
             if len(set(lens.values())) > 1:
                 raise InputError(f"n_drones: the per-drone lists have different lengths {lens}; give lists of one "
                                  "length, or n_drones", arg="n_drones")
