@@ -25,12 +25,13 @@ MAX_BLOCK_LINES = 400
 # Lowest first. A module may import its own layer or a lower one, never a higher one.
 LAYERS: list[tuple[str, ...]] = [
     ("sdaas_fast._core", "sdaas_fast._types", "sdaas_fast._version", "sdaas_fast.errors",
-     "sdaas_fast._input", "sdaas_fast._geo", "sdaas_fast._moved", "sdaas_fast._atomic"),
+     "sdaas_fast._input", "sdaas_fast._geo", "sdaas_fast._moved", "sdaas_fast._atomic",
+     "sdaas_fast._executor"),
     ("sdaas_fast.wind", "sdaas_fast.energy"),
     ("sdaas_fast.skyway",),
     ("sdaas_fast.selection", "sdaas_fast.routing", "sdaas_fast.io"),
     ("sdaas_fast.datasets",),
-    ("sdaas_fast.reference", "sdaas_fast.experiments"),
+    ("sdaas_fast.reference", "sdaas_fast.experiments", "sdaas_fast.scenarios"),
     ("sdaas_fast.cli",),
     ("sdaas_fast", "sdaas_fast.__main__"),
 ]

@@ -35,6 +35,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._executor import content_token
 from ..errors import InputError
 from ..wind.scaling import Scaling, wind_factor
 
@@ -351,6 +352,20 @@ class FormationTable:
         else:
             raise InputError(f"objective: expected 'energy' or 'reserve', got {objective!r}", arg="objective")
         return self.formations[int(np.argmin(score))]
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its arrays (checked again on the other side); the paper's table comes back as
+        the one shared :meth:`paper` table."""
+        if self is _paper_table():
+            return (_paper_table, ())
+        return (FormationTable, (self.formations, self.directions, self.drag_n, self.upwash_w,
+                                 self.reference_wind_speed_mps, self.drone_speed_mps, self.source,
+                                 self.printed_power_w))
+
+    def token(self) -> str:
+        """A content token (hex digest): equal tables have equal tokens in every process."""
+        return content_token("FormationTable", self.formations, self.directions, self.drag_n, self.upwash_w,
+                             self.reference_wind_speed_mps, self.drone_speed_mps)
 
     def __repr__(self) -> str:
         return (

@@ -13,6 +13,7 @@ from typing import Any, Literal, final
 import numpy as np
 
 from .. import _core
+from .._executor import content_token
 from .._types import SelectionArrays
 from .._input import check_choice
 from ..errors import InputError
@@ -103,6 +104,15 @@ class EnergyModel:
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"EnergyModel is immutable: cannot set {name!r}; build a new one", name=name, obj=self)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its table, swarm and scaling; the compiled handle is built again on the
+        other side (it cannot be pickled)."""
+        return (EnergyModel, (self._table, self._swarm, self._wind_scaling))
+
+    def token(self) -> str:
+        """A content token (hex digest) of the table, swarm and scaling."""
+        return content_token("EnergyModel", self._table.token(), self._swarm.token(), self._wind_scaling)
 
     def __repr__(self) -> str:
         return (f"EnergyModel(table={self._table.source or 'user table'!r}, swarm={self._swarm!r}, "

@@ -14,9 +14,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from .._executor import content_token
 from ..errors import InputError
 
 __all__ = ["Swarm", "PHANTOM3"]
@@ -118,6 +120,17 @@ class Swarm:
         """Base flight power of each drone with its payload (W)."""
         m = self.drone_mass_kg
         return np.array([self.base_power_w * ((m + p) / m) ** 1.5 for p in np.asarray(self.payload_kg).tolist()])
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its parameters (checked again on the other side)."""
+        return (Swarm, (self.n_drones, self.speed_mps, self.battery_mah, self.voltage_v, self.drone_mass_kg,
+                        self.base_power_w, self.payload_kg, self.battery_level, self.reserve))
+
+    def token(self) -> str:
+        """A content token (hex digest): equal swarms have equal tokens in every process."""
+        return content_token("Swarm", self.n_drones, self.speed_mps, self.battery_mah, self.voltage_v,
+                             self.drone_mass_kg, self.base_power_w, np.asarray(self.payload_kg),
+                             np.asarray(self.battery_level), np.asarray(self.reserve))
 
     def __repr__(self) -> str:
         def short(a: object) -> object:

@@ -18,12 +18,27 @@ start::
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+import dataclasses
+import pickle
+import threading
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
 from .. import _core
+from .._executor import (
+    DEFAULT_RETRIES,
+    TokenCache,
+    auto_chunk_size,
+    check_chunk_size,
+    check_client,
+    chunks,
+    content_token,
+    host_threads,
+    map_ordered,
+    task_threads,
+)
 from .._types import ComposerServices, RouteArrays
 from .._input import check_choice
 from ..energy.formation import FormationTable
@@ -46,7 +61,8 @@ from .defaults import (
 from .route import Route, RouteBatch, Stop
 from .stations import Stations, resolve_stations
 
-__all__ = ["Planner", "compose", "compose_many", "service_wind"]
+__all__ = ["PLANNER_CACHE_SIZE", "Planner", "clear_planner_cache", "compose", "compose_many", "planner_cache_info",
+           "service_wind"]
 
 
 def service_wind(skyway: Skyway, wind: ServiceWind | None, table: FormationTable) -> tuple[np.ndarray, np.ndarray]:
@@ -106,6 +122,11 @@ class Planner:
             fixed = table.formations.index(formation)
         st = resolve_stations(skyway, stations)
         speed, codes = service_wind(skyway, wind, table)
+        self._args: dict[str, Any] = {
+            "skyway": skyway, "wind": wind, "stations": st, "model": model, "mode": mode,
+            "formation_objective": formation_objective, "formation": formation, "max_labels": int(max_labels),
+            "station_graph_max_entries": int(station_graph_max_entries)}
+        self._token: str | None = None
         self.skyway = skyway
         self.model = model
         self.swarm = swarm
@@ -124,6 +145,32 @@ class Planner:
             np.ascontiguousarray(st.pads, dtype=np.int64), np.ascontiguousarray(st.charge_power_w, dtype=np.float64),
             self.options,
         )
+        with _LOCK:
+            _STATS["builds"] += 1
+
+    # ------------------------------------------------------------------ pickling
+    def token(self) -> str:
+        """A content token (hex digest) of everything the planner was built from (network, wind,
+        stations, energy model, options): equal planners have equal tokens in every process."""
+        if self._token is None:
+            a = self._args
+            w = a["wind"]
+            wind = None if w is None else (w.speed_mps, w.direction, w.head_mps, w.cross_mps)
+            self._token = content_token("Planner", a["skyway"].token(), wind, a["stations"].token(), a["model"].token(),
+                                        a["mode"], a["formation_objective"], a["formation"], a["max_labels"],
+                                        a["station_graph_max_entries"])
+        return self._token
+
+    def __dask_tokenize__(self) -> str:
+        return self.token()
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """The compiled composer cannot be pickled: a planner pickles as what it was built from
+        (skyway, wind, stations, energy model, options) and its token, and is built again on the
+        other side. A process keeps the planners it unpickled in a small cache keyed by that
+        token (:func:`planner_cache_info`), so a Dask worker builds a planner, and its station
+        graph, once however many chunks and calls send it."""
+        return (_restore, (self.token(), pickle.dumps(self._args, protocol=pickle.HIGHEST_PROTOCOL)))
 
     @property
     def fixed_formation(self) -> str | None:
@@ -181,42 +228,132 @@ class Planner:
         d = self._core.route(s, t, objective, method)
         return self._route(d, source, target, objective, method)
 
-    def route_many(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, *, objective: RouteObjective = "time", method: Method = "exact",
-                   full: bool = True, threads: int | None = None, by_index: bool = False) -> RouteBatch:
-        """Many routes in parallel in Rust (rayon, GIL released); results do not depend on
-        ``threads``. ``pairs`` are (source, target) node ids, or node indices with ``by_index``.
-        With ``full`` the batch also holds every :class:`Route`."""
-        check_choice("objective", objective, ROUTE_OBJECTIVES)
-        check_choice("method", method, METHODS)
-        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
-            raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
+    def _pairs(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, by_index: bool) -> tuple[np.ndarray, np.ndarray, list[Any] | None]:
         if by_index:
             arr = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
             bad = np.flatnonzero((arr < 0).any(axis=1) | (arr >= self.skyway.n_nodes).any(axis=1))
             if bad.size:
                 raise InputError(f"pairs[{bad[0]}]: {tuple(arr[bad[0]].tolist())}: node indices must be in 0..{self.skyway.n_nodes}", arg="pairs")
-            src, tgt = np.ascontiguousarray(arr[:, 0]), np.ascontiguousarray(arr[:, 1])
-            ids = None
-        else:
-            plist = list(pairs)
-            ids = plist
-            for k, p in enumerate(plist):
-                if not (isinstance(p, (tuple, list)) and len(p) == 2):
-                    raise TypeError(f"pairs[{k}]: expected a (source, target) pair, got {p!r}")
-            src = np.array([self.index(f"pairs[{k}] source", p[0]) for k, p in enumerate(plist)], dtype=np.int64)
-            tgt = np.array([self.index(f"pairs[{k}] target", p[1]) for k, p in enumerate(plist)], dtype=np.int64)
+            return np.ascontiguousarray(arr[:, 0]), np.ascontiguousarray(arr[:, 1]), None
+        plist = list(pairs)
+        for k, p in enumerate(plist):
+            if not (isinstance(p, (tuple, list)) and len(p) == 2):
+                raise TypeError(f"pairs[{k}]: expected a (source, target) pair, got {p!r}")
+        src = np.array([self.index(f"pairs[{k}] source", p[0]) for k, p in enumerate(plist)], dtype=np.int64)
+        tgt = np.array([self.index(f"pairs[{k}] target", p[1]) for k, p in enumerate(plist)], dtype=np.int64)
+        return src, tgt, plist
+
+    def _batch(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method, full: bool,
+               threads: int | None) -> RouteBatch:
         out = self._core.route_many(src, tgt, objective, method, bool(full), threads)
         routes = None
         if full:
             sky = self.skyway
-            routes = []
-            for k, d in enumerate(out["routes"]):
-                a, b = (ids[k][0], ids[k][1]) if ids is not None else (sky._id(sky.node_ids, src[k]), sky._id(sky.node_ids, tgt[k]))
-                routes.append(self._route(d, a, b, objective, method))
+            routes = [self._route(d, sky._id(sky.node_ids, src[k]), sky._id(sky.node_ids, tgt[k]), objective, method)
+                      for k, d in enumerate(out["routes"])]
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
                           labels=out["labels"], optimal=out["optimal"], routes=routes)
+
+    def route_many(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, *, objective: RouteObjective = "time", method: Method = "exact",
+                   full: bool = True, threads: int | None = None, by_index: bool = False, client: Any = None,
+                   chunk_size: int | None = None, retries: int = DEFAULT_RETRIES,
+                   progress: Callable[[int], None] | None = None) -> RouteBatch:
+        """Many routes in parallel in Rust (rayon, GIL released); results do not depend on
+        ``threads``. ``pairs`` are (source, target) node ids, or node indices with ``by_index``.
+        With ``full`` the batch also holds every :class:`Route`.
+
+        On a Dask cluster (``client``, a ``distributed.Client``; the ``distributed`` extra) the
+        requests are cut into chunks of ``chunk_size`` (default: about 4 chunks per worker
+        thread), one task each. The planner goes to every worker once (scattered, keyed by
+        :meth:`token`) and each worker builds it, with its station graph, once and keeps it for
+        every chunk (and later calls; :func:`planner_cache_info`). A chunk that fails is re-run
+        up to ``retries`` times, one on a worker that dies is given to another. The batch comes
+        back in request order, identical to the local run. ``threads`` (default: the host's cores
+        shared among its Dask threads) is the Rust thread count of each chunk.
+
+        Locally, ``chunk_size`` routes the requests chunk by chunk (same results).
+        ``progress(k)`` is called with the number of requests each finished chunk held.
+        """
+        check_choice("objective", objective, ROUTE_OBJECTIVES)
+        check_choice("method", method, METHODS)
+        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
+            raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
+        size = check_chunk_size(chunk_size)
+        if client is not None:
+            check_client(client)
+        src, tgt, ids = self._pairs(pairs, by_index)
+        n = int(src.shape[0])
+        if client is not None and n:
+            size = size or auto_chunk_size(n, client)
+            by_host = host_threads(client) if threads is None else {}
+            items = [(src[c], tgt[c], objective, method, bool(full), threads, by_host) for c in chunks(n, size)]
+            tick = None if progress is None else (lambda k: progress(len(items[k][0])))
+            batch = RouteBatch.concat(map_ordered(client, _route_chunk, self, items, retries=retries,
+                                                  label="sdaas-route", progress=tick))
+        elif size is not None and n:
+            parts = []
+            for c in chunks(n, size):
+                parts.append(self._batch(src[c], tgt[c], objective, method, full, threads))
+                if progress is not None:
+                    progress(c.stop - c.start)
+            batch = RouteBatch.concat(parts)
+        else:
+            batch = self._batch(src, tgt, objective, method, full, threads)
+            if progress is not None:
+                progress(n)
+        if ids is not None and batch.routes is not None:
+            routes = [r if (r.source is a and r.target is b) else dataclasses.replace(r, source=a, target=b)
+                      for r, (a, b) in zip(batch.routes, ids, strict=True)]
+            batch = dataclasses.replace(batch, routes=routes)
+        return batch
+
+
+def _route_chunk(planner: Planner, item: tuple[Any, ...]) -> RouteBatch:
+    """One chunk of :meth:`Planner.route_many` on a Dask worker (by node index)."""
+    src, tgt, objective, method, full, threads, by_host = item
+    t = threads if threads is not None else task_threads(by_host)
+    return planner._batch(src, tgt, objective, method, full, t)
+
+
+_LOCK = threading.Lock()
+_STATS = {"builds": 0, "restores": 0}
+PLANNER_CACHE_SIZE = 4
+"""Planners a process keeps after unpickling them (least recently used dropped first)."""
+_CACHE = TokenCache(PLANNER_CACHE_SIZE)
+
+
+def _restore(token: str, blob: bytes) -> Planner:
+    """Unpickles a :class:`Planner`: the cached one of this token, or a new one (built once)."""
+    with _LOCK:
+        _STATS["restores"] += 1
+
+    def build() -> Planner:
+        args = pickle.loads(blob)
+        skyway = args.pop("skyway")
+        p = Planner(skyway, **args)
+        p._token = token
+        return p
+
+    return _CACHE.get_or_build(token, build)
+
+
+def planner_cache_info() -> dict[str, int]:
+    """This process's planner counters: ``builds`` (compiled composers built, each with its own
+    station graph), ``restores`` (planners unpickled), ``hits`` (unpickled planners taken from
+    the cache, not built), ``cached`` (planners held). On a cluster:
+    ``client.run(planner_cache_info)`` gives them per worker."""
+    with _LOCK:
+        return {"builds": _STATS["builds"], "restores": _STATS["restores"], "hits": _CACHE.hits,
+                "cached": len(_CACHE)}
+
+
+def clear_planner_cache() -> None:
+    """Empties this process's planner cache and zeroes its counters."""
+    _CACHE.clear()
+    with _LOCK:
+        _STATS["builds"] = _STATS["restores"] = 0
 
 
 def compose(
@@ -289,13 +426,18 @@ def compose_many(
     max_labels: int = DEFAULT_MAX_LABELS,
     threads: int | None = None,
     model: EnergyModel | None = None,
+    client: Any = None,
+    chunk_size: int | None = None,
 ) -> list[Route]:
     """:func:`compose` for many (source, target) pairs of node ids, run in parallel in Rust
     (rayon, GIL released). Results do not depend on ``threads``. For summary arrays only (faster
-    on large batches) use ``Planner(...).route_many(pairs, full=False)``."""
+    on large batches) use ``Planner(...).route_many(pairs, full=False)``. With ``client`` (a
+    ``distributed.Client``) the pairs run in chunks of ``chunk_size`` on the Dask cluster
+    (:meth:`Planner.route_many`); the routes come back in order, identical to the local run."""
     p = Planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
                 formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
                 max_labels=max_labels, model=model)
-    batch = p.route_many(pairs, objective=objective, method=method, full=True, threads=threads)
+    batch = p.route_many(pairs, objective=objective, method=method, full=True, threads=threads, client=client,
+                         chunk_size=chunk_size)
     assert batch.routes is not None
     return batch.routes

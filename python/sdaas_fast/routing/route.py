@@ -3,14 +3,25 @@ none) and :class:`RouteBatch` (summary arrays of many)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, fields
+from typing import Any, TypeVar
 
 import numpy as np
 
 from .defaults import STATUS
 
 __all__ = ["Route", "RouteBatch", "Stop"]
+
+_T = TypeVar("_T")
+
+
+def _restore(cls: type[_T], values: dict[str, Any]) -> _T:
+    """Unpickles a :class:`Route` or :class:`RouteBatch` from its fields."""
+    return cls(**values)
+
+
+def _fields(obj: Any) -> dict[str, Any]:
+    return {f.name: getattr(obj, f.name) for f in fields(obj)}
 
 
 @dataclass(frozen=True)
@@ -113,6 +124,10 @@ class Route:
 
     def __bool__(self) -> bool:
         return self.feasible
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its fields (arrays, stops and numbers)."""
+        return (_restore, (Route, _fields(self)))
 
     def __repr__(self) -> str:
         if not self.feasible:
@@ -218,6 +233,25 @@ class RouteBatch:
     @property
     def feasible(self) -> np.ndarray:
         return np.asarray(self.status == 0)
+
+    def __len__(self) -> int:
+        return int(self.status.shape[0])
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its arrays (and routes, when it holds them)."""
+        return (_restore, (RouteBatch, _fields(self)))
+
+    @classmethod
+    def concat(cls, parts: list[RouteBatch]) -> RouteBatch:
+        """The batches one after the other (request order kept); routes only if every part has them."""
+        if not parts:
+            raise ValueError("RouteBatch.concat: no batches")
+        names = [f.name for f in fields(cls) if f.name != "routes"]
+        values: dict[str, Any] = {n: np.concatenate([getattr(p, n) for p in parts]) for n in names}
+        routes = None
+        if all(p.routes is not None for p in parts):
+            routes = [r for p in parts for r in (p.routes or [])]
+        return cls(**values, routes=routes)
 
     def counts(self) -> dict[str, int]:
         c = np.bincount(self.status.astype(np.int64), minlength=len(STATUS))

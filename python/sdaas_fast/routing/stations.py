@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from .._executor import content_token
 from ..errors import InputError
 from ..skyway import Skyway
 from .defaults import DEFAULT_CHARGE_POWER_W, DEFAULT_PADS, DEFAULT_STATION_SHARE
@@ -48,6 +49,14 @@ class Stations:
 
     def __len__(self) -> int:
         return int(self.pads.shape[0])
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its two arrays (checked again on the other side)."""
+        return (Stations, (self.pads, self.charge_power_w))
+
+    def token(self) -> str:
+        """A content token (hex digest): equal stations have equal tokens in every process."""
+        return content_token("Stations", self.pads, self.charge_power_w)
 
     @property
     def n_stations(self) -> int:

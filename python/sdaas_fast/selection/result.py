@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -69,6 +69,10 @@ class SelectionResult:
     def __len__(self) -> int:
         return int(self.selected.shape[0])
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its arrays and fields."""
+        return (_restore, ({f.name: getattr(self, f.name) for f in fields(self)},))
+
     @property
     def n_selected(self) -> int:
         """Number of selected services."""
@@ -106,3 +110,8 @@ class SelectionResult:
         if self.mode == "fixed":
             extra = f", fixed_formation={self.fixed_formation_name!r}"
         return f"SelectionResult(mode={self.mode!r}, objective={self.objective!r}, {self.counts()}{extra})"
+
+
+def _restore(values: dict[str, Any]) -> SelectionResult:
+    """Unpickles a :class:`SelectionResult`."""
+    return SelectionResult(**values)

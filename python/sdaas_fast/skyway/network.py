@@ -20,6 +20,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from .._executor import content_token
 from .._geo import bearing_deg
 from ..errors import InputError, warn
 from ..wind.measured import measured_wind
@@ -203,6 +204,28 @@ class Skyway(metaclass=_SkywayType):
     def __deepcopy__(self, memo: dict[int, Any]) -> Skyway:
         return self
 
+    # ------------------------------------------------------------------ pickling
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as the constructor's arrays (nodes, roads, both lengths, stations, wind); the
+        derived arrays (services, headings, CSR, components) are computed again on the other
+        side, so a round trip gives the same skyway, read-only, with the same answers."""
+        return (_restore, ({
+            "node_ids": self.node_ids, "lat": self.lat, "lon": self.lon, "road_u": self.road_u,
+            "road_v": self.road_v, "length_fwd": self.length_m[0::2], "length_rev": self.length_m[1::2],
+            "pads": self.pads, "charge_power_w": self.charge_power_w, "highway": self.highway,
+            "dropped": {k: list(v) for k, v in self.dropped.items()}, "name": self.name, "wind": self._wind},))
+
+    def token(self) -> str:
+        """A content token (hex digest) of the network and its wind: equal skyways, in any
+        process, have equal tokens. Dask uses it as the key of a scattered skyway."""
+        w = self._wind
+        wind = None if w is None else (w.speed_mps, w.direction, w.head_mps, w.cross_mps, w.model)
+        return content_token("Skyway", self.name, self.node_ids, self.lat, self.lon, self.road_u, self.road_v,
+                             self.length_m, self.pads, self.charge_power_w, wind)
+
+    def __dask_tokenize__(self) -> str:
+        return self.token()
+
     # ------------------------------------------------------------------ sizes
     @property
     def n_nodes(self) -> int:
@@ -384,3 +407,11 @@ class Skyway(metaclass=_SkywayType):
 
 def _warn_here(message: str) -> None:
     warn(message)
+
+
+def _restore(kwargs: dict[str, Any]) -> Skyway:
+    """Unpickles a :class:`Skyway` (see ``Skyway.__reduce__``)."""
+    hw = kwargs.get("highway")
+    if isinstance(hw, np.ndarray):
+        hw.setflags(write=False)
+    return Skyway(**kwargs, warn=False)

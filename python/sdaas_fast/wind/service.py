@@ -60,6 +60,11 @@ class ServiceWind:
     def __len__(self) -> int:
         return int(self.speed_mps.shape[0])
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its arrays; they come back read-only."""
+        return (_restore, (self.speed_mps, self.direction, self.head_mps, self.cross_mps, self.model,
+                           self.from_bearing_deg, dict(self.params)))
+
     @property
     def drag_speed_mps(self) -> np.ndarray:
         """Wind speed that drives the aerodynamic term (m/s): ``hypot(max(head, 0), cross)``.
@@ -115,6 +120,13 @@ class ServiceWind:
         return ServiceWind(self.speed_mps[index], self.direction[index], self.head_mps[index], self.cross_mps[index],
                            self.model, fb, dict(self.params))
 
+
+
+def _restore(speed: np.ndarray, direction: np.ndarray, head: np.ndarray, cross: np.ndarray, model: str,
+             from_bearing: np.ndarray | None, params: dict[str, Any]) -> ServiceWind:
+    """Unpickles a :class:`ServiceWind`."""
+    readonly(speed, direction, head, cross, *(() if from_bearing is None else (from_bearing,)))
+    return ServiceWind(speed, direction, head, cross, model, from_bearing, params)
 
 
 def components(speed: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
