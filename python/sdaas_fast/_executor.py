@@ -28,7 +28,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["DEFAULT_CHUNKS_PER_WORKER", "DEFAULT_RETRIES", "TokenCache", "auto_chunk_size", "check_client",
+__all__ = ["DEFAULT_CHUNKS_PER_WORKER", "DEFAULT_RETRIES", "TokenCache", "aligned", "auto_chunk_size", "check_client",
            "check_chunk_size", "chunks", "content_token", "host_threads", "map_ordered", "require_distributed",
            "task_threads"]
 
@@ -118,15 +118,16 @@ def map_ordered(client: Any, fn: Callable[[Any, T], R], shared: Any, items: Sequ
                 progress: Callable[[int], None] | None = None) -> list[R]:
     """``[fn(shared, item) for item in items]`` on the cluster, in item order.
 
-    ``shared`` is scattered once to every worker (``broadcast=True``; its key comes from its
-    ``__dask_tokenize__``, so the same content is the same key), and each item is one task that
-    receives it. ``progress(k)`` is called with the index of each item as it finishes."""
+    ``shared`` is scattered once to every worker (``broadcast=True``), and each item is one
+    task that receives it (the worker deserializes it once per call; types that are expensive to
+    build keep a per-process cache keyed by content token, see :class:`TokenCache`). ``progress(k)`` is called with the index of each item as it finishes."""
     distributed = require_distributed()
     if isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 0:
         raise InputError(f"retries: expected an integer >= 0, got {retries!r}", arg="retries")
     if not items:
         return []
-    [fut] = client.scatter([shared], broadcast=True, hash=True)
+    # a fresh key per call: re-scattering a key the previous call is releasing races with its deletion
+    [fut] = client.scatter([shared], broadcast=True, hash=False)
     run = uuid.uuid4().hex[:12]
     futures = [client.submit(fn, fut, item, key=f"{label}-{run}-{k}", pure=False, retries=int(retries))
                for k, item in enumerate(items)]
@@ -142,6 +143,18 @@ def map_ordered(client: Any, fn: Callable[[Any, T], R], shared: Any, items: Sequ
         client.cancel(futures)
         del fut
     return out
+
+
+def aligned(a: Any) -> Any:
+    """``a`` itself when it is an aligned, C-contiguous numpy array, else an aligned C copy (other
+    values unchanged). Dask's out-of-band pickling can hand a worker arrays on unaligned buffers,
+    which the compiled core refuses to read in place."""
+    if isinstance(a, np.ndarray) and not (a.flags.aligned and a.flags.c_contiguous):
+        out = np.array(a, order="C")
+        if not a.flags.writeable:
+            out.setflags(write=False)
+        return out
+    return a
 
 
 def content_token(*parts: Any) -> str:

@@ -30,6 +30,7 @@ from .. import _core
 from .._executor import (
     DEFAULT_RETRIES,
     TokenCache,
+    aligned,
     auto_chunk_size,
     check_chunk_size,
     check_client,
@@ -245,6 +246,8 @@ class Planner:
 
     def _batch(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method, full: bool,
                threads: int | None) -> RouteBatch:
+        src = aligned(np.asarray(src, dtype=np.int64))  # arrays sent through Dask may arrive unaligned
+        tgt = aligned(np.asarray(tgt, dtype=np.int64))
         out = self._core.route_many(src, tgt, objective, method, bool(full), threads)
         routes = None
         if full:

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .._executor import content_token
+from .._executor import aligned, content_token
 from ..errors import InputError
 from ..skyway import Skyway
 from .defaults import DEFAULT_CHARGE_POWER_W, DEFAULT_PADS, DEFAULT_STATION_SHARE
@@ -52,7 +52,7 @@ class Stations:
 
     def __reduce__(self) -> tuple[Any, ...]:
         """Pickles as its two arrays (checked again on the other side)."""
-        return (Stations, (self.pads, self.charge_power_w))
+        return (_restore, (self.pads, self.charge_power_w))
 
     def token(self) -> str:
         """A content token (hex digest): equal stations have equal tokens in every process."""
@@ -117,6 +117,11 @@ class Stations:
             p[i] = int(k)
             w[i] = float(power)
         return cls(p, w)
+
+
+def _restore(pads: np.ndarray, charge_power_w: np.ndarray) -> Stations:
+    """Unpickles :class:`Stations` (aligned copies of what Dask may hand over unaligned)."""
+    return Stations(aligned(pads), aligned(charge_power_w))
 
 
 def resolve_stations(skyway: Skyway, stations: Any) -> Stations:

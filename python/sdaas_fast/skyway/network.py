@@ -20,7 +20,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from .._executor import content_token
+from .._executor import aligned, content_token
 from .._geo import bearing_deg
 from ..errors import InputError, warn
 from ..wind.measured import measured_wind
@@ -411,7 +411,8 @@ def _warn_here(message: str) -> None:
 
 def _restore(kwargs: dict[str, Any]) -> Skyway:
     """Unpickles a :class:`Skyway` (see ``Skyway.__reduce__``)."""
-    hw = kwargs.get("highway")
-    if isinstance(hw, np.ndarray):
-        hw.setflags(write=False)
+    kwargs = {k: aligned(v) for k, v in kwargs.items()}  # Dask may hand over unaligned buffers
+    for k in ("node_ids", "highway"):  # kept as given by the constructor
+        if isinstance(kwargs[k], np.ndarray):
+            kwargs[k].setflags(write=False)
     return Skyway(**kwargs, warn=False)

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._executor import aligned
 from ..errors import InputError
 from .scaling import UNSAFE_WIND_MPS
 
@@ -125,6 +126,7 @@ class ServiceWind:
 def _restore(speed: np.ndarray, direction: np.ndarray, head: np.ndarray, cross: np.ndarray, model: str,
              from_bearing: np.ndarray | None, params: dict[str, Any]) -> ServiceWind:
     """Unpickles a :class:`ServiceWind`."""
+    speed, direction, head, cross, from_bearing = (aligned(a) for a in (speed, direction, head, cross, from_bearing))
     readonly(speed, direction, head, cross, *(() if from_bearing is None else (from_bearing,)))
     return ServiceWind(speed, direction, head, cross, model, from_bearing, params)
 
