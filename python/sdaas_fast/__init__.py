@@ -24,7 +24,7 @@ from . import _moved
 
 _moved.install()
 
-from . import datasets, energy, errors, io, reference, routing, selection, skyway, wind  # noqa: E402
+from . import datasets, energy, errors, io, reference, routing, scenarios, selection, skyway, wind  # noqa: E402
 from ._version import __version__  # noqa: E402
 from .energy import (  # noqa: E402
     DEFAULT_PARALLEL_THRESHOLD,
@@ -37,6 +37,7 @@ from .energy import (  # noqa: E402
 )
 from .errors import InputError, SkywayWarning  # noqa: E402
 from .routing import Route, Stations, compose, compose_many  # noqa: E402
+from .scenarios import sweep  # noqa: E402
 from .selection import Reason, SelectionResult, select  # noqa: E402
 from .skyway import Skyway  # noqa: E402
 from .wind import (  # noqa: E402
@@ -83,9 +84,11 @@ __all__ = [
     "paper_wind",
     "reference",
     "routing",
+    "scenarios",
     "select",
     "selection",
     "skyway",
+    "sweep",
     "wind",
     "wind_factor",
 ]
