@@ -3,6 +3,8 @@
     sdaas select                       # the shipped Copenhagen 2,732-node network, paper wind, seed 0
     sdaas select porto_drive_edges.csv.gz --wind field --wind-speed 9 --wind-from 250 -o out.parquet
     sdaas route 0 1500
+    sdaas route-batch requests.csv -o routes.csv --workers 2
+    sdaas sweep docs/sweep_grid.toml --out sweep_out
     sdaas formations
     sdaas info copenhagen-full
 
@@ -20,7 +22,7 @@ from collections.abc import Sequence
 
 from .._version import __version__
 from ..errors import InputError
-from . import datasets, formations, info, reproduce, route, select
+from . import datasets, formations, info, reproduce, route, route_batch, select, sweep
 from .common import EXIT_USAGE, PROG, UserError, _Parser, one_line, show_warning
 
 __all__ = ["build_parser", "main"]
@@ -42,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_parser(sub)
     datasets.add_parser(sub)
     route.add_parser(sub)
+    route_batch.add_parser(sub)
+    sweep.add_parser(sub)
     reproduce.add_parser(sub)
     return parser
 
