@@ -156,7 +156,7 @@ def read_requests(path: str | os.PathLike[str], skyway: Skyway) -> list[tuple[An
     if not p.is_file():
         raise FileNotFoundError(f"requests file not found: {p}")
     opener = gzip.open if p.name.endswith(".gz") else open
-    with opener(p, "rt", encoding="utf-8", newline="") as f:  # type: ignore[operator]
+    with opener(p, "rt", encoding="utf-8", newline="") as f:
         reader = csv.reader(f)
         header = next(reader, None)
         if header is None:
