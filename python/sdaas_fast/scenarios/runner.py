@@ -238,7 +238,9 @@ def sweep(
 def _run_local(grid: Grid, size: int, workers: int | None, tick: Callable[[int], None] | None) -> list[list[dict[str, Any]]]:
     parts = chunks(len(grid.scenarios), size)
     n_workers = max(1, min(workers or (os.cpu_count() or 1), len(parts)))
-    threads = max(1, (os.cpu_count() or 1) // n_workers)
+    # the Rust calls of all threads share the core's one global pool (all cores): a pool of
+    # cores // workers threads each would be one shared pool too (the core caches pools by size)
+    threads = None
     ctx = grid.context()
     if n_workers == 1:
         out = []
