@@ -40,9 +40,14 @@ def sky() -> sf.Skyway:
     return sf.datasets.resolve("copenhagen")
 
 
+# 3 % of nodes as stations: a station graph that builds in well under a second (every worker and
+# every routing scenario builds one), with routes that still stop to charge
+STATIONS = {"share": 0.03, "pads": 2, "seed": 0}
+
+
 @pytest.fixture(scope="module")
 def planner(sky: sf.Skyway) -> Planner:
-    return Planner(sky.paper_wind(seed=0), stations=Stations.random(sky, seed=0))
+    return Planner(sky.paper_wind(seed=0), stations=Stations.random(sky, **STATIONS))
 
 
 def _pairs(sky: sf.Skyway, n: int, seed: int) -> np.ndarray:
@@ -89,7 +94,7 @@ def test_sweep_rows_are_identical_to_the_local_run(client: Any, sky: sf.Skyway) 
 
 
 def test_routing_sweep_is_identical_to_the_local_run(client: Any, sky: sf.Skyway) -> None:
-    kw: dict[str, Any] = dict(seeds=[0, 1], modes=["adaptive", "fixed"], requests=8, requests_seed=3)
+    kw: dict[str, Any] = dict(seeds=[0, 1], modes=["adaptive", "fixed"], requests=8, requests_seed=3, stations=STATIONS)
     pd.testing.assert_frame_equal(sf.sweep(sky, **kw, client=client, chunk_size=1), sf.sweep(sky, **kw))
 
 
@@ -106,7 +111,7 @@ def test_route_many_in_request_order_identical_to_local(client: Any, sky: sf.Sky
 def test_compose_many_on_the_cluster(client: Any, sky: sf.Skyway) -> None:
     w = sky.paper_wind(seed=2)
     ids = [(sky.node_id(a), sky.node_id(b)) for a, b in _pairs(sky, 12, 4).tolist()]
-    st = Stations.random(sky, seed=1)
+    st = Stations.random(sky, **{**STATIONS, "seed": 1})
     local = sf.compose_many(w, ids, stations=st, mode="fixed", objective="energy")
     remote = sf.compose_many(w, ids, stations=st, mode="fixed", objective="energy", client=client, chunk_size=5)
     assert [r.nodes for r in remote] == [r.nodes for r in local]
@@ -129,7 +134,7 @@ def test_pickles_cross_processes(client: Any, sky: sf.Skyway, planner: Planner) 
 # ----------------------------------------------------------------------------- the planner is built once per worker
 def test_each_worker_builds_the_planner_once(client: Any, sky: sf.Skyway) -> None:
     client.run(clear_planner_cache)
-    p = Planner(sky.paper_wind(seed=6), stations=Stations.random(sky, seed=6))
+    p = Planner(sky.paper_wind(seed=6), stations=Stations.random(sky, **{**STATIONS, "seed": 6}))
     pairs = _pairs(sky, 40, 6)
     ref = p.route_many(pairs, by_index=True, full=False)
     for _ in range(2):  # two calls of 8 chunks each
@@ -138,8 +143,10 @@ def test_each_worker_builds_the_planner_once(client: Any, sky: sf.Skyway) -> Non
     assert len(info) == 2
     for addr, c in info.items():
         assert c["builds"] <= 1, (addr, c)
-        assert c["restores"] <= 2 and c["cached"] == c["builds"], (addr, c)
-    assert sum(c["builds"] for c in info.values()) >= 1
+        # Dask may deserialize what it was sent more than once (a scatter, a copy from a peer):
+        # every restore after the first is a cache hit, not a build
+        assert c["hits"] == c["restores"] - c["builds"] and c["cached"] == c["builds"], (addr, c)
+    assert sum(c["restores"] for c in info.values()) >= 2
 
 
 # ----------------------------------------------------------------------------- faults
@@ -156,7 +163,8 @@ def test_a_worker_killed_mid_batch_loses_nothing(client: Any, sky: sf.Skyway, pl
 
 def test_a_worker_killed_mid_sweep_loses_nothing(client: Any, sky: sf.Skyway) -> None:
     _healthy(client)
-    kw: dict[str, Any] = dict(seeds=list(range(6)), modes=["adaptive", "fixed"], requests=12, requests_seed=9)
+    kw: dict[str, Any] = dict(seeds=list(range(6)), modes=["adaptive", "fixed"], requests=12, requests_seed=9,
+                              stations=STATIONS, route_method="dijkstra_node_time")
     ref = sf.sweep(sky, **kw)
     tick, killed = _kill_one_worker_after_first(client)
     got = sf.sweep(sky, **kw, client=client, chunk_size=1, progress=tick)
