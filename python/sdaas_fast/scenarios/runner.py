@@ -207,7 +207,8 @@ def sweep(
             check_client(client)
             size = size or auto_chunk_size(n, client)
             parts = chunks(n, size)
-            items = [(grid.scenarios[c], None, host_threads(client)) for c in parts]
+            by_host = host_threads(client)
+            items = [(grid.scenarios[c], None, by_host) for c in parts]
             done = map_ordered(client, _task, grid.context(), items, retries=retries, label="sdaas-sweep",
                                progress=None if tick is None else (lambda k: tick(len(items[k][0]))))
         else:
