@@ -183,3 +183,28 @@ def test_a_bad_grid_fails_before_the_cluster_works(client: Any, sky: sf.Skyway, 
     with pytest.raises(sf.InputError, match=r"^scenario 1 \(") as e:
         sf.sweep(sky, seeds=[0, 1], swarms=[None, sf.Swarm(n_drones=3)], client=client)
     assert e.value.index == 1 and "3 drones" in str(e.value)
+
+
+# ----------------------------------------------------------------------------- the commands on a cluster
+def test_commands_with_scheduler(client: Any, sky: sf.Skyway, tmp_path: Any, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("pyarrow")
+    from sdaas_fast.cli import main
+
+    address = client.scheduler.address
+    g = tmp_path / "grid.toml"
+    g.write_text('network = "copenhagen"\nseeds = 3\nmodes = ["adaptive", "fixed"]\n')
+    assert main(["sweep", str(g), "--out", str(tmp_path / "a"), "--no-figure", "--no-progress"]) == 0
+    assert main(["sweep", str(g), "--out", str(tmp_path / "b"), "--no-figure", "--no-progress",
+                 "--scheduler", address, "--chunk-size", "2"]) == 0
+    assert "a Dask cluster at" in capsys.readouterr().out
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "b" / "sweep.parquet"),
+                                  pd.read_parquet(tmp_path / "a" / "sweep.parquet"))
+    req = tmp_path / "req.csv"
+    req.write_text("source,target\n" + "".join(f"{sky.node_id(a)},{sky.node_id(b)}\n"
+                                              for a, b in _pairs(sky, 9, 2).tolist()))
+    args = ["route-batch", str(req), "--no-progress", "--station-share", "0.03"]
+    assert main([*args, "-o", str(tmp_path / "local.csv")]) == 0
+    assert main([*args, "-o", str(tmp_path / "remote.csv"), "--scheduler", address, "--chunk-size", "4"]) == 0
+    assert (tmp_path / "local.csv").read_text() == (tmp_path / "remote.csv").read_text()
+    assert main([*args, "-o", str(tmp_path / "x.csv"), "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert "cannot connect" in capsys.readouterr().err
