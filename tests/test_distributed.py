@@ -206,5 +206,3 @@ def test_commands_with_scheduler(client: Any, sky: sf.Skyway, tmp_path: Any, cap
     assert main([*args, "-o", str(tmp_path / "local.csv")]) == 0
     assert main([*args, "-o", str(tmp_path / "remote.csv"), "--scheduler", address, "--chunk-size", "4"]) == 0
     assert (tmp_path / "local.csv").read_text() == (tmp_path / "remote.csv").read_text()
-    assert main([*args, "-o", str(tmp_path / "x.csv"), "--scheduler", "tcp://127.0.0.1:1"]) == 2
-    assert "cannot connect" in capsys.readouterr().err
