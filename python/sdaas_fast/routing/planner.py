@@ -18,12 +18,28 @@ start::
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+import dataclasses
+import pickle
+import threading
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
 from .. import _core
+from .._executor import (
+    DEFAULT_RETRIES,
+    TokenCache,
+    aligned,
+    auto_chunk_size,
+    check_chunk_size,
+    check_client,
+    chunks,
+    content_token,
+    host_threads,
+    map_ordered,
+    task_threads,
+)
 from .._types import ComposerServices, RouteArrays
 from .._input import check_choice
 from ..energy.formation import FormationTable
@@ -47,7 +63,8 @@ from .defaults import (
 from .route import Route, RouteBatch, Stop
 from .stations import Stations, resolve_stations
 
-__all__ = ["Planner", "compose", "compose_many", "index_pairs", "service_wind"]
+__all__ = ["PLANNER_CACHE_SIZE", "Planner", "clear_planner_cache", "compose", "compose_many", "index_pairs",
+           "planner_cache_info", "service_wind"]
 
 
 def service_wind(skyway: Skyway, wind: ServiceWind | None, table: FormationTable) -> tuple[np.ndarray, np.ndarray]:
@@ -150,6 +167,11 @@ class Planner:
             fixed = table.formations.index(formation)
         st = resolve_stations(skyway, stations)
         speed, codes = service_wind(skyway, wind, table)
+        self._args: dict[str, Any] = {
+            "skyway": skyway, "wind": wind, "stations": st, "model": model, "mode": mode,
+            "formation_objective": formation_objective, "formation": formation, "max_labels": int(max_labels),
+            "station_graph_max_entries": int(station_graph_max_entries)}
+        self._token: str | None = None
         self.skyway = skyway
         self.model = model
         self.swarm = swarm
@@ -169,6 +191,32 @@ class Planner:
             np.ascontiguousarray(st.pads, dtype=np.int64), np.ascontiguousarray(st.charge_power_w, dtype=np.float64),
             self.options,
         )
+        with _LOCK:
+            _STATS["builds"] += 1
+
+    # ------------------------------------------------------------------ pickling
+    def token(self) -> str:
+        """A content token (hex digest) of everything the planner was built from (network, wind,
+        stations, energy model, options): equal planners have equal tokens in every process."""
+        if self._token is None:
+            a = self._args
+            w = a["wind"]
+            wind = None if w is None else (w.speed_mps, w.direction, w.head_mps, w.cross_mps)
+            self._token = content_token("Planner", a["skyway"].token(), wind, a["stations"].token(), a["model"].token(),
+                                        a["mode"], a["formation_objective"], a["formation"], a["max_labels"],
+                                        a["station_graph_max_entries"])
+        return self._token
+
+    def __dask_tokenize__(self) -> str:
+        return self.token()
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """The compiled composer cannot be pickled: a planner pickles as what it was built from
+        (skyway, wind, stations, energy model, options) and its token, and is built again on the
+        other side. A process keeps the planners it unpickled in a small cache keyed by that
+        token (:func:`planner_cache_info`), so a Dask worker builds a planner, and its station
+        graph, once however many chunks and calls send it."""
+        return (_restore, (self.token(), pickle.dumps(self._args, protocol=pickle.HIGHEST_PROTOCOL)))
 
     @property
     def fixed_formation(self) -> str | None:
@@ -242,12 +290,17 @@ class Planner:
         return self._route(d, a, b, objective, method, (ds, dt))
 
     def _route_many_chunked(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method,
-                            full: bool, threads: int | None, progress: bool) -> dict[str, Any]:
+                            full: bool, threads: int | None, progress: bool | Callable[[int], None],
+                            chunk_size: int | None = None) -> dict[str, Any]:
         n = int(src.shape[0])
-        size = max(64, -(-n // 100))
+        size = chunk_size or max(64, -(-n // 100))
+        tick = progress if callable(progress) else None
         if n <= size:
-            return dict(self._core.route_many(src, tgt, objective, method, full, threads))
-        bar = _bar(n, progress)
+            one = dict(self._core.route_many(src, tgt, objective, method, full, threads))
+            if tick is not None:
+                tick(n)
+            return one
+        bar = None if tick is not None else _bar(n, bool(progress))
         parts: list[dict[str, Any]] = []
         try:
             for a in range(0, n, size):
@@ -256,6 +309,8 @@ class Planner:
                                                         objective, method, full, threads)))
                 if bar is not None:
                     bar.update(b - a)
+                if tick is not None:
+                    tick(b - a)
         finally:
             if bar is not None:
                 bar.close()
@@ -264,19 +319,50 @@ class Planner:
             out[k] = [x for p in parts for x in p[k]] if isinstance(v, list) else np.concatenate([p[k] for p in parts])
         return out
 
+    def _batch(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method, full: bool,
+               threads: int | None) -> RouteBatch:
+        """One chunk by node index (a Dask task runs this on a worker)."""
+        src = aligned(np.asarray(src, dtype=np.int64))  # arrays sent through Dask may arrive unaligned
+        tgt = aligned(np.asarray(tgt, dtype=np.int64))
+        out = self._core.route_many(src, tgt, objective, method, bool(full), threads)
+        routes = None
+        if full:
+            sky = self.skyway
+            routes = [self._route(d, sky._id(sky.node_ids, src[k]), sky._id(sky.node_ids, tgt[k]), objective, method)
+                      for k, d in enumerate(out["routes"])]
+        return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
+                          total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
+                          node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
+                          labels=out["labels"], optimal=out["optimal"], routes=routes)
+
     def route_many(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, *, objective: RouteObjective = "time", method: Method = "exact",
                    full: bool = True, threads: int | None = None, by_index: bool = False,
-                   progress: bool = True) -> RouteBatch:
+                   progress: bool | Callable[[int], None] = True, client: Any = None, chunk_size: int | None = None,
+                   retries: int = DEFAULT_RETRIES) -> RouteBatch:
         """Many routes in parallel in Rust (rayon, GIL released); results do not depend on
         ``threads`` (nor on the chunks). ``pairs`` are (source, target) node ids or places, or
         node indices with ``by_index``. With ``full`` the batch also holds every :class:`Route`
         (``batch[k]``, ``for route in batch``). ``progress``: a tqdm bar on stderr for a batch
-        that takes more than 1 s (the requests run in chunks of ``max(64, n / 100)``, each one
-        GIL-free core call; Ctrl-C stops between and inside chunks)."""
+        that takes more than 1 s, or a callable given the number of requests of each finished
+        chunk (locally the requests run in chunks of ``max(64, n / 100)``, or
+        ``chunk_size``, each one GIL-free core call; Ctrl-C stops between and inside chunks).
+
+        On a Dask cluster (``client``, a ``distributed.Client``; the ``distributed`` extra) the
+        requests are cut into chunks of ``chunk_size`` (default: about 4 chunks per worker
+        thread), one task each. The planner goes to every worker once and each worker builds it,
+        with its station graph, once and keeps it for every chunk (and later calls;
+        :func:`planner_cache_info`). A chunk that fails is re-run up to ``retries`` times; one on
+        a worker that dies is given to another. The batch comes back in request order, identical
+        to the local run. ``threads`` (default: the host's cores shared among its Dask threads)
+        is the Rust thread count of each chunk."""
         check_choice("objective", objective, ROUTE_OBJECTIVES)
         check_choice("method", method, METHODS)
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
             raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
+        size = check_chunk_size(chunk_size)
+        if client is not None:
+            check_client(client)
+        locs: list[tuple[tuple[int, float | None], tuple[int, float | None]]] = []
         if by_index:
             arr = index_pairs(pairs, self.skyway.n_nodes)
             src, tgt = np.ascontiguousarray(arr[:, 0]), np.ascontiguousarray(arr[:, 1])
@@ -291,12 +377,35 @@ class Planner:
                     for k, p in enumerate(plist)]
             src = np.array([a[0] for a, _ in locs], dtype=np.int64)
             tgt = np.array([b[0] for _, b in locs], dtype=np.int64)
-        out = self._route_many_chunked(src, tgt, objective, method, bool(full), threads, progress)
+        n = int(src.shape[0])
+        if client is not None and n:
+            size = size or auto_chunk_size(n, client)
+            by_host = host_threads(client) if threads is None else {}
+            items = [(src[c], tgt[c], objective, method, bool(full), threads, by_host) for c in chunks(n, size)]
+            bar = None if callable(progress) else _bar(n, bool(progress))
+            user_tick = progress if callable(progress) else None
+            tick = None
+            if bar is not None:
+                tick = lambda k: bar.update(len(items[k][0]))  # noqa: E731
+            elif user_tick is not None:
+                tick = lambda k: user_tick(len(items[k][0]))  # noqa: E731
+            try:
+                batch = RouteBatch.concat(map_ordered(client, _route_chunk, self, items, retries=retries,
+                                                      label="sdaas-route", progress=tick))
+            finally:
+                if bar is not None:
+                    bar.close()
+            if ids is None or batch.routes is None:
+                return batch
+            out_routes = batch.routes
+        else:
+            out = self._route_many_chunked(src, tgt, objective, method, bool(full), threads, progress, size)
+            out_routes = None
         routes = None
         if full:
             sky = self.skyway
             routes = []
-            for k, d in enumerate(out["routes"]):
+            for k in range(n):
                 snaps: tuple[float | None, float | None] = (None, None)
                 if ids is not None:
                     (_, ds), (_, dt) = locs[k]
@@ -305,11 +414,64 @@ class Planner:
                     b = sky.node_id(int(tgt[k])) if dt is not None else ids[k][1]
                 else:
                     a, b = sky._id(sky.node_ids, src[k]), sky._id(sky.node_ids, tgt[k])
-                routes.append(self._route(d, a, b, objective, method, snaps))
+                if out_routes is not None:
+                    routes.append(dataclasses.replace(out_routes[k], source=a, target=b, source_snap_m=snaps[0],
+                                                      target_snap_m=snaps[1]))
+                else:
+                    routes.append(self._route(out["routes"][k], a, b, objective, method, snaps))
+        if out_routes is not None:
+            return dataclasses.replace(batch, routes=routes)
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
                           labels=out["labels"], optimal=out["optimal"], routes=routes)
+
+
+
+def _route_chunk(planner: Planner, item: tuple[Any, ...]) -> RouteBatch:
+    """One chunk of :meth:`Planner.route_many` on a Dask worker (by node index)."""
+    src, tgt, objective, method, full, threads, by_host = item
+    t = threads if threads is not None else task_threads(by_host)
+    return planner._batch(src, tgt, objective, method, full, t)
+
+
+_LOCK = threading.Lock()
+_STATS = {"builds": 0, "restores": 0}
+PLANNER_CACHE_SIZE = 4
+"""Planners a process keeps after unpickling them (least recently used dropped first)."""
+_CACHE = TokenCache(PLANNER_CACHE_SIZE)
+
+
+def _restore(token: str, blob: bytes) -> Planner:
+    """Unpickles a :class:`Planner`: the cached one of this token, or a new one (built once)."""
+    with _LOCK:
+        _STATS["restores"] += 1
+
+    def build() -> Planner:
+        args = pickle.loads(blob)
+        skyway = args.pop("skyway")
+        p = Planner(skyway, **args)
+        p._token = token
+        return p
+
+    return _CACHE.get_or_build(token, build)
+
+
+def planner_cache_info() -> dict[str, int]:
+    """This process's planner counters: ``builds`` (compiled composers built, each with its own
+    station graph), ``restores`` (planners unpickled), ``hits`` (unpickled planners taken from
+    the cache, not built), ``cached`` (planners held). On a cluster:
+    ``client.run(planner_cache_info)`` gives them per worker."""
+    with _LOCK:
+        return {"builds": _STATS["builds"], "restores": _STATS["restores"], "hits": _CACHE.hits,
+                "cached": len(_CACHE)}
+
+
+def clear_planner_cache() -> None:
+    """Empties this process's planner cache and zeroes its counters."""
+    _CACHE.clear()
+    with _LOCK:
+        _STATS["builds"] = _STATS["restores"] = 0
 
 
 def _bar(total: int, enabled: bool) -> Any:
@@ -400,13 +562,18 @@ def compose_many(
     model: EnergyModel | None = None,
     max_snap_m: float = DEFAULT_MAX_SNAP_M,
     progress: bool = True,
+    client: Any = None,
+    chunk_size: int | None = None,
 ) -> RouteBatch:
     """:func:`compose` for many (source, target) pairs of node ids or places, run in parallel in
     Rust (rayon, GIL released). Results do not depend on ``threads``. Returns a
     :class:`RouteBatch` with every route: ``len(batch)``, ``batch[k]`` (a :class:`Route`),
-    ``for route in batch``, and the summary arrays. ``progress``: a tqdm bar after 1 s. For
+    ``for route in batch``, and the summary arrays. ``progress``: a tqdm bar after 1 s. With ``client`` (a ``distributed.Client``) the pairs run
+    in chunks of ``chunk_size`` on the Dask cluster (:meth:`Planner.route_many`); the routes
+    come back in order, identical to the local run. For
     summary arrays only (faster on large batches) use ``Planner(...).route_many(pairs, full=False)``."""
     p = Planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
                 formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
                 max_labels=max_labels, model=model, max_snap_m=max_snap_m)
-    return p.route_many(pairs, objective=objective, method=method, full=True, threads=threads, progress=progress)
+    return p.route_many(pairs, objective=objective, method=method, full=True, threads=threads, progress=progress,
+                        client=client, chunk_size=chunk_size)

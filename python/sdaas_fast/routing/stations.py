@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from .._input import as_float64
+from .._executor import aligned, content_token
 from ..errors import InputError
 from ..skyway import Skyway
 from ..skyway.build import MAX_PADS, node_values
@@ -58,6 +59,14 @@ class Stations:
 
     def __len__(self) -> int:
         return int(self.pads.shape[0])
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its two arrays (checked again on the other side)."""
+        return (_restore, (self.pads, self.charge_power_w))
+
+    def token(self) -> str:
+        """A content token (hex digest): equal stations have equal tokens in every process."""
+        return content_token("Stations", self.pads, self.charge_power_w)
 
     @property
     def n_stations(self) -> int:
@@ -130,6 +139,11 @@ class Stations:
             p[i] = int(k)
             w[i] = float(power)
         return cls(p, w)
+
+
+def _restore(pads: np.ndarray, charge_power_w: np.ndarray) -> Stations:
+    """Unpickles :class:`Stations` (aligned copies of what Dask may hand over unaligned)."""
+    return Stations(aligned(pads), aligned(charge_power_w))
 
 
 def resolve_stations(skyway: Skyway, stations: Any) -> Stations:
