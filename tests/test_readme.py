@@ -17,7 +17,10 @@ if not README.is_file():  # pragma: no cover - an installed wheel without the re
 
 
 def _blocks() -> list[str]:
-    return re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    """The python blocks, but those after an ``<!-- illustrative: ... -->`` marker (they name the
+    reader's own files; the tutorial runs the same steps on a shipped extract)."""
+    found = re.findall(r"(<!-- illustrative:[^>]*-->\n)?```python\n(.*?)```", README.read_text(), re.S)
+    return [code for marker, code in found if not marker]
 
 
 def test_the_readme_has_python_examples() -> None:
