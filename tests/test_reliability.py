@@ -509,3 +509,11 @@ def test_cli_usage_errors_stay_on_one_line() -> None:
                        timeout=60)
     assert p.returncode == 2
     assert len(p.stderr.strip().splitlines()) == 1, p.stderr
+
+
+def test_quadratic_wind_factor_never_overflows_silently() -> None:
+    """Found by the fuzz suite: a huge wind over a small reference speed squared to inf."""
+    with pytest.raises(sf.InputError, match="overflows") as e:
+        sf.wind_factor(1.34e154, scaling="quadratic", reference_wind_speed_mps=1e-3)
+    assert e.value.arg == "wind_mps"
+    assert sf.wind_factor(18.7, scaling="quadratic") == pytest.approx(4.0)

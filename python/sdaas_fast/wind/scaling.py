@@ -78,5 +78,9 @@ def wind_factor(
         return 2.0 ** (beaufort(wind_mps) - beaufort(reference_wind_speed_mps))
     if scaling == "quadratic":
         r = wind_mps / reference_wind_speed_mps
-        return r * r
+        factor = r * r
+        if not math.isfinite(factor):
+            raise InputError(f"wind_mps = {wind_mps!r}: the quadratic wind factor (w / {reference_wind_speed_mps!r})^2 "
+                             "overflows; wind at or above 13.8 m/s is unsafe anyway", arg="wind_mps")
+        return factor
     raise InputError(f"wind_scaling: expected one of {SCALINGS}, got {scaling!r}", arg="wind_scaling")
