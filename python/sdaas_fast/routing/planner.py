@@ -359,6 +359,8 @@ class Planner:
         check_choice("method", method, METHODS)
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
             raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
+        if not (isinstance(progress, bool) or callable(progress)):
+            raise TypeError(f"progress: expected True or False (or a callable), got {progress!r}")
         size = check_chunk_size(chunk_size)
         if client is not None:
             check_client(client)
