@@ -22,7 +22,7 @@ def planner() -> Planner:
 
 
 def test_chunks_give_the_results_of_one_core_call(planner: Planner) -> None:
-    pairs = random_requests(planner.skyway.n_nodes, 700, seed=5)  # 700 > 64: 11 chunks of 64
+    pairs = random_requests(planner.skyway.n_nodes, 700, seed=5)  # 700 > 256: 3 chunks (256, 256, 188)
     src, tgt = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
     one = planner._core.route_many(src, tgt, "time", "exact", True, None)
     b = planner.route_many(pairs, by_index=True, progress=False)

@@ -293,7 +293,9 @@ class Planner:
                             full: bool, threads: int | None, progress: bool | Callable[[int], None],
                             chunk_size: int | None = None) -> dict[str, Any]:
         n = int(src.shape[0])
-        size = chunk_size or max(64, -(-n // 100))
+        # few, large chunks: each chunk end waits for its slowest request (the other threads idle),
+        # so 20 steps of the bar cost little even with Porto's heavy tail
+        size = chunk_size or max(256, -(-n // 20))
         tick = progress if callable(progress) else None
         if n <= size:
             one = dict(self._core.route_many(src, tgt, objective, method, full, threads))
@@ -344,7 +346,7 @@ class Planner:
         node indices with ``by_index``. With ``full`` the batch also holds every :class:`Route`
         (``batch[k]``, ``for route in batch``). ``progress``: a tqdm bar on stderr for a batch
         that takes more than 1 s, or a callable given the number of requests of each finished
-        chunk (locally the requests run in chunks of ``max(64, n / 100)``, or
+        chunk (locally the requests run in chunks of ``max(256, n / 20)``, or
         ``chunk_size``, each one GIL-free core call; Ctrl-C stops between and inside chunks).
 
         On a Dask cluster (``client``, a ``distributed.Client``; the ``distributed`` extra) the
