@@ -49,8 +49,8 @@ def test_progress_bar_after_a_second(planner: Planner, monkeypatch: pytest.Monke
     assert calls == [(3000, True)]
     if took > 2.0:  # the bar appears only after 1 s
         assert "routes:" in err
-    planner.route_many(pairs[:200], by_index=True, full=False, progress=False)
-    assert calls[-1] == (200, False) and capsys.readouterr().err == ""
+    planner.route_many(pairs[:600], by_index=True, full=False, progress=False)  # 3 chunks, no bar
+    assert calls[-1] == (600, False) and capsys.readouterr().err == ""
     planner.route_many(pairs[:10], by_index=True, full=False)  # one chunk: no bar at all
     assert len(calls) == 2
     with pytest.raises(TypeError, match="progress: expected True or False"):
