@@ -155,9 +155,12 @@ def test_resolve_porto_through_the_setting(monkeypatch: pytest.MonkeyPatch, tmp_
 
 
 def test_resolve_the_real_porto(monkeypatch: pytest.MonkeyPatch) -> None:
-    if not (NETWORKS / "porto_drive_edges.csv.gz").is_file():
-        pytest.skip("../shared/data/networks is not beside the checkout")
-    monkeypatch.setenv(datasets.NETWORKS_ENV, str(NETWORKS))
+    from conftest import network_file
+
+    edges = network_file("porto_drive_edges.csv.gz")
+    if edges is None:
+        pytest.skip("porto_drive: not in ../shared/data/networks or tests/data/networks")
+    monkeypatch.setenv(datasets.NETWORKS_ENV, str(edges.parent))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", sf.SkywayWarning)
         sky = datasets.resolve("porto")

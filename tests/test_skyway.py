@@ -25,9 +25,11 @@ OSM = Path(__file__).resolve().parent / "data" / "osm" / "west_oakland.osm.bz2" 
 
 
 def shared_pair(stem: str) -> tuple[Path, Path]:
-    nodes, edges = NETWORKS / f"{stem}_nodes.csv.gz", NETWORKS / f"{stem}_edges.csv.gz"
-    if not (nodes.is_file() and edges.is_file()):
-        pytest.skip(f"{stem}: ../shared/data/networks is not beside the checkout")
+    from conftest import network_file
+
+    nodes, edges = network_file(f"{stem}_nodes.csv.gz"), network_file(f"{stem}_edges.csv.gz")
+    if nodes is None or edges is None:
+        pytest.skip(f"{stem}: not in ../shared/data/networks, the package or tests/data/networks")
     return nodes, edges
 
 
