@@ -53,12 +53,17 @@ fn enumerate(m: &EnergyModel, f: usize, d: usize, t: f64, s: f64) -> (Vec<u8>, f
     let mut perm: Vec<usize> = (0..n).collect();
     let mut best: Option<(Vec<u8>, f64)> = None;
     loop {
-        let v = (0..n).map(|i| r(m, f, d, t, s, i, perm[i])).fold(f64::INFINITY, f64::min);
+        let v = (0..n)
+            .map(|i| r(m, f, d, t, s, i, perm[i]))
+            .fold(f64::INFINITY, f64::min);
         if best.as_ref().is_none_or(|b| v > b.1) {
             best = Some((perm.iter().map(|&p| p as u8).collect(), v));
         }
         // next permutation (lexicographic)
-        let Some(i) = (0..n.saturating_sub(1)).rev().find(|&i| perm[i] < perm[i + 1]) else {
+        let Some(i) = (0..n.saturating_sub(1))
+            .rev()
+            .find(|&i| perm[i] < perm[i + 1])
+        else {
             break;
         };
         let j = (i + 1..n).rev().find(|&j| perm[j] > perm[i]).unwrap();
@@ -222,9 +227,9 @@ fn parse_names() {
 
 #[test]
 fn selection_best_never_worse_than_fixed() {
+    use crate::error::Cancel;
     use crate::select::assigned::select_assigned;
     use crate::select::{Mode, Objective, Options, Services};
-    use crate::error::Cancel;
     let mut rng = Rng(777);
     for n in [3usize, 5, 9] {
         let m = random_model(&mut rng, n);
@@ -232,11 +237,20 @@ fn selection_best_never_worse_than_fixed() {
         let length: Vec<f64> = (0..k).map(|_| rng.unit() * 30_000.0).collect();
         let wind: Vec<f64> = (0..k).map(|_| rng.unit() * 15.0).collect();
         let dir: Vec<i64> = (0..k).map(|_| rng.below(m.n_directions) as i64).collect();
-        let s = Services { length_m: &length, wind_mps: &wind, wind_dir: &dir };
+        let s = Services {
+            length_m: &length,
+            wind_mps: &wind,
+            wind_dir: &dir,
+        };
         for mode in [Mode::Fixed, Mode::Adaptive] {
             for objective in [Objective::Energy, Objective::Reserve] {
                 for parallel_threshold in [0, usize::MAX] {
-                    let opts = Options { mode, objective, drone_energy: true, parallel_threshold };
+                    let opts = Options {
+                        mode,
+                        objective,
+                        drone_energy: true,
+                        parallel_threshold,
+                    };
                     let c = Cancel::new();
                     let fx = select_assigned(&m, &s, &opts, Assignment::Fixed, &c).unwrap();
                     let plain = crate::select::select(&m, &s, &opts).unwrap();

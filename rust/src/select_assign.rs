@@ -227,10 +227,8 @@ fn select_best(
         };
         run_chunk(model, &orders, s, c * step, choice, out)
     };
-    let extra: Vec<(&mut [i8], Option<&mut [f64]>)> = assignment
-        .chunks_mut(step * nd)
-        .zip(drone_chunks)
-        .collect();
+    let extra: Vec<(&mut [i8], Option<&mut [f64]>)> =
+        assignment.chunks_mut(step * nd).zip(drone_chunks).collect();
     let bad = if parallel {
         (
             sel.selected.par_chunks_mut(step),

@@ -382,18 +382,8 @@ def from_arrays(
     directed: bool = False,
     name: str = "",
 ) -> Roads:
-    """The cleaned arrays of a network given as edge arrays (see :meth:`Skyway.from_arrays`).
-
-    Args:
-        u, v: edge endpoints, node ids (values of ``node_ids``) or, without ``node_ids``,
-            any ids (the nodes are then the distinct ids, sorted).
-        length_m: edge lengths (m); NaN or None where missing (then haversine).
-        node_ids, lat, lon: nodes and their coordinates (degrees), optional.
-        pads, charge_power_w: charging pads per node and charge power per pad (W), optional.
-        highway: a label per edge (kept on the roads), optional.
-        directed: the edges are directed (``u->v`` and ``v->u`` are one road's two directions,
-            each with its own length).
-    """
+    """The cleaned arrays of a network given as edge arrays; the arguments are those of
+    :meth:`Skyway.from_arrays`, which documents them."""
     eu = _ids("u", u)
     ev = _ids("v", v)
     if eu.ndim != 1 or ev.shape != eu.shape:

@@ -7,9 +7,9 @@ use pyo3::types::PyDict;
 
 use super::errors::{slice, Int, OrRaise};
 use super::{run_cancellable, thread_pool};
+use crate::assign::Assignment;
 use crate::energy::EnergyModel;
 use crate::error::{threads_arg, Cancel};
-use crate::assign::Assignment;
 use crate::select::assigned::select_assigned;
 use crate::select::{Mode, Objective, Options, Services};
 
