@@ -36,7 +36,7 @@ planner = Planner(sky, stations=Stations.random(sky, share=share, seed=0))
 rng = np.random.default_rng(1)
 pairs = rng.integers(0, sky.n_nodes, (20_000, 2))
 if scenario == "select":
-    n = 20_000_000
+    n = 40_000_000   # one thread: seconds on any machine we run on (0.9 s for 20M on 2 threads in CI)
     L, W, D = np.full(n, 1000.0), np.full(n, 9.35), np.zeros(n, dtype=np.int64)
 print("READY", flush=True)
 t0 = time.perf_counter()
@@ -46,7 +46,7 @@ try:
     elif scenario == "station_graph":
         planner.prepare()
     else:
-        sf.select(L, W, D, return_drone_energy=True)
+        sf.select(L, W, D, return_drone_energy=True, threads=1)
     print("FINISHED", time.perf_counter() - t0, flush=True)
 except KeyboardInterrupt:
     print("INTERRUPTED", time.time(), flush=True)
@@ -64,7 +64,7 @@ def test_sigint_stops_a_long_call(scenario: str) -> None:
     try:
         line = p.stdout.readline()
         assert line.strip() == "READY", line + (p.stderr.read() if p.stderr else "")
-        time.sleep(1.0)
+        time.sleep(0.3)  # READY is printed just before the call: it is running by now
         sent = time.time()
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=120)
