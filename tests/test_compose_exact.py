@@ -75,6 +75,8 @@ def check(inst: dict, objective: str) -> tuple[bool, int]:
         assert q <= rq * (1 + REL) + 1e-9, (q, rq, route, ref)
     # the reported route is consistent: replay it with the reference numbers
     replay(inst, route)
+    # the exact route proves itself: its lower bound is its value
+    assert route.optimal and route.lower_bound == p and route.gap == 0
     return True, len(route.stops)
 
 
@@ -139,6 +141,30 @@ def test_instances_cover_the_cases() -> None:
     assert stops >= 10, stops
     assert infeasible >= 5, infeasible
     assert pad_counts == {1, 2, 3, 4, 5}
+
+
+@pytest.mark.parametrize("epsilon", [0.02, 0.3])
+def test_epsilon_within_its_promise_of_brute_force(epsilon: float) -> None:
+    """The bounded approximation against the brute force: never better than the optimum, never
+    worse than (1 + epsilon) times it, and its lower bound is below the optimum."""
+    checked = 0
+    for seed in range(0, N_INSTANCES, 2):
+        inst = instance(seed)
+        sky = inst["sky"]
+        kw = {"swarm": inst["swarm"], "mode": inst["mode"], "formation_objective": inst["formation_objective"]}
+        for objective in ("time", "energy"):
+            route = Planner(sky, **kw).route(inst["source"], inst["target"], objective=objective, epsilon=epsilon)
+            ref = brute_force(sky, inst["source"], inst["target"], objective=objective, **kw)
+            assert route.feasible == ref.feasible
+            if not ref.feasible:
+                continue
+            opt = ref.total_time_s if objective == "time" else ref.total_energy_j
+            assert opt * (1 - REL) - 1e-9 <= route.value <= opt * (1 + epsilon) * (1 + REL) + 1e-9, (route, ref)
+            assert route.lower_bound <= opt * (1 + REL) + 1e-9
+            assert route.lower_bound >= route.value / (1 + epsilon) * (1 - REL) - 1e-9
+            replay(inst, route)
+            checked += 1
+    assert checked > 50
 
 
 @given(seed=st.integers(10_000, 2**31))

@@ -230,9 +230,16 @@ class Composer:
         """Builds (on first use; later calls are free) the station graph of lower-bound legs that
         the exact search's bounds use, and returns its number of station-to-station legs."""
     def route(
-        self, source: int, target: int, objective: RouteObjective = "time", method: Method = "exact"
+        self,
+        source: int,
+        target: int,
+        objective: RouteObjective = "time",
+        method: Method = "exact",
+        epsilon: float = 0.0,
+        time_limit_s: float | None = None,
     ) -> RouteArrays:
-        """One route (node indices); returns a dict (see `sdaas_fast.compose.Route`)."""
+        """One route (node indices); returns a dict (see `sdaas_fast.compose.Route`). `epsilon`
+        (>= 0) and `time_limit_s` (> 0 or None): the per-request limits of the exact search."""
     def route_many(
         self,
         sources: npt.NDArray[np.int64],
@@ -241,6 +248,8 @@ class Composer:
         method: Method = "exact",
         full: bool = True,
         threads: int | None = None,
+        epsilon: float = 0.0,
+        time_limit_s: float | None = None,
     ) -> RouteBatchArrays:
         """Many routes in parallel (rayon, GIL released)."""
 

@@ -88,6 +88,8 @@ class RouteArrays(TypedDict):
     travel_time_s: float
     node_time_s: float
     labels: int
+    lower_bound: float
+    """A proven lower bound of the optimum in the objective (s or J); NaN without one."""
 
 
 class RouteBatchArrays(TypedDict):
@@ -102,6 +104,7 @@ class RouteBatchArrays(TypedDict):
     n_hops: npt.NDArray[np.int64]
     labels: npt.NDArray[np.int64]
     optimal: npt.NDArray[np.bool_]
+    lower_bound: npt.NDArray[np.float64]
     routes: NotRequired[list[RouteArrays]]
 
 

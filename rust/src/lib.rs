@@ -31,8 +31,9 @@ mod python;
 
 pub use assign::{bottleneck, Assignment};
 pub use compose::{
-    charge_schedule, makespan, schedule, Composer, Method, Network, Options as ComposeOptions,
-    Route, RouteObjective, Schedule, ServiceArrays, Stations, Status, Stop,
+    charge_schedule, makespan, schedule, Composer, Limits, Method, Network,
+    Options as ComposeOptions, Route, RouteObjective, Schedule, ServiceArrays, Stations, Status,
+    Stop,
 };
 pub use energy::{EnergyModel, Swarm};
 pub use error::{check_threads, threads_arg, Cancel, CoreError, IntArg, MAX_THREADS};

@@ -17,7 +17,7 @@ from .defaults import (
     Method,
     RouteObjective,
 )
-from .planner import Planner, clear_planner_cache, compose, compose_many, planner_cache_info
+from .planner import Planner, cached_planner, clear_planner_cache, compose, compose_many, planner_cache_info
 from .route import Route, RouteBatch, Stop
 from .schedule import charge_schedule
 from .stations import Stations
@@ -39,6 +39,7 @@ __all__ = [
     "Stations",
     "Stop",
     "charge_schedule",
+    "cached_planner",
     "clear_planner_cache",
     "compose",
     "compose_many",

@@ -29,11 +29,12 @@ Method = Literal["exact", "dijkstra_check", "dijkstra_node_time"]
 
 ROUTE_OBJECTIVES: tuple[RouteObjective, ...] = ("time", "energy")
 METHODS: tuple[Method, ...] = ("exact", "dijkstra_check", "dijkstra_node_time")
-STATUS = ("ok", "unreachable", "battery", "label limit")
+STATUS = ("ok", "unreachable", "battery", "label limit", "time limit")
 REASONS = (
     "",
     "unreachable: no path from source to target over services with safe wind (< 13.8 m/s)",
     "battery: paths exist, but on none of them can every drone stay above its reserve, "
     "even charging at the stations",
     "label limit: the search created more than max_labels labels and stopped; raise max_labels",
+    "time limit: the search ran out of time_limit_s before it knew any route; raise time_limit_s",
 )

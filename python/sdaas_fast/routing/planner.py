@@ -19,6 +19,7 @@ start::
 from __future__ import annotations
 
 import dataclasses
+import math
 import pickle
 import threading
 from collections.abc import Callable, Iterable, Mapping
@@ -63,7 +64,7 @@ from .defaults import (
 from .route import Route, RouteBatch, Stop
 from .stations import Stations, resolve_stations
 
-__all__ = ["PLANNER_CACHE_SIZE", "Planner", "clear_planner_cache", "compose", "compose_many", "index_pairs",
+__all__ = ["PLANNER_CACHE_SIZE", "Planner", "cached_planner", "clear_planner_cache", "compose", "compose_many", "index_pairs",
            "planner_cache_info", "service_wind"]
 
 
@@ -120,9 +121,97 @@ def index_pairs(pairs: Any, n_nodes: int) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.int64)
 
 
+def check_limits(epsilon: Any, time_limit_s: Any) -> tuple[float, float | None]:
+    """``epsilon`` (a number >= 0) and ``time_limit_s`` (a number > 0, or None), checked."""
+    if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(float(epsilon)) or float(epsilon) < 0:
+        raise InputError(f"epsilon: expected a finite number >= 0 (0: exact), got {epsilon!r}", arg="epsilon")
+    if time_limit_s is None:
+        return float(epsilon), None
+    if isinstance(time_limit_s, bool) or not isinstance(time_limit_s, (int, float, np.integer, np.floating)) \
+            or not float(time_limit_s) > 0 or math.isnan(float(time_limit_s)):
+        raise InputError(f"time_limit_s: expected a number of seconds > 0 or None, got {time_limit_s!r}",
+                         arg="time_limit_s")
+    return float(epsilon), float(time_limit_s)
+
+
+def _checked_args(skyway: Skyway, *, swarm: Swarm | None = None, table: FormationTable | None = None,
+                  mode: Mode = "adaptive", stations: Stations | Mapping[Any, Any] | None = None,
+                  wind: ServiceWind | None = None, formation_objective: Objective = "energy",
+                  wind_scaling: Scaling = "paper", formation: str | None = None,
+                  max_labels: int = DEFAULT_MAX_LABELS,
+                  station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES,
+                  model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M) -> tuple[dict[str, Any], int | None, np.ndarray, np.ndarray]:
+    """The arguments of a :class:`Planner`, checked and resolved (energy model, stations,
+    formation index), without building anything compiled."""
+    if not isinstance(skyway, Skyway):
+        raise TypeError(f"skyway: expected a Skyway, got {type(skyway).__name__}")
+    check_choice("mode", mode, MODES)
+    check_choice("formation_objective", formation_objective, OBJECTIVES)
+    check_choice("wind_scaling", wind_scaling, SCALINGS)
+    if isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1:
+        raise InputError(f"max_labels: expected an integer >= 1, got {max_labels!r}", arg="max_labels")
+    if (isinstance(station_graph_max_entries, bool) or not isinstance(station_graph_max_entries, (int, np.integer))
+            or station_graph_max_entries < 0):
+        raise InputError(f"station_graph_max_entries: expected an integer >= 0, got {station_graph_max_entries!r}",
+                         arg="station_graph_max_entries")
+    if model is None:
+        swarm, table = resolve(swarm, table)
+        model = EnergyModel(table, swarm, wind_scaling)
+    elif not isinstance(model, EnergyModel):
+        raise TypeError(f"model: expected an EnergyModel, got {type(model).__name__}")
+    elif swarm is not None or table is not None or wind_scaling not in ("paper", model.wind_scaling):
+        raise InputError("model: give either model= or swarm=/table=/wind_scaling=, not both", arg="model")
+    table, swarm = model.table, model.swarm
+    fixed: int | None = None
+    if formation is not None:
+        if mode != "fixed":
+            raise InputError("formation: only with mode='fixed' (Adaptive chooses per service)", arg="formation")
+        if formation not in table.formations:
+            raise InputError(f"formation: expected one of {table.formations}, got {formation!r}", arg="formation")
+        fixed = table.formations.index(formation)
+    st = resolve_stations(skyway, stations)
+    speed, codes = service_wind(skyway, wind, table)
+    args = {
+        "skyway": skyway, "wind": wind, "stations": st, "model": model, "mode": mode,
+        "formation_objective": formation_objective, "formation": formation, "max_labels": int(max_labels),
+        "station_graph_max_entries": int(station_graph_max_entries)}
+    return args, fixed, speed, codes
+
+
+def _token_of(a: dict[str, Any]) -> str:
+    """The content token of checked planner arguments (see :meth:`Planner.token`)."""
+    w = a["wind"]
+    wind = None if w is None else (w.speed_mps, w.direction, w.head_mps, w.cross_mps)
+    return content_token("Planner", a["skyway"].token(), wind, a["stations"].token(), a["model"].token(),
+                         a["mode"], a["formation_objective"], a["formation"], a["max_labels"],
+                         a["station_graph_max_entries"])
+
+
+def cached_planner(skyway: Skyway, *, max_snap_m: float = DEFAULT_MAX_SNAP_M, **kwargs: Any) -> Planner:
+    """The :class:`Planner` of these arguments (those of :class:`Planner`) from this process's
+    planner cache, built (and kept) on a miss. :func:`compose` and :func:`compose_many` use it,
+    so a loop of one-off calls on the same skyway, wind, stations and model pays for the
+    planner and its station graph once. The cache holds the :data:`PLANNER_CACHE_SIZE` most
+    recently used planners (a Porto planner with its station graph is about 0.5 GB);
+    :func:`planner_cache_info` counts its hits, :func:`clear_planner_cache` empties it. The key
+    is the planner's content token (:meth:`Planner.token`), so an equal skyway built again, or
+    unpickled, finds the same planner."""
+    snap_m = check_max_snap(max_snap_m)
+    checked = _checked_args(skyway, **kwargs)
+
+    def build() -> Planner:
+        p = Planner.__new__(Planner)
+        p._setup(checked, snap_m)
+        return p
+
+    return _CACHE.get_or_build(f"{_token_of(checked[0])}|max_snap_m={snap_m!r}", build)
+
+
 class Planner:
     """A skyway, its wind, stations, a swarm and a formation rule, prepared once (in Rust) for
-    many route queries. :func:`compose` and :func:`compose_many` build one per call.
+    many route queries. :func:`compose` and :func:`compose_many` take theirs from a small
+    process-wide cache (:func:`cached_planner`), so repeated one-off calls build it once.
 
     Args: see :func:`compose`. ``formation`` (Fixed only) names the formation for the whole trip
     instead of the core's Fixed choice from the averaged wind of all the skyway's services.
@@ -139,38 +228,18 @@ class Planner:
                  max_labels: int = DEFAULT_MAX_LABELS,
                  station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES,
                  model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M) -> None:
-        if not isinstance(skyway, Skyway):
-            raise TypeError(f"skyway: expected a Skyway, got {type(skyway).__name__}")
-        check_choice("mode", mode, MODES)
-        check_choice("formation_objective", formation_objective, OBJECTIVES)
-        check_choice("wind_scaling", wind_scaling, SCALINGS)
-        if isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1:
-            raise InputError(f"max_labels: expected an integer >= 1, got {max_labels!r}", arg="max_labels")
-        if (isinstance(station_graph_max_entries, bool) or not isinstance(station_graph_max_entries, (int, np.integer))
-                or station_graph_max_entries < 0):
-            raise InputError(f"station_graph_max_entries: expected an integer >= 0, got {station_graph_max_entries!r}",
-                             arg="station_graph_max_entries")
-        if model is None:
-            swarm, table = resolve(swarm, table)
-            model = EnergyModel(table, swarm, wind_scaling)
-        elif not isinstance(model, EnergyModel):
-            raise TypeError(f"model: expected an EnergyModel, got {type(model).__name__}")
-        elif swarm is not None or table is not None or wind_scaling not in ("paper", model.wind_scaling):
-            raise InputError("model: give either model= or swarm=/table=/wind_scaling=, not both", arg="model")
+        self._setup(_checked_args(
+            skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
+            formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
+            max_labels=max_labels, station_graph_max_entries=station_graph_max_entries, model=model), max_snap_m)
+
+    def _setup(self, checked: tuple[dict[str, Any], int | None, np.ndarray, np.ndarray], max_snap_m: float) -> None:
+        a, fixed, speed, codes = checked
+        skyway, model, st = a["skyway"], a["model"], a["stations"]
         table, swarm = model.table, model.swarm
-        fixed: int | None = None
-        if formation is not None:
-            if mode != "fixed":
-                raise InputError("formation: only with mode='fixed' (Adaptive chooses per service)", arg="formation")
-            if formation not in table.formations:
-                raise InputError(f"formation: expected one of {table.formations}, got {formation!r}", arg="formation")
-            fixed = table.formations.index(formation)
-        st = resolve_stations(skyway, stations)
-        speed, codes = service_wind(skyway, wind, table)
-        self._args: dict[str, Any] = {
-            "skyway": skyway, "wind": wind, "stations": st, "model": model, "mode": mode,
-            "formation_objective": formation_objective, "formation": formation, "max_labels": int(max_labels),
-            "station_graph_max_entries": int(station_graph_max_entries)}
+        mode, formation_objective = a["mode"], a["formation_objective"]
+        max_labels, station_graph_max_entries = a["max_labels"], a["station_graph_max_entries"]
+        self._args: dict[str, Any] = a
         self._token: str | None = None
         self.skyway = skyway
         self.model = model
@@ -199,12 +268,7 @@ class Planner:
         """A content token (hex digest) of everything the planner was built from (network, wind,
         stations, energy model, options): equal planners have equal tokens in every process."""
         if self._token is None:
-            a = self._args
-            w = a["wind"]
-            wind = None if w is None else (w.speed_mps, w.direction, w.head_mps, w.cross_mps)
-            self._token = content_token("Planner", a["skyway"].token(), wind, a["stations"].token(), a["model"].token(),
-                                        a["mode"], a["formation_objective"], a["formation"], a["max_labels"],
-                                        a["station_graph_max_entries"])
+            self._token = _token_of(self._args)
         return self._token
 
     def __dask_tokenize__(self) -> str:
@@ -266,6 +330,7 @@ class Planner:
             total_energy_j=float(d["total_energy_j"]), travel_time_s=float(d["travel_time_s"]),
             node_time_s=float(d["node_time_s"]), labels=int(d["labels"]), optimal=bool(d["optimal"]), length_m=np.asarray(sky.length_m)[svc],
             lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx], source_snap_m=snap_m[0], target_snap_m=snap_m[1],
+            lower_bound=float(d["lower_bound"]),
         )
 
     def prepare(self) -> int:
@@ -277,13 +342,21 @@ class Planner:
         on trips with several stops)."""
         return int(self._core.station_graph_legs())
 
-    def route(self, source: Any, target: Any, *, objective: RouteObjective = "time", method: Method = "exact") -> Route:
+    def route(self, source: Any, target: Any, *, objective: RouteObjective = "time", method: Method = "exact",
+              epsilon: float = 0.0, time_limit_s: float | None = None) -> Route:
         """One route between two nodes: node ids, or places ``(lat, lon)`` snapped to the nearest
-        node (``route.source`` is then the node id and ``route.source_snap_m`` the distance)."""
+        node (``route.source`` is then the node id and ``route.source_snap_m`` the distance).
+
+        ``epsilon`` (>= 0, default 0: exact): a bounded approximation, the route is proven within
+        ``(1 + epsilon)`` of the optimum. ``time_limit_s`` (> 0, default None): stop the search
+        after this long and return the best route known (a baseline's), with its proven
+        ``route.lower_bound`` and ``route.gap``; status 'time limit' when none is known. Both
+        are for the exact method (the baselines ignore them)."""
         check_choice("objective", objective, ROUTE_OBJECTIVES)
         check_choice("method", method, METHODS)
+        eps, lim = check_limits(epsilon, time_limit_s)
         (s, ds), (t, dt) = self.locate("source", source), self.locate("target", target)
-        d = self._core.route(s, t, objective, method)
+        d = self._core.route(s, t, objective, method, eps, lim)
         sky = self.skyway
         a = sky.node_id(s) if ds is not None else source
         b = sky.node_id(t) if dt is not None else target
@@ -291,14 +364,15 @@ class Planner:
 
     def _route_many_chunked(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method,
                             full: bool, threads: int | None, progress: bool | Callable[[int], None],
-                            chunk_size: int | None = None) -> dict[str, Any]:
+                            chunk_size: int | None = None,
+                            limits: tuple[float, float | None] = (0.0, None)) -> dict[str, Any]:
         n = int(src.shape[0])
         # few, large chunks: each chunk end waits for its slowest request (the other threads idle),
         # so 20 steps of the bar cost little even with Porto's heavy tail
         size = chunk_size or max(256, -(-n // 20))
         tick = progress if callable(progress) else None
         if n <= size:
-            one = dict(self._core.route_many(src, tgt, objective, method, full, threads))
+            one = dict(self._core.route_many(src, tgt, objective, method, full, threads, *limits))
             if tick is not None:
                 tick(n)
             return one
@@ -308,7 +382,7 @@ class Planner:
             for a in range(0, n, size):
                 b = min(a + size, n)
                 parts.append(dict(self._core.route_many(np.ascontiguousarray(src[a:b]), np.ascontiguousarray(tgt[a:b]),
-                                                        objective, method, full, threads)))
+                                                        objective, method, full, threads, *limits)))
                 if bar is not None:
                     bar.update(b - a)
                 if tick is not None:
@@ -322,11 +396,11 @@ class Planner:
         return out
 
     def _batch(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method, full: bool,
-               threads: int | None) -> RouteBatch:
+               threads: int | None, limits: tuple[float, float | None] = (0.0, None)) -> RouteBatch:
         """One chunk by node index (a Dask task runs this on a worker)."""
         src = aligned(np.asarray(src, dtype=np.int64))  # arrays sent through Dask may arrive unaligned
         tgt = aligned(np.asarray(tgt, dtype=np.int64))
-        out = self._core.route_many(src, tgt, objective, method, bool(full), threads)
+        out = self._core.route_many(src, tgt, objective, method, bool(full), threads, *limits)
         routes = None
         if full:
             sky = self.skyway
@@ -335,12 +409,14 @@ class Planner:
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
-                          labels=out["labels"], optimal=out["optimal"], routes=routes)
+                          labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"],
+                          routes=routes)
 
     def route_many(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, *, objective: RouteObjective = "time", method: Method = "exact",
                    full: bool = True, threads: int | None = None, by_index: bool = False,
                    progress: bool | Callable[[int], None] = True, client: Any = None, chunk_size: int | None = None,
-                   retries: int = DEFAULT_RETRIES) -> RouteBatch:
+                   retries: int = DEFAULT_RETRIES, epsilon: float = 0.0,
+                   time_limit_s: float | None = None) -> RouteBatch:
         """Many routes in parallel in Rust (rayon, GIL released); results do not depend on
         ``threads`` (nor on the chunks). ``pairs`` are (source, target) node ids or places, or
         node indices with ``by_index``. With ``full`` the batch also holds every :class:`Route`
@@ -356,9 +432,11 @@ class Planner:
         :func:`planner_cache_info`). A chunk that fails is re-run up to ``retries`` times; one on
         a worker that dies is given to another. The batch comes back in request order, identical
         to the local run. ``threads`` (default: the host's cores shared among its Dask threads)
-        is the Rust thread count of each chunk."""
+        is the Rust thread count of each chunk. ``epsilon`` and ``time_limit_s`` (per request):
+        see :meth:`route`."""
         check_choice("objective", objective, ROUTE_OBJECTIVES)
         check_choice("method", method, METHODS)
+        limits = check_limits(epsilon, time_limit_s)
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
             raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
         if not (isinstance(progress, bool) or callable(progress)):
@@ -385,7 +463,8 @@ class Planner:
         if client is not None and n:
             size = size or auto_chunk_size(n, client)
             by_host = host_threads(client) if threads is None else {}
-            items = [(src[c], tgt[c], objective, method, bool(full), threads, by_host) for c in chunks(n, size)]
+            items = [(src[c], tgt[c], objective, method, bool(full), threads, by_host, limits)
+                     for c in chunks(n, size)]
             bar = None if callable(progress) else _bar(n, bool(progress))
             user_tick = progress if callable(progress) else None
             tick = None
@@ -403,7 +482,7 @@ class Planner:
                 return batch
             out_routes = batch.routes
         else:
-            out = self._route_many_chunked(src, tgt, objective, method, bool(full), threads, progress, size)
+            out = self._route_many_chunked(src, tgt, objective, method, bool(full), threads, progress, size, limits)
             out_routes = None
         routes = None
         if full:
@@ -428,21 +507,23 @@ class Planner:
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
-                          labels=out["labels"], optimal=out["optimal"], routes=routes)
+                          labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"],
+                          routes=routes)
 
 
 
 def _route_chunk(planner: Planner, item: tuple[Any, ...]) -> RouteBatch:
     """One chunk of :meth:`Planner.route_many` on a Dask worker (by node index)."""
-    src, tgt, objective, method, full, threads, by_host = item
+    src, tgt, objective, method, full, threads, by_host, limits = item
     t = threads if threads is not None else task_threads(by_host)
-    return planner._batch(src, tgt, objective, method, full, t)
+    return planner._batch(src, tgt, objective, method, full, t, limits)
 
 
 _LOCK = threading.Lock()
 _STATS = {"builds": 0, "restores": 0}
 PLANNER_CACHE_SIZE = 4
-"""Planners a process keeps after unpickling them (least recently used dropped first)."""
+"""Planners a process keeps (least recently used dropped first): those it unpickled and those
+:func:`compose` / :func:`compose_many` built (:func:`cached_planner`)."""
 _CACHE = TokenCache(PLANNER_CACHE_SIZE)
 
 
@@ -507,6 +588,8 @@ def compose(
     max_labels: int = DEFAULT_MAX_LABELS,
     model: EnergyModel | None = None,
     max_snap_m: float = DEFAULT_MAX_SNAP_M,
+    epsilon: float = 0.0,
+    time_limit_s: float | None = None,
 ) -> Route:
     """The best delivery route of the swarm from ``source`` to ``target`` (node ids or places).
 
@@ -537,14 +620,24 @@ def compose(
         model: an :class:`~sdaas_fast.energy.EnergyModel` instead of swarm, table and wind_scaling.
         max_snap_m: a place farther than this (m, default 500) from every node is an
             :class:`~sdaas_fast.InputError` naming the distance (``math.inf``: no limit).
+        epsilon: a bounded approximation (>= 0; 0, the default, is exact): the route is proven
+            within ``(1 + epsilon)`` of the optimum (``route.lower_bound``, ``route.gap``).
+        time_limit_s: stop the exact search after this long (s) and return the best route
+            known, not proven optimal, with its proven ``route.lower_bound`` and ``route.gap``
+            (status 'time limit' when none is known).
 
     Returns:
         A :class:`Route`; ``route.feasible`` is False with ``route.reason`` when there is none.
+
+    The planner (and its station graph, seconds to build on a city) comes from a small
+    process-wide cache keyed by the content of these arguments (:func:`cached_planner`), so a
+    loop of ``compose`` calls on one skyway costs what :meth:`Planner.route` costs after the
+    first call.
     """
-    p = Planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
-                formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
-                max_labels=max_labels, model=model, max_snap_m=max_snap_m)
-    return p.route(source, target, objective=objective, method=method)
+    p = cached_planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
+                       formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
+                       max_labels=max_labels, model=model, max_snap_m=max_snap_m)
+    return p.route(source, target, objective=objective, method=method, epsilon=epsilon, time_limit_s=time_limit_s)
 
 
 def compose_many(
@@ -568,16 +661,19 @@ def compose_many(
     progress: bool = True,
     client: Any = None,
     chunk_size: int | None = None,
+    epsilon: float = 0.0,
+    time_limit_s: float | None = None,
 ) -> RouteBatch:
     """:func:`compose` for many (source, target) pairs of node ids or places, run in parallel in
     Rust (rayon, GIL released). Results do not depend on ``threads``. Returns a
     :class:`RouteBatch` with every route: ``len(batch)``, ``batch[k]`` (a :class:`Route`),
     ``for route in batch``, and the summary arrays. ``progress``: a tqdm bar after 1 s. With ``client`` (a ``distributed.Client``) the pairs run
     in chunks of ``chunk_size`` on the Dask cluster (:meth:`Planner.route_many`); the routes
-    come back in order, identical to the local run. For
+    come back in order, identical to the local run. ``epsilon`` and ``time_limit_s`` (per
+    request): see :func:`compose`. For
     summary arrays only (faster on large batches) use ``Planner(...).route_many(pairs, full=False)``."""
-    p = Planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
-                formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
-                max_labels=max_labels, model=model, max_snap_m=max_snap_m)
+    p = cached_planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
+                       formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
+                       max_labels=max_labels, model=model, max_snap_m=max_snap_m)
     return p.route_many(pairs, objective=objective, method=method, full=True, threads=threads, progress=progress,
-                        client=client, chunk_size=chunk_size)
+                        client=client, chunk_size=chunk_size, epsilon=epsilon, time_limit_s=time_limit_s)

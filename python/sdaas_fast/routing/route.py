@@ -25,6 +25,14 @@ def _fields(obj: Any) -> dict[str, Any]:
     return {f.name: getattr(obj, f.name) for f in fields(obj)}
 
 
+def _gap(value: float, bound: float) -> float:
+    if value != value or bound != bound:
+        return float("nan")
+    if value > 0:
+        return max(0.0, (value - bound) / value)
+    return 0.0 if value == bound else float("nan")
+
+
 @dataclass(frozen=True)
 class Stop:
     """A charging stop: the swarm arrives at ``node`` (position ``position`` in the route's nodes)
@@ -68,8 +76,13 @@ class Route:
         total_energy_j: flight energy of the whole swarm (J).
         labels: labels the search created (its work).
         optimal: the exact search proved the route optimal. False for the baselines, and for
-            the exact search when it reached ``max_labels`` and returned the best route it knew
-            (the better baseline's); ``status`` is then 'ok'.
+            the exact search when it reached ``max_labels`` or ``time_limit_s`` and returned the
+            best route it knew (the better baseline's; ``status`` is then 'ok'), or ran with
+            ``epsilon > 0``.
+        lower_bound: a proven lower bound of the optimum in the route's objective (s for
+            ``time``, J for ``energy``): the route's own value when it is proven optimal; NaN for
+            the baselines and without a route. ``gap`` is ``(value - lower_bound) / value``, 0
+            when optimal; ``lower_bound_s`` the bound of a ``time`` route (NaN otherwise).
         source_snap_m, target_snap_m: when the source (target) was given as a place
             ``(lat, lon)``, the distance (m) from it to the node it was snapped to; None for a
             node id.
@@ -104,6 +117,24 @@ class Route:
     lon: np.ndarray = field(repr=False)
     source_snap_m: float | None = None
     target_snap_m: float | None = None
+    lower_bound: float = float("nan")
+
+    @property
+    def value(self) -> float:
+        """The route's value in its objective: ``total_time_s`` (time) or ``total_energy_j``."""
+        return self.total_time_s if self.objective == "time" else self.total_energy_j
+
+    @property
+    def gap(self) -> float:
+        """Proven relative gap ``(value - lower_bound) / value`` (0: proven optimal; NaN without
+        a bound)."""
+        return _gap(self.value, self.lower_bound)
+
+    @property
+    def lower_bound_s(self) -> float:
+        """The proven lower bound of the optimal delivery time (s) of a ``time`` route (NaN for
+        an ``energy`` route, whose bound is ``lower_bound`` in J)."""
+        return self.lower_bound if self.objective == "time" else float("nan")
 
     @property
     def battery_level(self) -> np.ndarray:
@@ -236,12 +267,20 @@ class RouteBatch:
     n_hops: np.ndarray
     labels: np.ndarray
     optimal: np.ndarray
+    lower_bound: np.ndarray
+    """Per request: the proven lower bound of the optimum (see :attr:`Route.lower_bound`)."""
     routes: list[Route] | None = None
 
     @property
     def feasible(self) -> np.ndarray:
         """Per request: a route exists."""
         return np.asarray(self.status == 0)
+
+    def gap(self, objective: str = "time") -> np.ndarray:
+        """Per request: the proven relative gap in ``objective`` (that of the batch's requests;
+        0 where proven optimal, NaN without a route or a bound)."""
+        v = self.total_time_s if objective == "time" else self.total_energy_j
+        return np.array([_gap(float(a), float(b)) for a, b in zip(v, self.lower_bound, strict=True)])
 
     def __len__(self) -> int:
         return int(self.status.shape[0])

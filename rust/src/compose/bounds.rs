@@ -116,6 +116,75 @@ fn f32_down(x: f64) -> f32 {
     }
 }
 
+/// A monotone priority queue (radix heap) on non-negative f64 keys, for Dijkstra: every key
+/// pushed is at least the last key popped. The keys are ordered by their bit patterns (which
+/// order non-negative floats), in 65 buckets by the highest bit in which a key differs from the
+/// last popped one. Equal keys pop in no particular order (Dijkstra's distances do not depend on
+/// it: `dist[y]` is the least `dist[x] + w` over the predecessors settled before it).
+#[derive(Debug, Default)]
+pub(super) struct RadixHeap {
+    last: u64,
+    len: usize,
+    buckets: Vec<Vec<(u64, u32)>>,
+}
+
+impl RadixHeap {
+    pub(super) fn new() -> RadixHeap {
+        RadixHeap {
+            last: 0,
+            len: 0,
+            buckets: (0..65).map(|_| Vec::new()).collect(),
+        }
+    }
+
+    #[inline]
+    fn bucket(&self, k: u64) -> usize {
+        (64 - (k ^ self.last).leading_zeros()) as usize
+    }
+
+    /// Pushes `key >= 0` (at least the last key popped).
+    #[inline]
+    pub(super) fn push(&mut self, key: f64, item: u32) {
+        // +0.0 for -0.0 (whose bits would sort last)
+        let k = (key + 0.0).to_bits();
+        debug_assert!(k >= self.last, "radix heap: key below the last popped");
+        let b = self.bucket(k);
+        self.buckets[b].push((k, item));
+        self.len += 1;
+    }
+
+    pub(super) fn pop(&mut self) -> Option<(f64, u32)> {
+        if self.len == 0 {
+            return None;
+        }
+        if self.buckets[0].is_empty() {
+            let i = (1..65)
+                .find(|&i| !self.buckets[i].is_empty())
+                .expect("len > 0");
+            let b = std::mem::take(&mut self.buckets[i]);
+            self.last = b.iter().map(|e| e.0).min().expect("non-empty");
+            for &(k, x) in &b {
+                let j = self.bucket(k);
+                self.buckets[j].push((k, x));
+            }
+            // keep the bucket's allocation for later
+            let mut b = b;
+            b.clear();
+            self.buckets[i] = b;
+        }
+        self.len -= 1;
+        self.buckets[0].pop().map(|(k, x)| (f64::from_bits(k), x))
+    }
+
+    pub(super) fn clear(&mut self) {
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        self.last = 0;
+        self.len = 0;
+    }
+}
+
 /// Dense scratch arrays for the Dijkstras, reset through the touched list.
 pub(super) struct Scratch {
     pub(super) dist: Vec<f64>,
@@ -123,7 +192,7 @@ pub(super) struct Scratch {
     aux: Vec<f64>,
     aux2: Vec<f64>,
     touched: Vec<u32>,
-    heap: BinaryHeap<Key1>,
+    heap: RadixHeap,
 }
 
 impl Scratch {
@@ -133,8 +202,13 @@ impl Scratch {
             aux: vec![f64::INFINITY; n],
             aux2: vec![f64::INFINITY; n],
             touched: vec![],
-            heap: BinaryHeap::new(),
+            heap: RadixHeap::new(),
         }
+    }
+
+    /// The nodes the last search reached (finite `dist`), in the order reached.
+    pub(super) fn touched(&self) -> &[u32] {
+        &self.touched
     }
 
     fn clear(&mut self) {
@@ -151,7 +225,8 @@ impl Scratch {
 type Region = (Vec<(u32, f32, f32, f32, f32)>, u32);
 
 impl Composer {
-    /// Reverse Dijkstra over flyable services with weight `w(s)`: `dist[x] = min over (z, d0)
+    /// Reverse Dijkstra over flyable services with weight `w(r)` of reverse edge `r`
+    /// ([`Reverse`](super::network::Reverse)): `dist[x] = min over (z, d0)
     /// in init (d0 + path weight x -> z)`, only over nodes `allowed` and up to `limit`; the
     /// result is in `sc.dist` for the nodes in `sc.touched` (INF elsewhere).
     pub(super) fn reverse_limited(
@@ -169,27 +244,24 @@ impl Composer {
                     sc.touched.push(z as u32);
                 }
                 sc.dist[z] = d0;
-                sc.heap.push(Key1(d0, z as u32));
+                sc.heap.push(d0, z as u32);
             }
         }
-        while let Some(Key1(d, x)) = sc.heap.pop() {
+        while let Some((d, x)) = sc.heap.pop() {
             let x = x as usize;
             if d > sc.dist[x] {
                 continue;
             }
-            for &s in &self.radj[self.rindptr[x]..self.rindptr[x + 1]] {
-                let s = s as usize;
-                if !self.flyable[s] {
-                    continue;
-                }
-                let y = self.u[s] as usize;
-                let nd = d + w(s);
+            let rev = &self.rev;
+            for r in rev.indptr[x]..rev.indptr[x + 1] {
+                let y = rev.from[r] as usize;
+                let nd = d + w(r);
                 if nd <= limit && nd < sc.dist[y] && allowed(y) {
                     if !sc.dist[y].is_finite() {
                         sc.touched.push(y as u32);
                     }
                     sc.dist[y] = nd;
-                    sc.heap.push(Key1(nd, y as u32));
+                    sc.heap.push(nd, y as u32);
                 }
             }
         }
@@ -202,13 +274,7 @@ impl Composer {
         let mut first: Vec<u32> = vec![];
         for i in 0..n {
             let lim = self.full_j[i] * (1.0 + 1e-9);
-            self.reverse_limited(
-                sc,
-                &[(dst, 0.0)],
-                lim,
-                |s| self.drone_j[s * n + i],
-                |_| true,
-            );
+            self.reverse_limited(sc, &[(dst, 0.0)], lim, |r| self.rev.drone(i)[r], |_| true);
             if i == 0 {
                 first.extend_from_slice(&sc.touched);
             }
@@ -227,7 +293,7 @@ impl Composer {
             sc,
             &[(dst, 0.0)],
             f64::INFINITY,
-            |s| self.time_s[s] + self.energy_j[s] / kp,
+            |r| self.rev.time[r] + self.rev.energy[r] / kp,
             ok,
         );
         for &x in &sc.touched {
@@ -243,14 +309,14 @@ impl Composer {
                 sc,
                 &[(dst, 0.0)],
                 f64::INFINITY,
-                |s| self.time_s[s] + smallest[s * (n + 1) + c] / p,
+                |r| self.rev.time[r] + smallest[r * (n + 1) + c] / p,
                 ok,
             );
             for &x in &sc.touched {
                 sc.aux2[x as usize] = sc.dist[x as usize];
             }
         }
-        self.reverse_limited(sc, &[(dst, 0.0)], f64::INFINITY, |s| self.time_s[s], ok);
+        self.reverse_limited(sc, &[(dst, 0.0)], f64::INFINITY, |r| self.rev.time[r], ok);
         let mut jobs = vec![0.0; n];
         let mut st = vec![];
         let mut other = vec![];
@@ -348,20 +414,20 @@ impl Composer {
                 .filter(|&x| self.is_station(x))
                 .map(|x| x as u32)
                 .collect();
-            // per service, prefix sums of its drone energies in ascending order (usable when no
-            // drone flies a service of positive length for nothing: every job is then > 0)
-            let mut smallest = vec![0.0; self.n_services * (n + 1)];
+            // per flyable service (in reverse edge order), prefix sums of its drone energies in
+            // ascending order (usable when no drone flies a service of positive length for
+            // nothing: every job is then > 0)
+            let m = self.rev.svc.len();
+            let mut smallest = vec![0.0; m * (n + 1)];
             let mut usable = true;
             let mut e = vec![0.0; n];
-            for s in 0..self.n_services {
-                if !self.flyable[s] {
-                    continue;
-                }
+            for (r, &s) in self.rev.svc.iter().enumerate() {
+                let s = s as usize;
                 e.copy_from_slice(self.e(s));
                 e.sort_unstable_by(f64::total_cmp);
                 usable &= self.time_s[s] == 0.0 || e[0] > 0.0;
                 for i in 0..n {
-                    smallest[s * (n + 1) + i + 1] = smallest[s * (n + 1) + i] + e[i];
+                    smallest[r * (n + 1) + i + 1] = smallest[r * (n + 1) + i] + e[i];
                 }
             }
             if !usable {

@@ -17,7 +17,7 @@ impl Composer {
     pub(super) fn insert(
         &self,
         ar: &mut Arena,
-        lists: &mut [Vec<Entry>],
+        lists: &mut Lists,
         objective: RouteObjective,
         node: usize,
         pred: u32,
@@ -26,55 +26,114 @@ impl Composer {
         e: f64,
         bat: &[f64],
     ) -> Option<u32> {
-        let list = &mut lists[node];
-        let geq = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
-        let cost_le = |at: f64, ae: f64, bt: f64, be: f64| match objective {
-            RouteObjective::Time => at <= bt,
-            RouteObjective::Energy => ae <= be && at <= bt,
-        };
+        let n = self.n_drones;
         // the battery sum is a necessary condition for componentwise >= (rounding is monotone,
         // and every sum is taken in the same order), so it filters before the vector compare
         let sum: f64 = bat.iter().sum();
-        for o in list.iter() {
-            if o.sum >= sum && cost_le(o.t, o.e, t, e) && geq(ar.battery(o.id), bat) {
+        let energy = objective == RouteObjective::Energy;
+        let slot = lists.slot_of(node);
+        let Lists {
+            lists: all, doomed, ..
+        } = lists;
+        let list = &all[slot];
+        let geq = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
+        // one pass over the node's labels (the list is an antichain of the weak dominance, so no
+        // label both dominates the new one and is dominated by it: the removals found on the way
+        // are applied only when the new label is kept)
+        doomed.clear();
+        for (k, &[os, ot, oe]) in list.key.iter().enumerate() {
+            if os >= sum
+                && ot <= t
+                && (!energy || oe <= e)
+                && geq(&list.bat[k * n..(k + 1) * n], bat)
+            {
                 return None;
             }
-        }
-        let mut k = 0;
-        while k < list.len() {
-            let o = list[k];
-            if sum >= o.sum && cost_le(t, e, o.t, o.e) && geq(bat, ar.battery(o.id)) {
-                ar.labels[o.id as usize].alive = false;
-                list.swap_remove(k);
-            } else {
-                k += 1;
+            if sum >= os
+                && t <= ot
+                && (!energy || e <= oe)
+                && geq(bat, &list.bat[k * n..(k + 1) * n])
+            {
+                doomed.push(k as u32);
             }
         }
+        let list = &mut all[slot];
+        // remove from the back so that each swap_remove moves a label that stays
+        for &k in doomed.iter().rev() {
+            let k = k as usize;
+            ar.labels[list.id[k] as usize].alive = false;
+            list.swap_remove(k, n);
+        }
         let id = ar.push(node as u32, pred, via, t, e, bat);
-        lists[node].push(Entry { t, e, sum, id });
+        list.key.push([sum, t, e]);
+        list.bat.extend_from_slice(bat);
+        list.id.push(id);
         Some(id)
     }
 }
 
-/// A label in a node's dominance list, with what the dominance test reads first.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Entry {
-    pub(super) t: f64,
-    pub(super) e: f64,
-    /// Sum of the battery vector (J).
-    pub(super) sum: f64,
-    pub(super) id: u32,
+/// The dominance lists of one search: per node its labels that no other label there dominates,
+/// with what the dominance test reads stored inline and contiguous (battery sum, time, energy,
+/// and the battery vector), so a test never reaches into the arena.
+pub(super) struct Lists {
+    /// Per node: its list's index in `lists` (NONE: no list yet).
+    slot: Vec<u32>,
+    lists: Vec<NodeList>,
+    /// Scratch: the positions a new label dominates.
+    doomed: Vec<u32>,
 }
 
-impl Entry {
-    pub(super) fn new(ar: &Arena, id: u32) -> Entry {
-        let l = &ar.labels[id as usize];
-        Entry {
-            t: l.t,
-            e: l.e,
-            sum: ar.battery(id).iter().sum(),
-            id,
+#[derive(Default)]
+struct NodeList {
+    /// (battery sum, time, energy) per label.
+    key: Vec<[f64; 3]>,
+    /// The battery vectors, `n` per label.
+    bat: Vec<f64>,
+    id: Vec<u32>,
+}
+
+impl NodeList {
+    fn swap_remove(&mut self, k: usize, n: usize) {
+        let last = self.key.len() - 1;
+        if k != last {
+            self.bat.copy_within(last * n..(last + 1) * n, k * n);
         }
+        self.bat.truncate(last * n);
+        self.key.swap_remove(k);
+        self.id.swap_remove(k);
+    }
+}
+
+impl Lists {
+    pub(super) fn new(n_nodes: usize) -> Lists {
+        Lists {
+            slot: vec![NONE; n_nodes],
+            lists: Vec::new(),
+            doomed: Vec::new(),
+        }
+    }
+
+    /// The index of `node`'s list in `lists` (made empty on first use).
+    fn slot_of(&mut self, node: usize) -> usize {
+        if self.slot[node] == NONE {
+            self.slot[node] = self.lists.len() as u32;
+            self.lists.push(NodeList::default());
+        }
+        self.slot[node] as usize
+    }
+
+    /// Puts the start label in (no dominance test: the lists are empty).
+    pub(super) fn push_start(&mut self, ar: &Arena, id: u32) {
+        let l = &ar.labels[id as usize];
+        let bat = ar.battery(id);
+        let node = l.node as usize;
+        let sum: f64 = bat.iter().sum();
+        let (t, e) = (l.t, l.e);
+        let slot = self.slot_of(node);
+        let list = &mut self.lists[slot];
+        list.key.push([sum, t, e]);
+        list.bat.extend_from_slice(bat);
+        list.id.push(id);
     }
 }
 

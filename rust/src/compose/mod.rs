@@ -58,7 +58,7 @@ mod tests;
 
 pub use bounds::makespan_lb;
 pub use network::{Composer, Network, ServiceArrays, Stations};
-pub use options::{Method, Options, RouteObjective};
+pub use options::{Limits, Method, Options, RouteObjective};
 pub use route::{Route, Status, Stop};
 pub use schedule::{
     charge_schedule, makespan, schedule, Schedule, EXACT_MAKESPAN_MAX_JOBS, MAKESPAN_NODE_LIMIT,

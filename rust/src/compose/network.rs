@@ -44,9 +44,9 @@ pub struct Composer {
     /// Forward CSR: services leaving each node, in service order.
     pub(super) indptr: Vec<usize>,
     pub(super) adj: Vec<u32>,
-    /// Reverse CSR: services entering each node.
-    pub(super) rindptr: Vec<usize>,
-    pub(super) radj: Vec<u32>,
+    /// The flyable services by end node, with their weights laid out in that order, for the
+    /// reverse Dijkstras (contiguous reads; `Reverse`).
+    pub(super) rev: Reverse,
     /// Travel time per service (s).
     pub(super) time_s: Vec<f64>,
     /// Per-drone energy per service (J), services x drones; NaN for unsafe wind.
@@ -120,6 +120,73 @@ fn check_len(
         });
     }
     Ok(())
+}
+
+/// The flyable services in reverse adjacency order (by end node `v`, then service index), with
+/// their start node and weights copied into that order: a reverse Dijkstra then reads one
+/// contiguous range per node. Edge `r` of node `x` is `indptr[x]..indptr[x + 1]`.
+#[derive(Debug, Clone)]
+pub(super) struct Reverse {
+    pub(super) indptr: Vec<usize>,
+    /// Start node `u` of the service.
+    pub(super) from: Vec<u32>,
+    /// The service index.
+    pub(super) svc: Vec<u32>,
+    /// Travel time (s) and swarm energy (J).
+    pub(super) time: Vec<f64>,
+    pub(super) energy: Vec<f64>,
+    /// Per drone `i`, its energy (J): `drone[i * m + r]` (`m` edges).
+    drone: Vec<f64>,
+}
+
+impl Reverse {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        nn: usize,
+        n: usize,
+        rindptr: &[usize],
+        radj: &[u32],
+        u: &[u32],
+        flyable: &[bool],
+        time_s: &[f64],
+        energy_j: &[f64],
+        drone_j: &[f64],
+    ) -> Reverse {
+        let mut indptr = Vec::with_capacity(nn + 1);
+        indptr.push(0);
+        let mut svc = Vec::new();
+        for x in 0..nn {
+            svc.extend(
+                radj[rindptr[x]..rindptr[x + 1]]
+                    .iter()
+                    .copied()
+                    .filter(|&s| flyable[s as usize]),
+            );
+            indptr.push(svc.len());
+        }
+        let m = svc.len();
+        let mut drone = vec![0.0; n * m];
+        for (r, &s) in svc.iter().enumerate() {
+            for i in 0..n {
+                drone[i * m + r] = drone_j[s as usize * n + i];
+            }
+        }
+        Reverse {
+            indptr,
+            from: svc.iter().map(|&s| u[s as usize]).collect(),
+            time: svc.iter().map(|&s| time_s[s as usize]).collect(),
+            energy: svc.iter().map(|&s| energy_j[s as usize]).collect(),
+            svc,
+            drone,
+        }
+    }
+
+    /// Drone `i`'s energy per reverse edge (J).
+    #[inline]
+    pub(super) fn drone(&self, i: usize) -> &[f64] {
+        let m = self.svc.len();
+        &self.drone[i * m..(i + 1) * m]
+    }
 }
 
 fn csr(n_nodes: usize, keys: &[u32]) -> (Vec<usize>, Vec<u32>) {
@@ -334,6 +401,9 @@ impl Composer {
         let v: Vec<u32> = net.v.iter().map(|&x| x as u32).collect();
         let (indptr, adj) = csr(nn, &u);
         let (rindptr, radj) = csr(nn, &v);
+        let rev = Reverse::new(
+            nn, n, &rindptr, &radj, &u, &flyable, &time_s, &energy_j, &drone_j,
+        );
         let mut c = Composer {
             n_nodes: nn,
             n_drones: n,
@@ -342,8 +412,7 @@ impl Composer {
             v,
             indptr,
             adj,
-            rindptr,
-            radj,
+            rev,
             time_s,
             drone_j,
             energy_j,
@@ -372,7 +441,7 @@ impl Composer {
         let mut station_j = vec![f64::INFINITY; nn * n];
         for i in 0..n {
             cancel.check()?;
-            let d = c.reverse_multi(&zero, |s| c.drone_j[s * n + i]);
+            let d = c.reverse_multi(&zero, |r| c.rev.drone(i)[r]);
             for x in 0..nn {
                 station_j[x * n + i] = d[x];
             }
@@ -444,7 +513,7 @@ impl Composer {
     }
 
     /// Reverse Dijkstra over flyable services: `dist[x] = min over sources z (init[z] + path
-    /// weight x -> z)`, the weight of service `s` being `w(s)`. `init` holds (node, start value).
+    /// weight x -> z)`, the weight of reverse edge `r` (see [`Reverse`]) being `w(r)`. `init` holds (node, start value).
     pub(super) fn reverse_multi(
         &self,
         init: &[(usize, f64)],

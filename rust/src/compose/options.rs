@@ -179,3 +179,58 @@ impl Options {
         self.station_graph_max_entries
     }
 }
+
+/// Per-request limits of the exact search (the default is the exact search without a budget):
+///
+/// * `epsilon >= 0`: a bounded approximation. The search orders labels by `cost + (1 + epsilon)
+///   * bound` (weighted A*), and the route it returns is proven within `(1 + epsilon)` of the
+///   optimum (`Route::lower_bound` says how close). `0` is the exact search.
+/// * `time_limit_s > 0`: the search stops after this long (s, wall clock, checked every 1,024
+///   labels) and returns the best route it knows (a baseline's), not proven optimal, with its
+///   proven lower bound; `TimeLimit` when it knows none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    epsilon: f64,
+    time_limit_s: Option<f64>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            epsilon: 0.0,
+            time_limit_s: None,
+        }
+    }
+}
+
+impl Limits {
+    pub fn new(epsilon: f64, time_limit_s: Option<f64>) -> Result<Limits, CoreError> {
+        if !(epsilon.is_finite() && epsilon >= 0.0) {
+            return Err(CoreError::BadParameter {
+                arg: "epsilon",
+                index: None,
+                message: format!("expected a finite number >= 0, got {epsilon}"),
+            });
+        }
+        if let Some(t) = time_limit_s {
+            if !(t > 0.0) || t.is_nan() {
+                return Err(CoreError::BadParameter {
+                    arg: "time_limit_s",
+                    index: None,
+                    message: format!("expected a number of seconds > 0 (or None), got {t}"),
+                });
+            }
+        }
+        Ok(Limits {
+            epsilon,
+            time_limit_s,
+        })
+    }
+
+    pub fn epsilon(&self) -> f64 {
+        self.epsilon
+    }
+    pub fn time_limit_s(&self) -> Option<f64> {
+        self.time_limit_s
+    }
+}

@@ -6,7 +6,7 @@ use crate::error::{Cancel, CoreError};
 use crate::shared::read_once;
 
 use super::network::Composer;
-use super::options::{Method, RouteObjective};
+use super::options::{Limits, Method, RouteObjective};
 use super::route::{Route, Status};
 
 impl Composer {
@@ -108,9 +108,30 @@ impl Composer {
         method: Method,
         cancel: &Cancel,
     ) -> Result<Route, CoreError> {
+        self.route_limited(
+            source,
+            target,
+            objective,
+            method,
+            &Limits::default(),
+            cancel,
+        )
+    }
+
+    /// [`Composer::route_cancellable`] with per-request [`Limits`] of the exact search (a
+    /// bounded approximation, a time limit); the baselines ignore them.
+    pub fn route_limited(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        method: Method,
+        limits: &Limits,
+        cancel: &Cancel,
+    ) -> Result<Route, CoreError> {
         self.check_node("source", source)?;
         self.check_node("target", target)?;
-        let r = self.run(source, target, objective, method, cancel);
+        let r = self.run(source, target, objective, method, limits, cancel);
         cancel.check()?;
         Ok(r)
     }
@@ -121,10 +142,11 @@ impl Composer {
         target: usize,
         objective: RouteObjective,
         method: Method,
+        limits: &Limits,
         cancel: &Cancel,
     ) -> Route {
         let mut r = match method {
-            Method::Exact => return self.exact(source, target, objective, cancel),
+            Method::Exact => return self.exact(source, target, objective, limits, cancel),
             Method::DijkstraThenCheck => self.dijkstra_then_check(source, target),
             Method::DijkstraNodeTime => self.dijkstra_node_time(source, target),
         };
@@ -151,6 +173,18 @@ impl Composer {
         method: Method,
         cancel: &Cancel,
     ) -> Result<Vec<Route>, CoreError> {
+        self.route_many_limited(pairs, objective, method, &Limits::default(), cancel)
+    }
+
+    /// [`Composer::route_many_cancellable`] with the same [`Limits`] for every request.
+    pub fn route_many_limited(
+        &self,
+        pairs: &[(usize, usize)],
+        objective: RouteObjective,
+        method: Method,
+        limits: &Limits,
+        cancel: &Cancel,
+    ) -> Result<Vec<Route>, CoreError> {
         for (k, &(s, t)) in pairs.iter().enumerate() {
             if s >= self.n_nodes || t >= self.n_nodes {
                 return Err(CoreError::BadPair {
@@ -168,7 +202,7 @@ impl Composer {
                 if cancel.is_cancelled() {
                     Route::failed(Status::LabelLimit, 0)
                 } else {
-                    self.run(s, t, objective, method, cancel)
+                    self.run(s, t, objective, method, limits, cancel)
                 }
             })
             .collect();

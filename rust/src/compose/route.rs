@@ -17,6 +17,8 @@ pub enum Status {
     Battery = 2,
     /// The search created more labels than allowed (`max_labels`) and stopped; no answer.
     LabelLimit = 3,
+    /// The search ran out of its time limit (`Limits::time_limit_s`) before it knew a route.
+    TimeLimit = 4,
 }
 
 /// A stop at a node of the route.
@@ -72,6 +74,12 @@ pub struct Route {
     /// search when it reached its label cap and returned the best route it knew (a baseline's),
     /// and whenever a stop's node time is not proven optimal (`Stop::exact` false).
     pub optimal: bool,
+    /// A proven lower bound of the optimum in the query's objective (s for time, J for energy):
+    /// the route's own value when it is proven optimal, lower when the search stopped at its
+    /// label cap or time limit or ran with `epsilon > 0`. NaN for the baselines and without a
+    /// route. (Node times beyond 8 charging drones are LPT schedules; the bound is relative to
+    /// them.)
+    pub lower_bound: f64,
 }
 
 impl Route {
@@ -92,6 +100,19 @@ impl Route {
             node_time_s: f64::NAN,
             labels,
             optimal: false,
+            lower_bound: f64::NAN,
+        }
+    }
+
+    /// The relative gap `(value - lower_bound) / value` in the objective (0: proven optimal;
+    /// NaN without a bound).
+    pub fn gap(&self, value: f64) -> f64 {
+        if value > 0.0 {
+            ((value - self.lower_bound) / value).max(0.0)
+        } else if value == self.lower_bound {
+            0.0
+        } else {
+            f64::NAN
         }
     }
 }
@@ -129,6 +150,7 @@ impl Composer {
             node_time_s: 0.0,
             labels: ar.labels.len(),
             optimal: true,
+            lower_bound: f64::NAN,
         };
         let mut buf = Vec::with_capacity(n);
         for w in chain.windows(2) {

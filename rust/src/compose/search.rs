@@ -3,11 +3,12 @@
 
 use std::cell::RefCell;
 use std::collections::BinaryHeap;
+use std::time::Instant;
 
-use super::bounds::makespan_lb;
-use super::labels::{Arena, Entry, Key2, CHARGE, NONE};
+use super::bounds::{makespan_lb, Scratch};
+use super::labels::{Arena, Key2, Lists, CHARGE, NONE};
 use super::network::Composer;
-use super::options::RouteObjective;
+use super::options::{Limits, RouteObjective};
 use super::route::{Route, Status};
 use super::TIE_REL;
 use crate::error::Cancel;
@@ -24,13 +25,16 @@ pub(super) struct Bounds {
     /// Least swarm energy to the target, and through some station (J); empty for `Time`.
     h_e: Vec<f64>,
     g_e: Vec<f64>,
-    /// Per node and drone: the least energy that drone needs to reach the target (J).
+    /// Per node and drone: the least energy that drone needs to reach the target (J), up to a
+    /// full battery (INF beyond: more than a full battery).
     target_j: Vec<f64>,
     /// The stop-aware bounds of `bounds.rs` (s): `h_S` per station index, and per node the four
     /// of `Composer::node_stop_bounds`, computed when first needed (NaN: not yet); both empty
     /// when not used (energy objective, no stations, or no charge needed from the start).
     hs: Vec<f64>,
     stop: RefCell<Vec<[f64; 4]>>,
+    /// The weight of the bound in the key (`1 + epsilon`; 1 for the exact search).
+    weight: f64,
 }
 
 impl Composer {
@@ -42,17 +46,21 @@ impl Composer {
         source: usize,
         target: usize,
         objective: RouteObjective,
+        limits: &Limits,
         cancel: &Cancel,
     ) -> Route {
         if source == target {
             let mut ar = Arena::new(self.n_drones);
             let l0 = ar.push(source as u32, NONE, NONE, 0.0, 0.0, &self.start_j);
-            return self.reconstruct(&ar, l0);
+            let mut r = self.reconstruct(&ar, l0);
+            r.lower_bound = 0.0;
+            return r;
         }
-        self.exact_search(source, target, objective, cancel)
+        self.exact_search_limited(source, target, objective, limits, cancel)
     }
 
     /// The full exact search (no shortcut for trivial requests).
+    #[cfg(test)]
     pub(super) fn exact_search(
         &self,
         source: usize,
@@ -60,9 +68,27 @@ impl Composer {
         objective: RouteObjective,
         cancel: &Cancel,
     ) -> Route {
+        self.exact_search_limited(source, target, objective, &Limits::default(), cancel)
+    }
+
+    /// The search with its [`Limits`]: labels in order of `cost + w * bound` (`w = 1 +
+    /// epsilon`), stopped at the label cap, the time limit or `cancel`. Every route it returns
+    /// carries a proven lower bound of the optimum (`Route::lower_bound`): no completion of an
+    /// open label costs less than its key divided by `w`, a pruned label's completions cost
+    /// more than the incumbent, and a dominated label's are matched by its dominator's.
+    pub(super) fn exact_search_limited(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        limits: &Limits,
+        cancel: &Cancel,
+    ) -> Route {
+        let started = Instant::now();
+        let weight = 1.0 + limits.epsilon();
         let n = self.n_drones;
         let tgt0 = [(target, 0.0)];
-        let h_t = self.reverse_multi(&tgt0, |s| self.time_s[s]);
+        let h_t = self.reverse_multi(&tgt0, |r| self.rev.time[r]);
         if !h_t[source].is_finite() {
             return self.failure(source, target, 0);
         }
@@ -86,18 +112,22 @@ impl Composer {
             .as_ref()
             .map_or(f64::INFINITY, |r| primary(r) * (1.0 + 1e-9) + 1e-9);
         let h = Bounds {
-            g_t: self.reverse_multi(&self.station_init(&h_t), |s| self.time_s[s]),
+            g_t: self.reverse_multi(&self.station_init(&h_t), |r| self.rev.time[r]),
             h_e: match objective {
                 RouteObjective::Time => vec![],
-                RouteObjective::Energy => self.reverse_multi(&tgt0, |s| self.energy_j[s]),
+                RouteObjective::Energy => self.reverse_multi(&tgt0, |r| self.rev.energy[r]),
             },
             g_e: vec![],
             target_j: {
-                let mut d = vec![0.0; self.n_nodes * n];
+                // cut at a full battery: beyond it the value only says "more than a battery",
+                // and `lower_bound` reads it as that (a lower bound of the true value)
+                let mut d = vec![f64::INFINITY; self.n_nodes * n];
+                let mut sc = Scratch::new(self.n_nodes);
                 for i in 0..n {
-                    let di = self.reverse_multi(&tgt0, |s| self.drone_j[s * n + i]);
-                    for x in 0..self.n_nodes {
-                        d[x * n + i] = di[x];
+                    let lim = self.full_j[i] * (1.0 + 1e-9);
+                    self.reverse_limited(&mut sc, &tgt0, lim, |r| self.rev.drone(i)[r], |_| true);
+                    for &x in sc.touched() {
+                        d[x as usize * n + i] = sc.dist[x as usize];
                     }
                 }
                 d
@@ -105,6 +135,7 @@ impl Composer {
             hs: vec![],
             stop: RefCell::new(vec![]),
             h_t,
+            weight,
         };
         // the stop-aware bounds of the station graph (time objective; bounds.rs and
         // docs/compose.md, "Bounds"); not used when the start battery could fly every drone's own
@@ -131,12 +162,12 @@ impl Composer {
         let h = match objective {
             RouteObjective::Time => h,
             RouteObjective::Energy => {
-                let g_e = self.reverse_multi(&self.station_init(&h.h_e), |s| self.energy_j[s]);
+                let g_e = self.reverse_multi(&self.station_init(&h.h_e), |r| self.rev.energy[r]);
                 Bounds { g_e, ..h }
             }
         };
         let mut ar = Arena::new(n);
-        let mut lists: Vec<Vec<Entry>> = vec![Vec::new(); self.n_nodes];
+        let mut lists = Lists::new(self.n_nodes);
         let mut heap: BinaryHeap<Key2> = BinaryHeap::new();
         let key = |ar: &Arena, l: u32| -> Option<Key2> {
             let lab = &ar.labels[l as usize];
@@ -151,7 +182,7 @@ impl Composer {
             .map(|(a, b)| Key2(a, b, l))
         };
         let l0 = ar.push(source as u32, NONE, NONE, 0.0, 0.0, &self.start_j);
-        lists[source].push(Entry::new(&ar, l0));
+        lists.push_start(&ar, l0);
         match key(&ar, l0) {
             Some(k) => heap.push(k),
             None => return self.failure(source, target, 1),
@@ -164,19 +195,54 @@ impl Composer {
         // must not decide a tie (an energy tie is typical: charging costs no energy).
         let mut found: Option<(u32, f64)> = None;
         let mut pops = 0usize;
+        // The proven lower bound when the search stops with `k0` the least open key: no open
+        // label's completion costs less than k0 / w, and the pruned ones cost more than the
+        // incumbent (so the bound never exceeds the incumbent's value).
+        let proven = |k0: f64, r: &Route| (k0 / weight).min(primary(r));
+        // A found target label: the best route (within (1 + epsilon) of the optimum: its key is
+        // its cost, and an open label on an optimal route has a key of at most w times that).
+        let finish = |ar: &Arena, f: u32| {
+            let mut r = self.reconstruct(ar, f);
+            let v = primary(&r);
+            r.lower_bound = if weight == 1.0 { v } else { v / weight };
+            r.optimal &= weight == 1.0;
+            r
+        };
+        // Stopped early (label cap, time limit): the incumbent with its proven bound, or no route.
+        let stopped = |ar: &Arena, k0: f64, inc: Option<Route>, status: Status| match inc {
+            Some(mut r) => {
+                r.lower_bound = proven(k0, &r);
+                r.optimal = false;
+                r.labels = ar.labels.len();
+                r
+            }
+            None => Route::failed(status, ar.labels.len()),
+        };
         while let Some(Key2(k0, _, l)) = heap.pop() {
             pops += 1;
-            if pops % CANCEL_EVERY == 0 && cancel.is_cancelled() {
-                return Route::failed(Status::LabelLimit, ar.labels.len());
+            if pops % CANCEL_EVERY == 0 {
+                if cancel.is_cancelled() {
+                    return Route::failed(Status::LabelLimit, ar.labels.len());
+                }
+                if limits
+                    .time_limit_s()
+                    .is_some_and(|lim| started.elapsed().as_secs_f64() >= lim)
+                {
+                    if let Some((f, _)) = found {
+                        return finish(&ar, f);
+                    }
+                    return stopped(&ar, k0, incumbent.take(), Status::TimeLimit);
+                }
             }
             if let Some((f, bound)) = found {
                 if k0 > bound {
-                    return self.reconstruct(&ar, f);
+                    return finish(&ar, f);
                 }
             } else if k0 > ub {
                 if let Some(mut r) = incumbent.take() {
                     // every other completion costs more (proven when its stops' node times are)
-                    r.optimal = r.stops.iter().all(|s| s.exact);
+                    r.lower_bound = proven(k0, &r);
+                    r.optimal = weight == 1.0 && r.stops.iter().all(|s| s.exact);
                     r.labels = ar.labels.len();
                     return r;
                 }
@@ -207,15 +273,10 @@ impl Composer {
                 continue;
             }
             if ar.labels.len() > self.options.max_labels() {
-                let labels = ar.labels.len();
-                return match incumbent.take() {
-                    Some(mut r) => {
-                        r.optimal = false;
-                        r.labels = labels;
-                        r
-                    }
-                    None => Route::failed(Status::LabelLimit, labels),
-                };
+                if let Some((f, _)) = found {
+                    return finish(&ar, f);
+                }
+                return stopped(&ar, k0, incumbent.take(), Status::LabelLimit);
             }
             // charge to full at a station (never twice in a row)
             if self.is_station(node) && lab.via != CHARGE {
@@ -273,7 +334,15 @@ impl Composer {
             }
         }
         if let Some((f, _)) = found {
-            return self.reconstruct(&ar, f);
+            return finish(&ar, f);
+        }
+        if let Some(mut r) = incumbent.take() {
+            // only with epsilon > 0: every label left was pruned by its weighted key, so no
+            // completion costs less than the incumbent's value over w
+            r.lower_bound = primary(&r) / weight;
+            r.optimal = false;
+            r.labels = ar.labels.len();
+            return r;
         }
         self.failure(source, target, ar.labels.len())
     }
@@ -325,7 +394,9 @@ impl Composer {
             let mut dsum = 0.0;
             for i in 0..n {
                 jb[i] = ((self.full_j[i] - bat[i] + sj[i] - eps(i)).max(0.0)) / self.max_power_w;
-                let d = ((tj[i] - bat[i] - eps(i)).max(0.0)) / self.max_power_w;
+                // target_j is cut at a full battery (INF beyond): then at least that
+                let ti = tj[i].min(self.full_j[i] * (1.0 + 1e-9));
+                let d = ((ti - bat[i] - eps(i)).max(0.0)) / self.max_power_w;
                 dmax = dmax.max(d);
                 dsum += d;
             }
@@ -371,9 +442,10 @@ impl Composer {
         } else {
             (h.h_t[x], if h.h_e.is_empty() { 0.0 } else { h.h_e[x] })
         };
+        let w = h.weight;
         Some(match objective {
-            RouteObjective::Time => (t + bt, e),
-            RouteObjective::Energy => (e + be, t + bt),
+            RouteObjective::Time => (t + w * bt, e),
+            RouteObjective::Energy => (e + w * be, t + bt),
         })
     }
 }

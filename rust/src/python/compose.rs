@@ -9,7 +9,9 @@ use pyo3::types::{PyDict, PyList};
 use super::errors::{slice, Int, OrRaise};
 use super::model::PyEnergyModel;
 use super::{run_cancellable, thread_pool};
-use crate::compose::{self, Composer, Method, Network, Options, Route, RouteObjective, Stations};
+use crate::compose::{
+    self, Composer, Limits, Method, Network, Options, Route, RouteObjective, Stations,
+};
 use crate::error::threads_arg;
 
 fn route_dict<'py>(py: Python<'py>, r: Route, n_drones: usize) -> PyResult<Bound<'py, PyDict>> {
@@ -60,6 +62,7 @@ fn route_dict<'py>(py: Python<'py>, r: Route, n_drones: usize) -> PyResult<Bound
     d.set_item("travel_time_s", r.travel_time_s)?;
     d.set_item("node_time_s", r.node_time_s)?;
     d.set_item("labels", r.labels)?;
+    d.set_item("lower_bound", r.lower_bound)?;
     Ok(d)
 }
 
@@ -231,8 +234,10 @@ impl PyComposer {
         run_cancellable(py, None, |cancel| c.station_graph_legs_cancellable(cancel))?.or_raise(py)
     }
 
-    /// One route (node indices); returns a dict (see `sdaas_fast.compose.Route`).
-    #[pyo3(signature = (source, target, objective="time", method="exact"))]
+    /// One route (node indices); returns a dict (see `sdaas_fast.compose.Route`). `epsilon`
+    /// (>= 0) and `time_limit_s` (> 0 or None): the per-request limits of the exact search.
+    #[pyo3(signature = (source, target, objective="time", method="exact", epsilon=0.0, time_limit_s=None))]
+    #[allow(clippy::too_many_arguments)]
     fn route<'py>(
         &self,
         py: Python<'py>,
@@ -240,18 +245,21 @@ impl PyComposer {
         target: Int,
         objective: &str,
         method: &str,
+        epsilon: f64,
+        time_limit_s: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let c = &self.inner;
         let source = source.0.to_node("source", c.n_nodes()).or_raise(py)?;
         let target = target.0.to_node("target", c.n_nodes()).or_raise(py)?;
         let o = RouteObjective::parse(objective).or_raise(py)?;
         let m = Method::parse(method).or_raise(py)?;
+        let limits = Limits::new(epsilon, time_limit_s).or_raise(py)?;
         let r = if source == target {
             // the empty route: nothing to wait for
-            c.route(source, target, o, m)
+            c.route_limited(source, target, o, m, &limits, &Default::default())
         } else {
             run_cancellable(py, None, |cancel| {
-                c.route_cancellable(source, target, o, m, cancel)
+                c.route_limited(source, target, o, m, &limits, cancel)
             })?
         }
         .or_raise(py)?;
@@ -261,7 +269,7 @@ impl PyComposer {
     /// Many routes in parallel (rayon, GIL released). Returns a dict of per-request arrays
     /// (status, total_time_s, total_energy_j, travel_time_s, node_time_s, n_stops, n_hops,
     /// labels, optimal) and, when `full`, `routes`: a list of route dicts.
-    #[pyo3(signature = (sources, targets, objective="time", method="exact", full=true, threads=None))]
+    #[pyo3(signature = (sources, targets, objective="time", method="exact", full=true, threads=None, epsilon=0.0, time_limit_s=None))]
     #[allow(clippy::too_many_arguments)]
     fn route_many<'py>(
         &self,
@@ -272,8 +280,11 @@ impl PyComposer {
         method: &str,
         full: bool,
         threads: Option<Int>,
+        epsilon: f64,
+        time_limit_s: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
+        let limits = Limits::new(epsilon, time_limit_s).or_raise(py)?;
         let o = RouteObjective::parse(objective).or_raise(py)?;
         let m = Method::parse(method).or_raise(py)?;
         let c = &self.inner;
@@ -288,7 +299,7 @@ impl PyComposer {
             None => None,
         };
         let res = run_cancellable(py, pool.as_deref(), |cancel| {
-            c.route_many_cancellable(&pairs, o, m, cancel)
+            c.route_many_limited(&pairs, o, m, &limits, cancel)
         })?
         .or_raise(py)?;
         let out = PyDict::new(py);
@@ -301,6 +312,7 @@ impl PyComposer {
         out.set_item("n_hops", column(py, &res, |r| r.services.len() as i64))?;
         out.set_item("labels", column(py, &res, |r| r.labels as i64))?;
         out.set_item("optimal", column(py, &res, |r| r.optimal))?;
+        out.set_item("lower_bound", column(py, &res, |r| r.lower_bound))?;
         if full {
             let routes = PyList::empty(py);
             for r in res {
