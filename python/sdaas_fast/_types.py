@@ -90,6 +90,8 @@ class RouteArrays(TypedDict):
     labels: int
     lower_bound: float
     """A proven lower bound of the optimum in the objective (s or J); NaN without one."""
+    elapsed_s: float
+    """Wall-clock time of the query in the core (s)."""
 
 
 class RouteBatchArrays(TypedDict):
@@ -105,6 +107,7 @@ class RouteBatchArrays(TypedDict):
     labels: npt.NDArray[np.int64]
     optimal: npt.NDArray[np.bool_]
     lower_bound: npt.NDArray[np.float64]
+    elapsed_s: npt.NDArray[np.float64]
     routes: NotRequired[list[RouteArrays]]
 
 

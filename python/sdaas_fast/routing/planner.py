@@ -330,7 +330,7 @@ class Planner:
             total_energy_j=float(d["total_energy_j"]), travel_time_s=float(d["travel_time_s"]),
             node_time_s=float(d["node_time_s"]), labels=int(d["labels"]), optimal=bool(d["optimal"]), length_m=np.asarray(sky.length_m)[svc],
             lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx], source_snap_m=snap_m[0], target_snap_m=snap_m[1],
-            lower_bound=float(d["lower_bound"]),
+            lower_bound=float(d["lower_bound"]), elapsed_s=float(d["elapsed_s"]),
         )
 
     def prepare(self) -> int:
@@ -409,7 +409,7 @@ class Planner:
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
-                          labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"],
+                          labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"], elapsed_s=out["elapsed_s"],
                           routes=routes)
 
     def route_many(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, *, objective: RouteObjective = "time", method: Method = "exact",
@@ -507,7 +507,7 @@ class Planner:
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
-                          labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"],
+                          labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"], elapsed_s=out["elapsed_s"],
                           routes=routes)
 
 

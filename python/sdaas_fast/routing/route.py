@@ -83,6 +83,7 @@ class Route:
             ``time``, J for ``energy``): the route's own value when it is proven optimal; NaN for
             the baselines and without a route. ``gap`` is ``(value - lower_bound) / value``, 0
             when optimal; ``lower_bound_s`` the bound of a ``time`` route (NaN otherwise).
+        elapsed_s: the query's wall-clock time in the core (s).
         source_snap_m, target_snap_m: when the source (target) was given as a place
             ``(lat, lon)``, the distance (m) from it to the node it was snapped to; None for a
             node id.
@@ -118,6 +119,7 @@ class Route:
     source_snap_m: float | None = None
     target_snap_m: float | None = None
     lower_bound: float = float("nan")
+    elapsed_s: float = float("nan")
 
     @property
     def value(self) -> float:
@@ -269,6 +271,8 @@ class RouteBatch:
     optimal: np.ndarray
     lower_bound: np.ndarray
     """Per request: the proven lower bound of the optimum (see :attr:`Route.lower_bound`)."""
+    elapsed_s: np.ndarray
+    """Per request: its wall-clock time in the core (s), measured inside the batch."""
     routes: list[Route] | None = None
 
     @property

@@ -399,13 +399,38 @@ class Skyway(metaclass=_SkywayType):
     def largest_component(self) -> Skyway:
         """A new skyway with only the largest connected component (wind kept).
         The nodes left out are recorded in ``dropped['outside_largest_component']``."""
-        node_keep = self.component == 0
-        road_keep = node_keep[self.road_u]
+        return self._keep(self.component == 0, "outside_largest_component")
+
+    def subnetwork(self, nodes: Any) -> Skyway:
+        """A new skyway of the given nodes (node indices, or a boolean mask over the nodes) and
+        the roads between them, with their wind. The nodes left out are recorded in
+        ``dropped['outside_subnetwork']``. The result may have several components
+        (:meth:`largest_component`)."""
+        a = np.asarray(nodes)
+        if a.dtype == bool:
+            if a.shape != (self.n_nodes,):
+                raise InputError(f"nodes: a mask needs shape ({self.n_nodes},), got {a.shape}", arg="nodes")
+            mask = a
+        else:
+            if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer):
+                raise InputError("nodes: expected node indices (1-d integers) or a boolean mask", arg="nodes")
+            if a.size and (a.min() < 0 or a.max() >= self.n_nodes):
+                k = int(np.flatnonzero((a < 0) | (a >= self.n_nodes))[0])
+                raise InputError(f"nodes[{k}] = {int(a[k])}: node indices must be in 0..{self.n_nodes}", arg="nodes",
+                                 index=k)
+            mask = np.zeros(self.n_nodes, dtype=bool)
+            mask[a] = True
+        if not mask.any():
+            raise InputError("nodes: no node selected", arg="nodes")
+        return self._keep(mask, "outside_subnetwork")
+
+    def _keep(self, node_keep: np.ndarray, reason: str) -> Skyway:
+        road_keep = node_keep[self.road_u] & node_keep[self.road_v]
         new_index = np.cumsum(node_keep) - 1
         dropped = dict(self.dropped)
         out_nodes = np.flatnonzero(~node_keep)
         if out_nodes.size:
-            dropped["outside_largest_component"] = [(self.node_id(i),) for i in out_nodes.tolist()]
+            dropped[reason] = [(self.node_id(i),) for i in out_nodes.tolist()]
         hw = None if self.highway is None else self.highway[road_keep]
         if hw is not None:
             hw.setflags(write=False)

@@ -116,75 +116,6 @@ fn f32_down(x: f64) -> f32 {
     }
 }
 
-/// A monotone priority queue (radix heap) on non-negative f64 keys, for Dijkstra: every key
-/// pushed is at least the last key popped. The keys are ordered by their bit patterns (which
-/// order non-negative floats), in 65 buckets by the highest bit in which a key differs from the
-/// last popped one. Equal keys pop in no particular order (Dijkstra's distances do not depend on
-/// it: `dist[y]` is the least `dist[x] + w` over the predecessors settled before it).
-#[derive(Debug, Default)]
-pub(super) struct RadixHeap {
-    last: u64,
-    len: usize,
-    buckets: Vec<Vec<(u64, u32)>>,
-}
-
-impl RadixHeap {
-    pub(super) fn new() -> RadixHeap {
-        RadixHeap {
-            last: 0,
-            len: 0,
-            buckets: (0..65).map(|_| Vec::new()).collect(),
-        }
-    }
-
-    #[inline]
-    fn bucket(&self, k: u64) -> usize {
-        (64 - (k ^ self.last).leading_zeros()) as usize
-    }
-
-    /// Pushes `key >= 0` (at least the last key popped).
-    #[inline]
-    pub(super) fn push(&mut self, key: f64, item: u32) {
-        // +0.0 for -0.0 (whose bits would sort last)
-        let k = (key + 0.0).to_bits();
-        debug_assert!(k >= self.last, "radix heap: key below the last popped");
-        let b = self.bucket(k);
-        self.buckets[b].push((k, item));
-        self.len += 1;
-    }
-
-    pub(super) fn pop(&mut self) -> Option<(f64, u32)> {
-        if self.len == 0 {
-            return None;
-        }
-        if self.buckets[0].is_empty() {
-            let i = (1..65)
-                .find(|&i| !self.buckets[i].is_empty())
-                .expect("len > 0");
-            let b = std::mem::take(&mut self.buckets[i]);
-            self.last = b.iter().map(|e| e.0).min().expect("non-empty");
-            for &(k, x) in &b {
-                let j = self.bucket(k);
-                self.buckets[j].push((k, x));
-            }
-            // keep the bucket's allocation for later
-            let mut b = b;
-            b.clear();
-            self.buckets[i] = b;
-        }
-        self.len -= 1;
-        self.buckets[0].pop().map(|(k, x)| (f64::from_bits(k), x))
-    }
-
-    pub(super) fn clear(&mut self) {
-        for b in &mut self.buckets {
-            b.clear();
-        }
-        self.last = 0;
-        self.len = 0;
-    }
-}
-
 /// Dense scratch arrays for the Dijkstras, reset through the touched list.
 pub(super) struct Scratch {
     pub(super) dist: Vec<f64>,
@@ -192,7 +123,9 @@ pub(super) struct Scratch {
     aux: Vec<f64>,
     aux2: Vec<f64>,
     touched: Vec<u32>,
-    heap: RadixHeap,
+    heap: BinaryHeap<Key1>,
+    /// Per node: in the region being built (every drone reaches the station); reset by `region`.
+    reach: Vec<bool>,
 }
 
 impl Scratch {
@@ -202,7 +135,8 @@ impl Scratch {
             aux: vec![f64::INFINITY; n],
             aux2: vec![f64::INFINITY; n],
             touched: vec![],
-            heap: RadixHeap::new(),
+            heap: BinaryHeap::new(),
+            reach: vec![false; n],
         }
     }
 
@@ -244,10 +178,10 @@ impl Composer {
                     sc.touched.push(z as u32);
                 }
                 sc.dist[z] = d0;
-                sc.heap.push(d0, z as u32);
+                sc.heap.push(Key1(d0, z as u32));
             }
         }
-        while let Some((d, x)) = sc.heap.pop() {
+        while let Some(Key1(d, x)) = sc.heap.pop() {
             let x = x as usize;
             if d > sc.dist[x] {
                 continue;
@@ -261,7 +195,7 @@ impl Composer {
                         sc.touched.push(y as u32);
                     }
                     sc.dist[y] = nd;
-                    sc.heap.push(nd, y as u32);
+                    sc.heap.push(Key1(nd, y as u32));
                 }
             }
         }
@@ -272,17 +206,25 @@ impl Composer {
         let n = self.n_drones;
         // energy[x * n + i]: drone i's least energy from x to dst (INF beyond a full battery)
         let mut first: Vec<u32> = vec![];
+        // drones after the first search only the nodes every drone before them reaches (every
+        // node of a feasible leg is in the region, so the least energy inside it is still a
+        // lower bound of a leg's)
+        let mut reach = std::mem::take(&mut sc.reach);
         for i in 0..n {
             let lim = self.full_j[i] * (1.0 + 1e-9);
-            self.reverse_limited(sc, &[(dst, 0.0)], lim, |r| self.rev.drone(i)[r], |_| true);
+            let allowed = |y: usize| i == 0 || reach[y];
+            self.reverse_limited(sc, &[(dst, 0.0)], lim, |r| self.rev.drone(i)[r], allowed);
             if i == 0 {
                 first.extend_from_slice(&sc.touched);
             }
             for &x in &first {
-                energy[x as usize * n + i] = sc.dist[x as usize];
+                let x = x as usize;
+                let d = sc.dist[x];
+                energy[x * n + i] = d;
+                reach[x] = (i == 0 || reach[x]) && d.is_finite();
             }
         }
-        let ok = |x: usize| (0..n).all(|i| energy[x * n + i].is_finite());
+        let ok = |x: usize| reach[x];
         let p = self.power_w[dst];
         let k = self.pads[dst] as usize;
         // travel plus node time along one path: the node time is at least the sum of the jobs
@@ -349,7 +291,9 @@ impl Composer {
             for i in 0..n {
                 energy[x as usize * n + i] = f64::INFINITY;
             }
+            reach[x as usize] = false;
         }
+        sc.reach = reach;
         for &x in &comb_nodes {
             sc.aux[x as usize] = f64::INFINITY;
             sc.aux2[x as usize] = f64::INFINITY;

@@ -39,35 +39,68 @@ impl Composer {
         let geq = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
         // one pass over the node's labels (the list is an antichain of the weak dominance, so no
         // label both dominates the new one and is dominated by it: the removals found on the way
-        // are applied only when the new label is kept)
+        // are applied only when the new label is kept). The cheap tests (battery sum, time,
+        // energy) run branch-free over blocks of 8 labels (vectorised), and only the labels
+        // that pass them have their battery vectors compared.
+        // Newest block first: a label is most often dominated by one made shortly before it
+        // (from the same expansions), and a dominated label ends the scan.
         doomed.clear();
-        for (k, &[os, ot, oe]) in list.key.iter().enumerate() {
-            if os >= sum
-                && ot <= t
-                && (!energy || oe <= e)
-                && geq(&list.bat[k * n..(k + 1) * n], bat)
-            {
-                return None;
+        let len = list.sum.len();
+        for blk in (0..len.div_ceil(8)).rev() {
+            let k0 = blk * 8;
+            let m = (len - k0).min(8);
+            let (os, ot, oe) = (
+                &list.sum[k0..k0 + m],
+                &list.t[k0..k0 + m],
+                &list.e[k0..k0 + m],
+            );
+            let (mut dom, mut rem) = (0u32, 0u32);
+            if m == 8 {
+                for j in 0..8 {
+                    let (a, b) = if energy {
+                        (oe[j] <= e, e <= oe[j])
+                    } else {
+                        (true, true)
+                    };
+                    dom |= (((os[j] >= sum) & (ot[j] <= t) & a) as u32) << j;
+                    rem |= (((sum >= os[j]) & (t <= ot[j]) & b) as u32) << j;
+                }
+            } else {
+                for j in 0..m {
+                    let (a, b) = if energy {
+                        (oe[j] <= e, e <= oe[j])
+                    } else {
+                        (true, true)
+                    };
+                    dom |= (((os[j] >= sum) & (ot[j] <= t) & a) as u32) << j;
+                    rem |= (((sum >= os[j]) & (t <= ot[j]) & b) as u32) << j;
+                }
             }
-            if sum >= os
-                && t <= ot
-                && (!energy || e <= oe)
-                && geq(bat, &list.bat[k * n..(k + 1) * n])
-            {
-                doomed.push(k as u32);
+            while dom != 0 {
+                let k = k0 + dom.trailing_zeros() as usize;
+                dom &= dom - 1;
+                if geq(&list.bat[k * n..(k + 1) * n], bat) {
+                    return None;
+                }
+            }
+            while rem != 0 {
+                let k = k0 + rem.trailing_zeros() as usize;
+                rem &= rem - 1;
+                if geq(bat, &list.bat[k * n..(k + 1) * n]) {
+                    doomed.push(k as u32);
+                }
             }
         }
         let list = &mut all[slot];
         // remove from the back so that each swap_remove moves a label that stays
+        doomed.sort_unstable();
         for &k in doomed.iter().rev() {
             let k = k as usize;
             ar.labels[list.id[k] as usize].alive = false;
             list.swap_remove(k, n);
         }
         let id = ar.push(node as u32, pred, via, t, e, bat);
-        list.key.push([sum, t, e]);
-        list.bat.extend_from_slice(bat);
-        list.id.push(id);
+        list.push(sum, t, e, bat, id);
         Some(id)
     }
 }
@@ -85,21 +118,33 @@ pub(super) struct Lists {
 
 #[derive(Default)]
 struct NodeList {
-    /// (battery sum, time, energy) per label.
-    key: Vec<[f64; 3]>,
+    /// Battery sum, time and energy per label (separate arrays: the tests run on blocks).
+    sum: Vec<f64>,
+    t: Vec<f64>,
+    e: Vec<f64>,
     /// The battery vectors, `n` per label.
     bat: Vec<f64>,
     id: Vec<u32>,
 }
 
 impl NodeList {
+    fn push(&mut self, sum: f64, t: f64, e: f64, bat: &[f64], id: u32) {
+        self.sum.push(sum);
+        self.t.push(t);
+        self.e.push(e);
+        self.bat.extend_from_slice(bat);
+        self.id.push(id);
+    }
+
     fn swap_remove(&mut self, k: usize, n: usize) {
-        let last = self.key.len() - 1;
+        let last = self.sum.len() - 1;
         if k != last {
             self.bat.copy_within(last * n..(last + 1) * n, k * n);
         }
         self.bat.truncate(last * n);
-        self.key.swap_remove(k);
+        self.sum.swap_remove(k);
+        self.t.swap_remove(k);
+        self.e.swap_remove(k);
         self.id.swap_remove(k);
     }
 }
@@ -130,10 +175,7 @@ impl Lists {
         let sum: f64 = bat.iter().sum();
         let (t, e) = (l.t, l.e);
         let slot = self.slot_of(node);
-        let list = &mut self.lists[slot];
-        list.key.push([sum, t, e]);
-        list.bat.extend_from_slice(bat);
-        list.id.push(id);
+        self.lists[slot].push(sum, t, e, bat, id);
     }
 }
 

@@ -213,7 +213,7 @@ impl Limits {
             });
         }
         if let Some(t) = time_limit_s {
-            if !(t > 0.0) || t.is_nan() {
+            if t.is_nan() || t <= 0.0 {
                 return Err(CoreError::BadParameter {
                     arg: "time_limit_s",
                     index: None,

@@ -145,12 +145,17 @@ impl Composer {
         limits: &Limits,
         cancel: &Cancel,
     ) -> Route {
+        let started = std::time::Instant::now();
         let mut r = match method {
-            Method::Exact => return self.exact(source, target, objective, limits, cancel),
+            Method::Exact => self.exact(source, target, objective, limits, cancel),
             Method::DijkstraThenCheck => self.dijkstra_then_check(source, target),
             Method::DijkstraNodeTime => self.dijkstra_node_time(source, target),
         };
-        r.optimal = false;
+        if method != Method::Exact {
+            r.optimal = false;
+            r.lower_bound = f64::NAN;
+        }
+        r.elapsed_s = started.elapsed().as_secs_f64();
         r
     }
 

@@ -44,8 +44,9 @@ pub struct Stop {
     pub lower_bound_s: f64,
 }
 
-/// The answer to one query.
-#[derive(Debug, Clone, PartialEq)]
+/// The answer to one query. Two routes are equal when their answers are: every field but the
+/// wall-clock `elapsed_s`, with NaN lower bounds equal.
+#[derive(Debug, Clone)]
 pub struct Route {
     pub status: Status,
     /// Node indices, source first, target last (empty unless `Ok`).
@@ -80,6 +81,30 @@ pub struct Route {
     /// route. (Node times beyond 8 charging drones are LPT schedules; the bound is relative to
     /// them.)
     pub lower_bound: f64,
+    /// Wall-clock time of the query (s), from [`Composer::route`] on: the per-request latency.
+    pub elapsed_s: f64,
+}
+
+impl PartialEq for Route {
+    fn eq(&self, o: &Self) -> bool {
+        let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+        self.status == o.status
+            && self.nodes == o.nodes
+            && self.services == o.services
+            && self.formation == o.formation
+            && self.energy_j == o.energy_j
+            && self.travel_s == o.travel_s
+            && self.battery_j == o.battery_j
+            && self.start_battery_j == o.start_battery_j
+            && self.stops == o.stops
+            && same(self.total_time_s, o.total_time_s)
+            && same(self.total_energy_j, o.total_energy_j)
+            && same(self.travel_time_s, o.travel_time_s)
+            && same(self.node_time_s, o.node_time_s)
+            && self.labels == o.labels
+            && self.optimal == o.optimal
+            && same(self.lower_bound, o.lower_bound)
+    }
 }
 
 impl Route {
@@ -101,6 +126,7 @@ impl Route {
             labels,
             optimal: false,
             lower_bound: f64::NAN,
+            elapsed_s: 0.0,
         }
     }
 
@@ -151,6 +177,7 @@ impl Composer {
             labels: ar.labels.len(),
             optimal: true,
             lower_bound: f64::NAN,
+            elapsed_s: 0.0,
         };
         let mut buf = Vec::with_capacity(n);
         for w in chain.windows(2) {

@@ -347,6 +347,10 @@ impl Composer {
         self.failure(source, target, ar.labels.len())
     }
 
+}
+
+/// The key of a label (its lower bound), apart from the search that orders by it.
+impl Composer {
     /// The A* key of a label: a lower bound on the (primary, secondary) cost of any completion
     /// to the target, or None when no completion exists (see docs/compose.md, "Bounds").
     ///

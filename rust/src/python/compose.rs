@@ -63,6 +63,7 @@ fn route_dict<'py>(py: Python<'py>, r: Route, n_drones: usize) -> PyResult<Bound
     d.set_item("node_time_s", r.node_time_s)?;
     d.set_item("labels", r.labels)?;
     d.set_item("lower_bound", r.lower_bound)?;
+    d.set_item("elapsed_s", r.elapsed_s)?;
     Ok(d)
 }
 
@@ -313,6 +314,7 @@ impl PyComposer {
         out.set_item("labels", column(py, &res, |r| r.labels as i64))?;
         out.set_item("optimal", column(py, &res, |r| r.optimal))?;
         out.set_item("lower_bound", column(py, &res, |r| r.lower_bound))?;
+        out.set_item("elapsed_s", column(py, &res, |r| r.elapsed_s))?;
         if full {
             let routes = PyList::empty(py);
             for r in res {
