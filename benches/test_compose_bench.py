@@ -5,6 +5,11 @@ with 2 pads of 100 W.
 
     pytest benches/test_compose_bench.py --benchmark-only
 
+Each batch records its per-request time distribution (mean, p50, p90, p99, max; measured in the
+core around each request, inside the batch) and labels in ``extra_info``. The same numbers for a
+whole 10,000-request run, with the answers compared request by request against an earlier run:
+``python -m sdaas_fast.experiments.city_scale`` (docs/compose.md, "City scale").
+
 The Porto batch runs the first 200 of the 10,000 requests by default (about a minute for the
 exact method on 2 cores); ``SDAAS_BENCH_PORTO_REQUESTS=10000`` runs all of them (about 50
 minutes). The station graph behind the exact search's bounds is built before the timed runs and
@@ -66,6 +71,46 @@ def test_batch(benchmark, network: str, method: str) -> None:  # type: ignore[no
     benchmark.extra_info["requests"] = n
     benchmark.extra_info["share_served"] = float(b.feasible.mean())
     benchmark.extra_info["proven_optimal"] = int((b.optimal & b.feasible).sum())
+    _distribution(benchmark, b)
+
+
+def _distribution(benchmark, b) -> None:  # type: ignore[no-untyped-def]
+    """The per-request time distribution (measured in the core inside the batch) and labels."""
+    t = np.asarray(b.elapsed_s) * 1e3
+    for name, q in (("p50", 0.5), ("p90", 0.9), ("p99", 0.99)):
+        benchmark.extra_info[f"{name}_ms"] = float(np.quantile(t, q))
+    benchmark.extra_info["mean_ms"] = float(t.mean())
+    benchmark.extra_info["max_ms"] = float(t.max())
+    benchmark.extra_info["labels_p50"] = float(np.median(b.labels))
+    benchmark.extra_info["labels_max"] = int(b.labels.max())
+
+
+@pytest.mark.parametrize("network", NETWORKS)
+@pytest.mark.parametrize("epsilon", [0.01, 0.05])
+def test_batch_epsilon(benchmark, network: str, epsilon: float) -> None:  # type: ignore[no-untyped-def]
+    """The bounded approximation on the same batch (compare with test_batch[exact])."""
+    p, pairs = setup(network)
+    n = N_BATCH if network == "copenhagen" else N_PORTO
+    b = benchmark.pedantic(p.route_many, args=(pairs[:n],),
+                           kwargs={"by_index": True, "full": False, "epsilon": epsilon}, rounds=1, iterations=1)
+    benchmark.extra_info["requests"] = n
+    benchmark.extra_info["max_gap"] = float(np.nanmax(b.gap()))
+    _distribution(benchmark, b)
+
+
+@pytest.mark.parametrize("network", NETWORKS)
+def test_compose_one_off_calls(benchmark, network: str) -> None:  # type: ignore[no-untyped-def]
+    """A loop of sdaas_fast.compose calls: the first builds the planner (and its station graph)
+    and the others take it from the planner cache (compare with test_one_query[exact])."""
+    from sdaas_fast.routing import compose
+
+    p, pairs = setup(network)
+    s, t = (int(x) for x in pairs[0])
+    sky = p.skyway
+    a, b = sky.node_id(s), sky.node_id(t)
+    compose(sky, a, b, stations=p.stations)  # the cache's first build, outside the timing
+    r = benchmark(compose, sky, a, b, stations=p.stations)
+    benchmark.extra_info["feasible"] = bool(r.feasible)
 
 
 @pytest.mark.parametrize("network", NETWORKS)

@@ -136,3 +136,86 @@ def test_bad_limits_name_the_argument() -> None:
     with pytest.raises(sf.InputError) as e:  # the core checks too
         p._core.route(0, 5, "time", "exact", -1.0, None)
     assert e.value.arg == "epsilon"
+
+
+def test_subnetwork_keeps_the_roads_between_the_nodes_given() -> None:
+    import pytest
+
+    sky = _sky()
+    keep = np.arange(0, sky.n_nodes, 2)
+    sub = sky.subnetwork(keep)
+    assert sub.n_nodes == keep.size
+    ids = set(sky.node_ids[keep].tolist())
+    # every road of the sub-network is a road of the skyway between two kept nodes, and all are
+    road_ids = {(sky.node_id(int(a)), sky.node_id(int(b))) for a, b in zip(sky.road_u, sky.road_v, strict=True)}
+    got = {(sub.node_id(int(a)), sub.node_id(int(b))) for a, b in zip(sub.road_u, sub.road_v, strict=True)}
+    want = {r for r in road_ids if r[0] in ids and r[1] in ids}
+    assert got == want and sub.n_roads == len(want)
+    assert len(sub.dropped["outside_subnetwork"]) == sky.n_nodes - keep.size
+    assert sub.wind is not None and sub.wind.speed_mps.shape == (sub.n_services,)
+    mask = np.zeros(sky.n_nodes, dtype=bool)
+    mask[keep] = True
+    assert sky.subnetwork(mask).token() == sub.token()
+    for bad in (np.array([0, sky.n_nodes]), np.array([0.5]), np.zeros(3, dtype=bool), np.array([], dtype=np.int64)):
+        with pytest.raises(sf.InputError) as e:
+            sky.subnetwork(bad)
+        assert e.value.arg == "nodes"
+
+
+def test_tiled_city_is_one_network_of_k_squared_copies() -> None:
+    from sdaas_fast.experiments.city_scale import ball, tile
+
+    sky = sf.datasets.resolve("copenhagen-2732")
+    big = tile(sky, 3, bridges=10)
+    assert big.n_nodes == 9 * sky.n_nodes
+    assert big.n_roads == 9 * sky.n_roads + 12 * 10  # 12 shared edges between neighbouring copies
+    assert big.n_components == 1
+    # each copy is the original, shifted
+    n = sky.n_nodes
+    np.testing.assert_allclose(np.diff(big.lon[[0, n, 2 * n]]), np.diff(big.lon[[0, n, 2 * n]])[0])
+    np.testing.assert_array_equal(big.length_m[: sky.n_services], sky.length_m)
+    small = ball(sky, 1000)
+    assert 500 <= small.n_nodes <= 1000 and small.n_components == 1
+
+
+def test_city_scale_measures_and_compares_answers(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import json
+
+    from sdaas_fast.experiments import city_scale
+
+    res = city_scale.measure(sf.datasets.resolve("copenhagen-2732"), n_requests=30, networkx_requests=10)
+    e = res["exact"]
+    assert res["requests"] == 30 and e["status"]["ok"] + e["status"]["battery"] + e["status"]["unreachable"] == 30
+    assert e["proven_optimal"] == e["status"]["ok"] and e["max_gap"] == 0
+    assert 0 < e["p50_ms"] <= e["p99_ms"] <= e["max_ms"] and res["networkx_dijkstra"]["requests"] == 10
+    assert res["dijkstra_check"]["share_served"] <= 1
+    same = city_scale.compare_answers(res, res)
+    assert same["compared"] == 30 and not same["status_differs"] and not same["time_differs"]
+    other = json.loads(json.dumps(res))
+    k = next(i for i, s in enumerate(other["answers"]["status"]) if s == 0)
+    other["answers"]["total_time_s"][k] *= 1.001
+    other["answers"]["status"][(k + 1) % 30] = 2 if other["answers"]["status"][(k + 1) % 30] == 0 else 0
+    diff = city_scale.compare_answers(res, other)
+    assert diff["time_differs"] == [k] and diff["new_is_faster_route"] == [k] and len(diff["status_differs"]) == 1
+    # the CLI writes what it measured, and compares against a file
+    out = tmp_path / "c.json"
+    assert city_scale.main(["--network", "copenhagen-2732", "--requests", "12", "--networkx-requests", "4",
+                            "--json", str(out)]) == 0
+    again = tmp_path / "d.json"
+    assert city_scale.main(["--network", "copenhagen-2732", "--requests", "12", "--networkx-requests", "4",
+                            "--json", str(again), "--compare", str(out)]) == 0
+    cmp = json.loads(again.read_text())["comparison"]
+    assert cmp["compared"] == 12 and not cmp["status_differs"] and not cmp["time_differs"]
+
+
+def test_city_scale_scaling_figure(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import json
+
+    from sdaas_fast.experiments import city_scale
+
+    out, fig = tmp_path / "s.json", tmp_path / "s.png"
+    assert city_scale.main(["--network", "copenhagen-2732", "--sizes", "800,1600", "--tile", "2", "--requests", "8",
+                            "--json", str(out), "--plot", str(fig)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["label"] for r in rows] == ["ball 800", "ball 1600", "whole", "tiled 2x2"]
+    assert rows[-1]["nodes"] == 4 * 2732 and fig.stat().st_size > 10_000

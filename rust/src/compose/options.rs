@@ -89,6 +89,7 @@ pub struct Options {
     fixed_formation: Option<usize>,
     max_labels: usize,
     station_graph_max_entries: usize,
+    warm_start: bool,
 }
 
 impl Default for Options {
@@ -100,6 +101,7 @@ impl Default for Options {
             fixed_formation: None,
             max_labels: DEFAULT_MAX_LABELS,
             station_graph_max_entries: DEFAULT_STATION_GRAPH_MAX_ENTRIES,
+            warm_start: true,
         }
     }
 }
@@ -142,7 +144,16 @@ impl Options {
             fixed_formation,
             max_labels,
             station_graph_max_entries,
+            warm_start: true,
         })
+    }
+
+    /// The same options with the exact search's warm start on (the default) or off: on the
+    /// requests that must charge, a weighted search (epsilon 0.02) first finds a near-optimal
+    /// incumbent that prunes the exact search. The answers are the same either way.
+    pub fn with_warm_start(mut self, on: bool) -> Options {
+        self.warm_start = on;
+        self
     }
 
     /// [`Options::new`] from the option names (`mode`: `"adaptive"` / `"fixed"`,
@@ -177,6 +188,9 @@ impl Options {
     }
     pub fn station_graph_max_entries(&self) -> usize {
         self.station_graph_max_entries
+    }
+    pub fn warm_start(&self) -> bool {
+        self.warm_start
     }
 }
 

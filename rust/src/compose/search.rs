@@ -16,6 +16,9 @@ use crate::error::Cancel;
 /// Pops of the exact search between two looks at its cancel token.
 const CANCEL_EVERY: usize = 1024;
 
+/// The epsilons of the warm start's weighted searches, in turn (see `exact_search_limited`).
+const WARM_EPSILON: &[f64] = &[0.02];
+
 /// Per-query lower bounds (see `Composer::lower_bound`).
 pub(super) struct Bounds {
     /// Least travel time to the target (s).
@@ -107,10 +110,6 @@ impl Composer {
         .into_iter()
         .filter(|r| r.status == Status::Ok)
         .min_by(|a, b| primary(a).total_cmp(&primary(b)));
-        // loose enough that a summation-order difference never prunes a route as good
-        let ub = incumbent
-            .as_ref()
-            .map_or(f64::INFINITY, |r| primary(r) * (1.0 + 1e-9) + 1e-9);
         let h = Bounds {
             g_t: self.reverse_multi(&self.station_init(&h_t), |r| self.rev.time[r]),
             h_e: match objective {
@@ -159,27 +158,83 @@ impl Composer {
             }
             _ => h,
         };
-        let h = match objective {
+        let mut h = match objective {
             RouteObjective::Time => h,
             RouteObjective::Energy => {
                 let g_e = self.reverse_multi(&self.station_init(&h.h_e), |r| self.rev.energy[r]);
                 Bounds { g_e, ..h }
             }
         };
+        // A warm start for the hard requests (those that must charge, with the stop-aware
+        // bounds): a weighted search first finds a route within (1 + WARM_EPSILON) of the
+        // optimum, in a fraction of the labels; as the incumbent it prunes every label of the
+        // exact search whose key exceeds it, where the baselines' routes (often several times
+        // the optimum) prune little. The answer is the exact search's, so it is unchanged.
+        let mut warm_labels = 0;
+        if weight == 1.0 && !h.hs.is_empty() && self.options.warm_start() {
+            for &eps in WARM_EPSILON {
+                h.weight = 1.0 + eps;
+                let cap = (self.options.max_labels() / 4).max(1);
+                let r = self.search_loop(
+                    source,
+                    target,
+                    objective,
+                    &h,
+                    incumbent.clone(),
+                    cap,
+                    limits,
+                    started,
+                    cancel,
+                );
+                warm_labels += r.labels;
+                if r.status == Status::Ok
+                    && incumbent.as_ref().is_none_or(|i| primary(&r) < primary(i))
+                {
+                    incumbent = Some(r);
+                }
+            }
+            h.weight = 1.0;
+        }
+        let cap = self.options.max_labels();
+        let mut r = self.search_loop(
+            source, target, objective, &h, incumbent, cap, limits, started, cancel,
+        );
+        r.labels += warm_labels;
+        r
+    }
+
+    /// The label-setting loop of [`Composer::exact_search_limited`] over the bounds `h` (whose
+    /// `weight` orders the keys), with `incumbent` the best route known and `cap` the label cap.
+    #[allow(clippy::too_many_arguments)]
+    fn search_loop(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        h: &Bounds,
+        mut incumbent: Option<Route>,
+        cap: usize,
+        limits: &Limits,
+        started: Instant,
+        cancel: &Cancel,
+    ) -> Route {
+        let n = self.n_drones;
+        let weight = h.weight;
+        let primary = |r: &Route| match objective {
+            RouteObjective::Time => r.total_time_s,
+            RouteObjective::Energy => r.total_energy_j,
+        };
+        // loose enough that a summation-order difference never prunes a route as good
+        let ub = incumbent
+            .as_ref()
+            .map_or(f64::INFINITY, |r| primary(r) * (1.0 + 1e-9) + 1e-9);
         let mut ar = Arena::new(n);
         let mut lists = Lists::new(self.n_nodes);
         let mut heap: BinaryHeap<Key2> = BinaryHeap::new();
         let key = |ar: &Arena, l: u32| -> Option<Key2> {
             let lab = &ar.labels[l as usize];
-            self.lower_bound(
-                &h,
-                objective,
-                lab.node as usize,
-                lab.t,
-                lab.e,
-                ar.battery(l),
-            )
-            .map(|(a, b)| Key2(a, b, l))
+            self.lower_bound(h, objective, lab.node as usize, lab.t, lab.e, ar.battery(l))
+                .map(|(a, b)| Key2(a, b, l))
         };
         let l0 = ar.push(source as u32, NONE, NONE, 0.0, 0.0, &self.start_j);
         lists.push_start(&ar, l0);
@@ -272,7 +327,7 @@ impl Composer {
                 }
                 continue;
             }
-            if ar.labels.len() > self.options.max_labels() {
+            if ar.labels.len() > cap {
                 if let Some((f, _)) = found {
                     return finish(&ar, f);
                 }
@@ -285,7 +340,7 @@ impl Composer {
                     let ct = self.node_time(node, bat, &mut buf);
                     let full = self.full_j.clone();
                     if self
-                        .lower_bound(&h, objective, node, lab.t + ct, lab.e, &full)
+                        .lower_bound(h, objective, node, lab.t + ct, lab.e, &full)
                         .is_some_and(|(a, _)| a <= ub)
                     {
                         if let Some(c) = self.insert(
@@ -323,7 +378,7 @@ impl Composer {
                 let t = lab.t + self.time_s[su];
                 let en = lab.e + self.energy_j[su];
                 if !self
-                    .lower_bound(&h, objective, y, t, en, &nb)
+                    .lower_bound(h, objective, y, t, en, &nb)
                     .is_some_and(|(a, _)| a <= ub)
                 {
                     continue;
@@ -346,7 +401,6 @@ impl Composer {
         }
         self.failure(source, target, ar.labels.len())
     }
-
 }
 
 /// The key of a label (its lower bound), apart from the search that orders by it.

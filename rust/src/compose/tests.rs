@@ -227,6 +227,9 @@ fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
         let with = net.composer(mode);
         let mut without = with.clone();
         without.stop_bounds = false;
+        // and without the warm start (whose weighted searches run with the stop-aware bounds)
+        let mut cold = with.clone();
+        cold.options = cold.options.with_warm_start(false);
         for _ in 0..20 {
             let (a, b) = ((rnd() % n as u64) as usize, (rnd() % n as u64) as usize);
             let r1 = with
@@ -235,14 +238,24 @@ fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
             let r2 = without
                 .route(a, b, RouteObjective::Time, Method::Exact)
                 .unwrap();
+            let r3 = cold
+                .route(a, b, RouteObjective::Time, Method::Exact)
+                .unwrap();
             assert_eq!(r1.status, r2.status, "case {case} {a}->{b}");
+            assert_eq!(r1.status, r3.status, "case {case} {a}->{b}");
             if r1.status == Status::Ok {
-                assert!(r1.optimal && r2.optimal);
+                assert!(r1.optimal && r2.optimal && r3.optimal);
                 let (p, q) = (r1.total_time_s, r2.total_time_s);
                 assert!(
                     (p - q).abs() <= 1e-9 * q,
                     "case {case} {a}->{b}: {p} vs {q}"
                 );
+                let c = r3.total_time_s;
+                assert!(
+                    (p - c).abs() <= 1e-9 * c,
+                    "case {case} {a}->{b}: {p} vs {c}"
+                );
+                assert_eq!(r1.lower_bound, p);
                 compared += 1;
                 multi += (r1.stops.len() >= 2) as usize;
             }
