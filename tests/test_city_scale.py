@@ -219,3 +219,26 @@ def test_city_scale_scaling_figure(tmp_path) -> None:  # type: ignore[no-untyped
     rows = json.loads(out.read_text())["rows"]
     assert [r["label"] for r in rows] == ["ball 800", "ball 1600", "whole", "tiled 2x2"]
     assert rows[-1]["nodes"] == 4 * 2732 and fig.stat().st_size > 10_000
+
+
+def test_recorded_porto_runs_support_the_claims() -> None:
+    """The raw numbers in docs/city_scale (measured, not re-run here): the exact answers on the
+    1,000 Porto requests are those of 0.2.0, request by request, and epsilon=0.01 stays within
+    its bound of the optimum."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    d = Path(__file__).resolve().parents[1] / "docs" / "city_scale"
+    exact = json.loads((d / "porto_1000_exact.json").read_text())
+    old = json.loads((d / "porto_1000_answers_v0.2.0.json").read_text())
+    eps = json.loads((d / "porto_1000_epsilon_0.01.json").read_text())
+    cmp = compare_answers(exact, old)
+    assert cmp["compared"] == 1000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert exact["exact"]["status"]["label limit"] == 0
+    a = np.array(eps["answers"]["total_time_s"])
+    b = np.array(exact["answers"]["total_time_s"])
+    ok = ~np.isnan(b)
+    np.testing.assert_array_equal(np.isnan(a), ~ok)
+    assert (a[ok] >= b[ok] * (1 - 1e-12)).all() and (a[ok] <= b[ok] * 1.01 * (1 + 1e-12)).all()

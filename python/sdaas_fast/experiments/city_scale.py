@@ -13,7 +13,8 @@ Two measurements, one command each::
     python -m sdaas_fast.experiments.city_scale --network porto --sizes 5000,10000,20000,40000 \\
         --tile 2,4 --requests 200 --json scaling.json --plot scaling.png
 
-Every request is a seeded uniform (source, target) pair (:func:`random_requests`), the wind the
+Every request is a seeded uniform (source, target) pair (:func:`random_requests`; ``--requests
+N`` takes the first N of the seeded 10,000 of ``experiments.baselines``), the wind the
 paper's synthesis (seed 0), the stations the seeded default (10 % of the nodes, 2 pads of 100
 W). ``--compare OLD.json`` holds the answers (status, delivery time) of a run equal to those of
 an earlier run request by request (relative 1e-9), as the issue's exactness check asks.
@@ -123,7 +124,7 @@ def networkx_dijkstra(sky: Skyway, planner: Planner, pairs: np.ndarray) -> dict[
     """networkx's Dijkstra on travel time over the services with safe wind (battery ignored)
     for ``pairs`` (node indices): the unconstrained cost a routing engine pays, as a reference.
     The graph build is timed apart from the queries."""
-    import networkx as nx
+    import networkx as nx  # type: ignore[import-untyped, unused-ignore]
 
     svc = planner.services()
     safe = np.asarray(svc["safe"])
@@ -177,7 +178,9 @@ def measure(sky: Skyway, *, n_requests: int, seed: int = 0, wind_seed: int = 0, 
     legs = planner.prepare()
     prepare_s = time.perf_counter() - t0
     rss1 = _peak_rss_mb()
-    pairs = random_requests(sky.n_nodes, n_requests, seed=seed)
+    # the first n of the seeded 10,000 of the comparisons (experiments.baselines), so that a
+    # shorter run answers the same requests as the start of a longer one
+    pairs = random_requests(sky.n_nodes, max(n_requests, 10_000), seed=seed)[:n_requests]
     t0 = time.perf_counter()
     b = planner.route_many(pairs, by_index=True, full=False, threads=threads, epsilon=epsilon,
                            time_limit_s=time_limit_s)
