@@ -251,9 +251,9 @@ impl Composer {
         let mut found: Option<(u32, f64)> = None;
         let mut pops = 0usize;
         // The proven lower bound when the search stops with `k0` the least open key: no open
-        // label's completion costs less than k0 / w, and the pruned ones cost more than the
-        // incumbent (so the bound never exceeds the incumbent's value).
-        let proven = |k0: f64, r: &Route| (k0 / weight).min(primary(r));
+        // label's completion costs less than k0 / w, and a pruned label (weighted key above the
+        // incumbent's value) none less than that value / w. Exact (w = 1): min(k0, incumbent).
+        let proven = |k0: f64, r: &Route| k0.min(primary(r)) / weight;
         // A found target label: the best route (within (1 + epsilon) of the optimum: its key is
         // its cost, and an open label on an optimal route has a key of at most w times that).
         let finish = |ar: &Arena, f: u32| {
