@@ -162,7 +162,9 @@ def test_energy_grows_with_length(c: dict, factor: float) -> None:
     safe = c["speed"] < sf.UNSAFE_WIND_MPS
     same = safe & (a.formation == b.formation)
     assert np.all(b.energy_j[same] >= a.energy_j[same])
-    strictly = same & (c["length"] > 0) & (a.energy_j > 0)
+    # strictly more where floating point can show it: not for subnormal energies (a base power
+    # of 5e-324 W gives 2.5e-323 J, which a factor of 1.06 leaves unchanged after rounding)
+    strictly = same & (c["length"] > 0) & (a.energy_j >= np.finfo(np.float64).tiny)
     assert np.all(b.energy_j[strictly] > a.energy_j[strictly])
 
 
