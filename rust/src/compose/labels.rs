@@ -54,28 +54,12 @@ impl Composer {
                 &list.t[k0..k0 + m],
                 &list.e[k0..k0 + m],
             );
-            let (mut dom, mut rem) = (0u32, 0u32);
-            if m == 8 {
-                for j in 0..8 {
-                    let (a, b) = if energy {
-                        (oe[j] <= e, e <= oe[j])
-                    } else {
-                        (true, true)
-                    };
-                    dom |= (((os[j] >= sum) & (ot[j] <= t) & a) as u32) << j;
-                    rem |= (((sum >= os[j]) & (t <= ot[j]) & b) as u32) << j;
-                }
+            // a constant trip count for full blocks, so the compiler vectorises them
+            let (mut dom, mut rem) = if m == 8 {
+                block_masks(&os[..8], &ot[..8], &oe[..8], sum, t, e, energy)
             } else {
-                for j in 0..m {
-                    let (a, b) = if energy {
-                        (oe[j] <= e, e <= oe[j])
-                    } else {
-                        (true, true)
-                    };
-                    dom |= (((os[j] >= sum) & (ot[j] <= t) & a) as u32) << j;
-                    rem |= (((sum >= os[j]) & (t <= ot[j]) & b) as u32) << j;
-                }
-            }
+                block_masks(os, ot, oe, sum, t, e, energy)
+            };
             while dom != 0 {
                 let k = k0 + dom.trailing_zeros() as usize;
                 dom &= dom - 1;
@@ -103,6 +87,33 @@ impl Composer {
         list.push(sum, t, e, bat, id);
         Some(id)
     }
+}
+
+/// Bit `j` set in the first mask: label `j` of the block may dominate the new label (battery
+/// sum, time and, for the energy objective, energy); in the second: the new label may dominate
+/// it. The battery vectors decide.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn block_masks(
+    os: &[f64],
+    ot: &[f64],
+    oe: &[f64],
+    sum: f64,
+    t: f64,
+    e: f64,
+    energy: bool,
+) -> (u32, u32) {
+    let (mut dom, mut rem) = (0u32, 0u32);
+    for j in 0..os.len() {
+        let (a, b) = if energy {
+            (oe[j] <= e, e <= oe[j])
+        } else {
+            (true, true)
+        };
+        dom |= (((os[j] >= sum) & (ot[j] <= t) & a) as u32) << j;
+        rem |= (((sum >= os[j]) & (t <= ot[j]) & b) as u32) << j;
+    }
+    (dom, rem)
 }
 
 /// The dominance lists of one search: per node its labels that no other label there dominates,

@@ -77,8 +77,8 @@ impl Composer {
     /// The search with its [`Limits`]: labels in order of `cost + w * bound` (`w = 1 +
     /// epsilon`), stopped at the label cap, the time limit or `cancel`. Every route it returns
     /// carries a proven lower bound of the optimum (`Route::lower_bound`): no completion of an
-    /// open label costs less than its key divided by `w`, a pruned label's completions cost
-    /// more than the incumbent, and a dominated label's are matched by its dominator's.
+    /// open label costs less than its key divided by `w`, a pruned label's none less than the
+    /// incumbent's value divided by `w`, and a dominated label's are matched by its dominator's.
     pub(super) fn exact_search_limited(
         &self,
         source: usize,
