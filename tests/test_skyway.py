@@ -21,13 +21,15 @@ from sdaas_fast.skyway import EARTH_RADIUS_M, bearing_deg, haversine_m
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 NETWORKS = SHARED / "data" / "networks"
-OSM = SHARED / "data" / "osm" / "west_oakland.osm.bz2"
+OSM = Path(__file__).resolve().parent / "data" / "osm" / "west_oakland.osm.bz2"  # ODbL; tests/data/osm/README.md
 
 
 def shared_pair(stem: str) -> tuple[Path, Path]:
-    nodes, edges = NETWORKS / f"{stem}_nodes.csv.gz", NETWORKS / f"{stem}_edges.csv.gz"
-    if not (nodes.is_file() and edges.is_file()):
-        pytest.skip(f"{stem}: ../shared/data/networks is not beside the checkout")
+    from conftest import network_file
+
+    nodes, edges = network_file(f"{stem}_nodes.csv.gz"), network_file(f"{stem}_edges.csv.gz")
+    if nodes is None or edges is None:
+        pytest.skip(f"{stem}: not in ../shared/data/networks, the package or tests/data/networks")
     return nodes, edges
 
 
@@ -466,7 +468,7 @@ def test_porto_csv_loads_fast_and_round_trips(tmp_path: Path) -> None:
 def osmnx_graph() -> nx.MultiDiGraph:
     ox = pytest.importorskip("osmnx")
     if not OSM.is_file():
-        pytest.skip("../shared/data/osm is not beside the checkout")
+        pytest.fail(f"{OSM}: the test OSM extract is missing from the repository")
     try:
         return ox.graph_from_xml(OSM)
     except ValueError as err:

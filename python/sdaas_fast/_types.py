@@ -14,6 +14,7 @@ import numpy.typing as npt
 __all__ = [
     "Mode",
     "Objective",
+    "Assignment",
     "WindScaling",
     "RouteObjective",
     "Method",
@@ -31,6 +32,8 @@ Mode = Literal["adaptive", "fixed"]
 """Selection mode: per service the best formation (Adaptive) or one for all (Fixed)."""
 Objective = Literal["energy", "reserve"]
 """What picks a formation: least swarm energy, or largest worst-drone reserve."""
+Assignment = Literal["fixed", "best"]
+"""Who flies where: drone i in position i (the paper), or per service the bottleneck assignment."""
 WindScaling = Literal["paper", "quadratic"]
 """How the aerodynamic power scales with wind speed."""
 RouteObjective = Literal["time", "energy"]
@@ -51,6 +54,7 @@ class SelectionArrays(TypedDict):
     worst_fraction: npt.NDArray[np.float64]
     min_reserve_j: npt.NDArray[np.float64]
     drone_energy_j: NotRequired[npt.NDArray[np.float64]]
+    assignment: NotRequired[npt.NDArray[np.int8]]
     fixed_formation: NotRequired[int]
     fixed_wind_speed: NotRequired[float]
     fixed_wind_dir: NotRequired[int]
@@ -112,6 +116,10 @@ class RouteArrays(TypedDict):
     travel_time_s: float
     node_time_s: float
     labels: int
+    lower_bound: float
+    """A proven lower bound of the optimum in the objective (s or J); NaN without one."""
+    elapsed_s: float
+    """Wall-clock time of the query in the core (s)."""
 
 
 class RouteBatchArrays(TypedDict):
@@ -126,6 +134,8 @@ class RouteBatchArrays(TypedDict):
     n_hops: npt.NDArray[np.int64]
     labels: npt.NDArray[np.int64]
     optimal: npt.NDArray[np.bool_]
+    lower_bound: npt.NDArray[np.float64]
+    elapsed_s: npt.NDArray[np.float64]
     routes: NotRequired[list[RouteArrays]]
 
 

@@ -18,6 +18,7 @@
 //! ```
 
 pub mod aggregate;
+pub mod assign;
 pub mod compose;
 pub mod energy;
 pub mod error;
@@ -32,13 +33,16 @@ mod python;
 pub use aggregate::{
     aggregate, aggregate_cancellable, Aggregate, AggregateOptions, Scenarios, AGGREGATE_CHUNK,
 };
+pub use assign::{bottleneck, Assignment};
 pub use compose::{
-    charge_schedule, makespan, schedule, Composer, Method, Network, Options as ComposeOptions,
-    Route, RouteObjective, Schedule, ServiceArrays, Stations, Status, Stop,
+    charge_schedule, makespan, schedule, Composer, Limits, Method, Network,
+    Options as ComposeOptions, Route, RouteObjective, Schedule, ServiceArrays, Stations, Status,
+    Stop,
 };
 pub use energy::{EnergyModel, Swarm};
 pub use error::{check_threads, threads_arg, Cancel, CoreError, IntArg, MAX_THREADS};
 pub use formation::FormationTable;
+pub use select::assigned::{select_assigned, AssignedSelection};
 pub use select::{
     select, select_cancellable, select_into, FixedChoice, Mode, Objective,
     Options as SelectOptions, OutBuffers, Selection, Services,

@@ -794,6 +794,10 @@ pub fn select_into(
     select_out(model, s, opts, o, cancel)
 }
 
+/// Selection with drones assigned to positions (`assignment="best"`), in its own file.
+#[path = "select_assign.rs"]
+pub mod assigned;
+
 #[cfg(test)]
 #[path = "select_tests.rs"]
 mod tests;

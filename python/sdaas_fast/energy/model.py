@@ -13,6 +13,7 @@ from typing import Any, Literal, final
 import numpy as np
 
 from .. import _core
+from .._executor import content_token
 from .._types import AggregateArrays, FixedItems, SelectionArrays
 from .._input import check_choice
 from ..errors import InputError
@@ -20,8 +21,8 @@ from ..wind.scaling import SCALINGS, Scaling
 from .formation import FormationTable
 from .swarm import Swarm
 
-__all__ = ["AGGREGATE_CHUNK", "DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "EnergyModel", "Mode", "Objective", "energy_model",
-           "resolve"]
+__all__ = ["AGGREGATE_CHUNK", "ASSIGNMENTS", "DEFAULT_PARALLEL_THRESHOLD", "MODES", "OBJECTIVES", "Assignment",
+           "EnergyModel", "Mode", "Objective", "energy_model", "resolve"]
 
 AGGREGATE_CHUNK: int = _core.AGGREGATE_CHUNK
 """Services per chunk of the aggregate's energy summation order (see
@@ -33,7 +34,11 @@ Mode = Literal["adaptive", "fixed"]
 """Selection mode: Adaptive (the paper's Algorithm 2) or Fixed (Algorithm 1)."""
 Objective = Literal["energy", "reserve"]
 """Formation objective: least swarm energy, or largest worst-drone reserve."""
+Assignment = Literal["fixed", "best"]
+"""Who flies where: ``"fixed"``, drone i flies position i (the paper); ``"best"``, per service the
+assignment of drones to positions with the largest worst-drone reserve (docs/model.md)."""
 MODES: tuple[Mode, ...] = ("adaptive", "fixed")
+ASSIGNMENTS: tuple[Assignment, ...] = ("fixed", "best")
 OBJECTIVES: tuple[Objective, ...] = ("energy", "reserve")
 
 
@@ -107,6 +112,15 @@ class EnergyModel:
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"EnergyModel is immutable: cannot set {name!r}; build a new one", name=name, obj=self)
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its table, swarm and scaling; the compiled handle is built again on the
+        other side (it cannot be pickled)."""
+        return (EnergyModel, (self._table, self._swarm, self._wind_scaling))
+
+    def token(self) -> str:
+        """A content token (hex digest) of the table, swarm and scaling."""
+        return content_token("EnergyModel", self._table.token(), self._swarm.token(), self._wind_scaling)
+
     def __repr__(self) -> str:
         return (f"EnergyModel(table={self._table.source or 'user table'!r}, swarm={self._swarm!r}, "
                 f"wind_scaling={self._wind_scaling!r})")
@@ -159,11 +173,12 @@ class EnergyModel:
 
     def select(self, length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, mode: Mode,
                objective: Objective, drone_energy: bool = False,
-               parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD, threads: int | None = None) -> SelectionArrays:
+               parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD, threads: int | None = None,
+               assignment: Assignment = "fixed") -> SelectionArrays:
         """The core's selection on C-contiguous float64 lengths (m) and wind speeds (m/s) and int64
         direction codes; a dict of numpy arrays (use :func:`sdaas_fast.select` for a result)."""
         return self._handle.select(length_m, wind_speed, wind_dir, mode, objective, drone_energy,
-                                   parallel_threshold, threads)
+                                   parallel_threshold, threads, assignment)
 
     def select_into(self, length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, mode: Mode,
                     objective: Objective, out: dict[str, np.ndarray],

@@ -3,7 +3,7 @@
 Defaults are the paper's swarm of five DJI Phantom 3 (Professional/Advanced) drones flying at
 15.6 m/s with 4480 mAh, 15.2 V batteries (245,145.6 J each).
 
-Base flight power (the paper's undefined ``E_fr``; our decision, MODEL.md section 4): momentum
+Base flight power (the paper's undefined ``E_fr``; our decision, ``docs/model.md``, "Energy and feasibility"): momentum
 theory, induced power grows with total mass to the power 1.5,
 ``P_fr(m) = P0 * ((m_drone + payload) / m_drone) ** 1.5``, with ``P0`` calibrated from the spec
 endurance: 245,145.6 J over 23 min = 177.64 W for a 1.28 kg drone.
@@ -14,9 +14,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from .._executor import content_token
 from ..errors import InputError
 
 __all__ = ["Swarm", "PHANTOM3"]
@@ -62,12 +64,24 @@ def _power(p0: float, m: float, payload: float) -> float:
         return math.inf
 
 
+def _list_len(v: Any) -> int | None:
+    """The length of a per-drone list or 1-D array (None for a number or anything else; the
+    field's own check reports what is wrong with it)."""
+    if isinstance(v, np.ndarray):
+        return int(v.shape[0]) if v.ndim == 1 else None
+    if isinstance(v, (list, tuple)):
+        return len(v)
+    return None
+
+
 @dataclass(frozen=True, eq=False)
 class Swarm:
     """A swarm of identical drones flying together.
 
     Args:
-        n_drones: swarm size; must match the formation table's.
+        n_drones: swarm size; must match the formation table's. Left out, it is the length of
+            the per-drone lists (``Swarm(payload_kg=[0.2, 0.5, 0.0])`` is 3 drones; lists of
+            different lengths are an error), else 5, the paper's.
         speed_mps: air speed of the swarm (m/s); sets the travel time ``t = L / v``.
         battery_mah: battery capacity per drone (mAh).
         voltage_v: battery voltage (V). Capacity in J is ``mAh * 3.6 * V``.
@@ -79,7 +93,7 @@ class Swarm:
             [0, battery_level).
     """
 
-    n_drones: int = 5
+    n_drones: int = None  # type: ignore[assignment]  # inferred in __post_init__ (5 without per-drone lists)
     speed_mps: float = 15.6
     battery_mah: float = 4480.0
     voltage_v: float = 15.2
@@ -90,6 +104,13 @@ class Swarm:
     reserve: float | Sequence[float] | np.ndarray = 0.0
 
     def __post_init__(self) -> None:
+        if self.n_drones is None:
+            lens = {name: n for name in ("payload_kg", "battery_level", "reserve")
+                    if (n := _list_len(getattr(self, name))) is not None}
+            if len(set(lens.values())) > 1:
+                raise InputError(f"n_drones: the per-drone lists have different lengths {lens}; give lists of one "
+                                 "length, or n_drones", arg="n_drones")
+            object.__setattr__(self, "n_drones", next(iter(lens.values())) if lens else 5)
         n = self.n_drones
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= int(n) <= 64:
             raise InputError(f"n_drones: expected an integer 1 to 64, got {n!r}", arg="n_drones")
@@ -150,6 +171,17 @@ class Swarm:
         """Base flight power of each drone with its payload (W)."""
         m = self.drone_mass_kg
         return np.array([_power(self.base_power_w, m, p) for p in np.asarray(self.payload_kg).tolist()])
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its parameters (checked again on the other side)."""
+        return (Swarm, (self.n_drones, self.speed_mps, self.battery_mah, self.voltage_v, self.drone_mass_kg,
+                        self.base_power_w, self.payload_kg, self.battery_level, self.reserve))
+
+    def token(self) -> str:
+        """A content token (hex digest): equal swarms have equal tokens in every process."""
+        return content_token("Swarm", self.n_drones, self.speed_mps, self.battery_mah, self.voltage_v,
+                             self.drone_mass_kg, self.base_power_w, np.asarray(self.payload_kg),
+                             np.asarray(self.battery_level), np.asarray(self.reserve))
 
     def __repr__(self) -> str:
         def short(a: object) -> object:

@@ -1,5 +1,5 @@
 """Composition: the best delivery route of a swarm through directed skyway services, with
-charging stations of limited pads (MODEL.md section 8; the model is in ``docs/compose.md``).
+charging stations of limited pads (the model is in ``docs/compose.md``; ``docs/model.md`` section 8).
 
 The Rust core (``rust/src/compose/``) runs an exact multi-criteria label-setting search over
 (node, per-drone battery vector) states, in A* order with admissible bounds that count the stops
@@ -18,12 +18,29 @@ start::
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+import dataclasses
+import math
+import pickle
+import threading
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
 from .. import _core
+from .._executor import (
+    DEFAULT_RETRIES,
+    TokenCache,
+    aligned,
+    auto_chunk_size,
+    check_chunk_size,
+    check_client,
+    chunks,
+    content_token,
+    host_threads,
+    map_ordered,
+    task_threads,
+)
 from .._types import ComposerServices, RouteArrays
 from .._input import check_choice
 from ..energy.formation import FormationTable
@@ -31,6 +48,7 @@ from ..energy.model import MODES, OBJECTIVES, EnergyModel, Mode, Objective, reso
 from ..energy.swarm import Swarm
 from ..errors import InputError
 from ..skyway import Skyway
+from ..skyway.places import DEFAULT_MAX_SNAP_M, check_max_snap, is_point, snap
 from ..wind.scaling import SCALINGS, Scaling
 from ..wind.service import ServiceWind
 from .defaults import (
@@ -46,7 +64,8 @@ from .defaults import (
 from .route import Route, RouteBatch, Stop
 from .stations import Stations, resolve_stations
 
-__all__ = ["Planner", "compose", "compose_many", "index_pairs", "service_wind"]
+__all__ = ["PLANNER_CACHE_SIZE", "Planner", "cached_planner", "clear_planner_cache", "compose", "compose_many", "index_pairs",
+           "planner_cache_info", "service_wind"]
 
 
 def service_wind(skyway: Skyway, wind: ServiceWind | None, table: FormationTable) -> tuple[np.ndarray, np.ndarray]:
@@ -102,14 +121,104 @@ def index_pairs(pairs: Any, n_nodes: int) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.int64)
 
 
+def check_limits(epsilon: Any, time_limit_s: Any) -> tuple[float, float | None]:
+    """``epsilon`` (a number >= 0) and ``time_limit_s`` (a number > 0, or None), checked."""
+    if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(float(epsilon)) or float(epsilon) < 0:
+        raise InputError(f"epsilon: expected a finite number >= 0 (0: exact), got {epsilon!r}", arg="epsilon")
+    if time_limit_s is None:
+        return float(epsilon), None
+    if isinstance(time_limit_s, bool) or not isinstance(time_limit_s, (int, float, np.integer, np.floating)) \
+            or not float(time_limit_s) > 0 or math.isnan(float(time_limit_s)):
+        raise InputError(f"time_limit_s: expected a number of seconds > 0 or None, got {time_limit_s!r}",
+                         arg="time_limit_s")
+    return float(epsilon), float(time_limit_s)
+
+
+def _checked_args(skyway: Skyway, *, swarm: Swarm | None = None, table: FormationTable | None = None,
+                  mode: Mode = "adaptive", stations: Stations | Mapping[Any, Any] | None = None,
+                  wind: ServiceWind | None = None, formation_objective: Objective = "energy",
+                  wind_scaling: Scaling = "paper", formation: str | None = None,
+                  max_labels: int = DEFAULT_MAX_LABELS,
+                  station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES,
+                  model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M) -> tuple[dict[str, Any], int | None, np.ndarray, np.ndarray]:
+    """The arguments of a :class:`Planner`, checked and resolved (energy model, stations,
+    formation index), without building anything compiled."""
+    if not isinstance(skyway, Skyway):
+        raise TypeError(f"skyway: expected a Skyway, got {type(skyway).__name__}")
+    check_choice("mode", mode, MODES)
+    check_choice("formation_objective", formation_objective, OBJECTIVES)
+    check_choice("wind_scaling", wind_scaling, SCALINGS)
+    if isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1:
+        raise InputError(f"max_labels: expected an integer >= 1, got {max_labels!r}", arg="max_labels")
+    if (isinstance(station_graph_max_entries, bool) or not isinstance(station_graph_max_entries, (int, np.integer))
+            or station_graph_max_entries < 0):
+        raise InputError(f"station_graph_max_entries: expected an integer >= 0, got {station_graph_max_entries!r}",
+                         arg="station_graph_max_entries")
+    if model is None:
+        swarm, table = resolve(swarm, table)
+        model = EnergyModel(table, swarm, wind_scaling)
+    elif not isinstance(model, EnergyModel):
+        raise TypeError(f"model: expected an EnergyModel, got {type(model).__name__}")
+    elif swarm is not None or table is not None or wind_scaling not in ("paper", model.wind_scaling):
+        raise InputError("model: give either model= or swarm=/table=/wind_scaling=, not both", arg="model")
+    table, swarm = model.table, model.swarm
+    fixed: int | None = None
+    if formation is not None:
+        if mode != "fixed":
+            raise InputError("formation: only with mode='fixed' (Adaptive chooses per service)", arg="formation")
+        if formation not in table.formations:
+            raise InputError(f"formation: expected one of {table.formations}, got {formation!r}", arg="formation")
+        fixed = table.formations.index(formation)
+    st = resolve_stations(skyway, stations)
+    speed, codes = service_wind(skyway, wind, table)
+    args = {
+        "skyway": skyway, "wind": wind, "stations": st, "model": model, "mode": mode,
+        "formation_objective": formation_objective, "formation": formation, "max_labels": int(max_labels),
+        "station_graph_max_entries": int(station_graph_max_entries)}
+    return args, fixed, speed, codes
+
+
+def _token_of(a: dict[str, Any]) -> str:
+    """The content token of checked planner arguments (see :meth:`Planner.token`)."""
+    w = a["wind"]
+    wind = None if w is None else (w.speed_mps, w.direction, w.head_mps, w.cross_mps)
+    return content_token("Planner", a["skyway"].token(), wind, a["stations"].token(), a["model"].token(),
+                         a["mode"], a["formation_objective"], a["formation"], a["max_labels"],
+                         a["station_graph_max_entries"])
+
+
+def cached_planner(skyway: Skyway, *, max_snap_m: float = DEFAULT_MAX_SNAP_M, **kwargs: Any) -> Planner:
+    """The :class:`Planner` of these arguments (those of :class:`Planner`) from this process's
+    planner cache, built (and kept) on a miss. :func:`compose` and :func:`compose_many` use it,
+    so a loop of one-off calls on the same skyway, wind, stations and model pays for the
+    planner and its station graph once. The cache holds the :data:`PLANNER_CACHE_SIZE` most
+    recently used planners (a Porto planner with its station graph is about 0.5 GB);
+    :func:`planner_cache_info` counts its hits, :func:`clear_planner_cache` empties it. The key
+    is the planner's content token (:meth:`Planner.token`), so an equal skyway built again, or
+    unpickled, finds the same planner."""
+    snap_m = check_max_snap(max_snap_m)
+    checked = _checked_args(skyway, **kwargs)
+
+    def build() -> Planner:
+        p = Planner.__new__(Planner)
+        p._setup(checked, snap_m)
+        return p
+
+    return _CACHE.get_or_build(f"{_token_of(checked[0])}|max_snap_m={snap_m!r}", build)
+
+
 class Planner:
     """A skyway, its wind, stations, a swarm and a formation rule, prepared once (in Rust) for
-    many route queries. :func:`compose` and :func:`compose_many` build one per call.
+    many route queries. :func:`compose` and :func:`compose_many` take theirs from a small
+    process-wide cache (:func:`cached_planner`), so repeated one-off calls build it once.
 
     Args: see :func:`compose`. ``formation`` (Fixed only) names the formation for the whole trip
     instead of the core's Fixed choice from the averaged wind of all the skyway's services.
     ``station_graph_max_entries`` is the memory budget of the station graph
-    (:data:`DEFAULT_STATION_GRAPH_MAX_ENTRIES`; see :meth:`prepare`).
+    (:data:`DEFAULT_STATION_GRAPH_MAX_ENTRIES`; see :meth:`prepare`). ``max_snap_m``: a place
+    given as ``(lat, lon)`` is snapped to its nearest node, and refused (InputError naming the
+    distance) when that node is farther than this (m; default 500; ``math.inf``: no limit).
     """
 
     def __init__(self, skyway: Skyway, *, swarm: Swarm | None = None, table: FormationTable | None = None,
@@ -118,35 +227,20 @@ class Planner:
                  wind_scaling: Scaling = "paper", formation: str | None = None,
                  max_labels: int = DEFAULT_MAX_LABELS,
                  station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES,
-                 model: EnergyModel | None = None) -> None:
-        if not isinstance(skyway, Skyway):
-            raise TypeError(f"skyway: expected a Skyway, got {type(skyway).__name__}")
-        check_choice("mode", mode, MODES)
-        check_choice("formation_objective", formation_objective, OBJECTIVES)
-        check_choice("wind_scaling", wind_scaling, SCALINGS)
-        if isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1:
-            raise InputError(f"max_labels: expected an integer >= 1, got {max_labels!r}", arg="max_labels")
-        if (isinstance(station_graph_max_entries, bool) or not isinstance(station_graph_max_entries, (int, np.integer))
-                or station_graph_max_entries < 0):
-            raise InputError(f"station_graph_max_entries: expected an integer >= 0, got {station_graph_max_entries!r}",
-                             arg="station_graph_max_entries")
-        if model is None:
-            swarm, table = resolve(swarm, table)
-            model = EnergyModel(table, swarm, wind_scaling)
-        elif not isinstance(model, EnergyModel):
-            raise TypeError(f"model: expected an EnergyModel, got {type(model).__name__}")
-        elif swarm is not None or table is not None or wind_scaling not in ("paper", model.wind_scaling):
-            raise InputError("model: give either model= or swarm=/table=/wind_scaling=, not both", arg="model")
+                 model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M) -> None:
+        self._setup(_checked_args(
+            skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
+            formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
+            max_labels=max_labels, station_graph_max_entries=station_graph_max_entries, model=model), max_snap_m)
+
+    def _setup(self, checked: tuple[dict[str, Any], int | None, np.ndarray, np.ndarray], max_snap_m: float) -> None:
+        a, fixed, speed, codes = checked
+        skyway, model, st = a["skyway"], a["model"], a["stations"]
         table, swarm = model.table, model.swarm
-        fixed: int | None = None
-        if formation is not None:
-            if mode != "fixed":
-                raise InputError("formation: only with mode='fixed' (Adaptive chooses per service)", arg="formation")
-            if formation not in table.formations:
-                raise InputError(f"formation: expected one of {table.formations}, got {formation!r}", arg="formation")
-            fixed = table.formations.index(formation)
-        st = resolve_stations(skyway, stations)
-        speed, codes = service_wind(skyway, wind, table)
+        mode, formation_objective = a["mode"], a["formation_objective"]
+        max_labels, station_graph_max_entries = a["max_labels"], a["station_graph_max_entries"]
+        self._args: dict[str, Any] = a
+        self._token: str | None = None
         self.skyway = skyway
         self.model = model
         self.swarm = swarm
@@ -156,6 +250,7 @@ class Planner:
         self.formation_objective: Objective = formation_objective
         self.wind_scaling: Scaling = model.wind_scaling
         self.capacity_j = float(swarm.capacity_j)
+        self.max_snap_m = check_max_snap(max_snap_m)
         self.options = _core.ComposeOptions(mode, formation_objective, fixed, int(max_labels),
                                             int(station_graph_max_entries))
         self._core = _core.Composer(
@@ -165,6 +260,27 @@ class Planner:
             np.ascontiguousarray(st.pads, dtype=np.int64), np.ascontiguousarray(st.charge_power_w, dtype=np.float64),
             self.options,
         )
+        with _LOCK:
+            _STATS["builds"] += 1
+
+    # ------------------------------------------------------------------ pickling
+    def token(self) -> str:
+        """A content token (hex digest) of everything the planner was built from (network, wind,
+        stations, energy model, options): equal planners have equal tokens in every process."""
+        if self._token is None:
+            self._token = _token_of(self._args)
+        return self._token
+
+    def __dask_tokenize__(self) -> str:
+        return self.token()
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """The compiled composer cannot be pickled: a planner pickles as what it was built from
+        (skyway, wind, stations, energy model, options) and its token, and is built again on the
+        other side. A process keeps the planners it unpickled in a small cache keyed by that
+        token (:func:`planner_cache_info`), so a Dask worker builds a planner, and its station
+        graph, once however many chunks and calls send it."""
+        return (_restore, (self.token(), pickle.dumps(self._args, protocol=pickle.HIGHEST_PROTOCOL)))
 
     @property
     def fixed_formation(self) -> str | None:
@@ -177,14 +293,23 @@ class Planner:
         return self._core.services()
 
     def index(self, arg: str, node: Any) -> int:
+        """The node index of a node id, or of the node a place ``(lat, lon)`` snaps to."""
+        return self.locate(arg, node)[0]
+
+    def locate(self, arg: str, node: Any) -> tuple[int, float | None]:
+        """(node index, snap distance in m) of a node id (distance None) or of a place
+        ``(lat, lon)``, snapped to its nearest node within :attr:`max_snap_m`."""
+        if is_point(node):
+            return snap(self.skyway, node[0], node[1], self.max_snap_m, arg)
         try:
-            return self.skyway.node_index(node)
+            return self.skyway.node_index(node), None
         except KeyError:
             raise KeyError(f"{arg}: node {node!r} is not in this skyway") from None
         except TypeError as e:
             raise TypeError(f"{arg}: {e}") from None
 
-    def _route(self, d: RouteArrays, source: Any, target: Any, objective: RouteObjective, method: Method) -> Route:
+    def _route(self, d: RouteArrays, source: Any, target: Any, objective: RouteObjective, method: Method,
+               snap_m: tuple[float | None, float | None] = (None, None)) -> Route:
         sky = self.skyway
         status = int(d["status"])
         idx = np.asarray(d["nodes"], dtype=np.int64)
@@ -204,7 +329,8 @@ class Planner:
             capacity_j=self.capacity_j, stops=stops, total_time_s=float(d["total_time_s"]),
             total_energy_j=float(d["total_energy_j"]), travel_time_s=float(d["travel_time_s"]),
             node_time_s=float(d["node_time_s"]), labels=int(d["labels"]), optimal=bool(d["optimal"]), length_m=np.asarray(sky.length_m)[svc],
-            lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx],
+            lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx], source_snap_m=snap_m[0], target_snap_m=snap_m[1],
+            lower_bound=float(d["lower_bound"]), elapsed_s=float(d["elapsed_s"]),
         )
 
     def prepare(self) -> int:
@@ -216,23 +342,109 @@ class Planner:
         on trips with several stops)."""
         return int(self._core.station_graph_legs())
 
-    def route(self, source: Any, target: Any, *, objective: RouteObjective = "time", method: Method = "exact") -> Route:
-        """One route between two node ids."""
+    def route(self, source: Any, target: Any, *, objective: RouteObjective = "time", method: Method = "exact",
+              epsilon: float = 0.0, time_limit_s: float | None = None) -> Route:
+        """One route between two nodes: node ids, or places ``(lat, lon)`` snapped to the nearest
+        node (``route.source`` is then the node id and ``route.source_snap_m`` the distance).
+
+        ``epsilon`` (>= 0, default 0: exact): a bounded approximation, the route is proven within
+        ``(1 + epsilon)`` of the optimum. ``time_limit_s`` (> 0, default None): stop the search
+        after this long and return the best route known (a baseline's), with its proven
+        ``route.lower_bound`` and ``route.gap``; status 'time limit' when none is known. Both
+        are for the exact method (the baselines ignore them)."""
         check_choice("objective", objective, ROUTE_OBJECTIVES)
         check_choice("method", method, METHODS)
-        s, t = self.index("source", source), self.index("target", target)
-        d = self._core.route(s, t, objective, method)
-        return self._route(d, source, target, objective, method)
+        eps, lim = check_limits(epsilon, time_limit_s)
+        (s, ds), (t, dt) = self.locate("source", source), self.locate("target", target)
+        d = self._core.route(s, t, objective, method, eps, lim)
+        sky = self.skyway
+        a = sky.node_id(s) if ds is not None else source
+        b = sky.node_id(t) if dt is not None else target
+        return self._route(d, a, b, objective, method, (ds, dt))
+
+    def _route_many_chunked(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method,
+                            full: bool, threads: int | None, progress: bool | Callable[[int], None],
+                            chunk_size: int | None = None,
+                            limits: tuple[float, float | None] = (0.0, None)) -> dict[str, Any]:
+        n = int(src.shape[0])
+        # few, large chunks: each chunk end waits for its slowest request (the other threads idle),
+        # so 20 steps of the bar cost little even with Porto's heavy tail
+        size = chunk_size or max(256, -(-n // 20))
+        tick = progress if callable(progress) else None
+        if n <= size:
+            one = dict(self._core.route_many(src, tgt, objective, method, full, threads, *limits))
+            if tick is not None:
+                tick(n)
+            return one
+        bar = None if tick is not None else _bar(n, bool(progress))
+        parts: list[dict[str, Any]] = []
+        try:
+            for a in range(0, n, size):
+                b = min(a + size, n)
+                parts.append(dict(self._core.route_many(np.ascontiguousarray(src[a:b]), np.ascontiguousarray(tgt[a:b]),
+                                                        objective, method, full, threads, *limits)))
+                if bar is not None:
+                    bar.update(b - a)
+                if tick is not None:
+                    tick(b - a)
+        finally:
+            if bar is not None:
+                bar.close()
+        out: dict[str, Any] = {}
+        for k, v in parts[0].items():
+            out[k] = [x for p in parts for x in p[k]] if isinstance(v, list) else np.concatenate([p[k] for p in parts])
+        return out
+
+    def _batch(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method, full: bool,
+               threads: int | None, limits: tuple[float, float | None] = (0.0, None)) -> RouteBatch:
+        """One chunk by node index (a Dask task runs this on a worker)."""
+        src = aligned(np.asarray(src, dtype=np.int64))  # arrays sent through Dask may arrive unaligned
+        tgt = aligned(np.asarray(tgt, dtype=np.int64))
+        out = self._core.route_many(src, tgt, objective, method, bool(full), threads, *limits)
+        routes = None
+        if full:
+            sky = self.skyway
+            routes = [self._route(d, sky._id(sky.node_ids, src[k]), sky._id(sky.node_ids, tgt[k]), objective, method)
+                      for k, d in enumerate(out["routes"])]
+        return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
+                          total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
+                          node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
+                          labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"], elapsed_s=out["elapsed_s"],
+                          routes=routes)
 
     def route_many(self, pairs: Iterable[tuple[Any, Any]] | np.ndarray, *, objective: RouteObjective = "time", method: Method = "exact",
-                   full: bool = True, threads: int | None = None, by_index: bool = False) -> RouteBatch:
+                   full: bool = True, threads: int | None = None, by_index: bool = False,
+                   progress: bool | Callable[[int], None] = True, client: Any = None, chunk_size: int | None = None,
+                   retries: int = DEFAULT_RETRIES, epsilon: float = 0.0,
+                   time_limit_s: float | None = None) -> RouteBatch:
         """Many routes in parallel in Rust (rayon, GIL released); results do not depend on
-        ``threads``. ``pairs`` are (source, target) node ids, or node indices with ``by_index``.
-        With ``full`` the batch also holds every :class:`Route`."""
+        ``threads`` (nor on the chunks). ``pairs`` are (source, target) node ids or places, or
+        node indices with ``by_index``. With ``full`` the batch also holds every :class:`Route`
+        (``batch[k]``, ``for route in batch``). ``progress``: a tqdm bar on stderr for a batch
+        that takes more than 1 s, or a callable given the number of requests of each finished
+        chunk (locally the requests run in chunks of ``max(256, n / 20)``, or
+        ``chunk_size``, each one GIL-free core call; Ctrl-C stops between and inside chunks).
+
+        On a Dask cluster (``client``, a ``distributed.Client``; the ``distributed`` extra) the
+        requests are cut into chunks of ``chunk_size`` (default: about 4 chunks per worker
+        thread), one task each. The planner goes to every worker once and each worker builds it,
+        with its station graph, once and keeps it for every chunk (and later calls;
+        :func:`planner_cache_info`). A chunk that fails is re-run up to ``retries`` times; one on
+        a worker that dies is given to another. The batch comes back in request order, identical
+        to the local run. ``threads`` (default: the host's cores shared among its Dask threads)
+        is the Rust thread count of each chunk. ``epsilon`` and ``time_limit_s`` (per request):
+        see :meth:`route`."""
         check_choice("objective", objective, ROUTE_OBJECTIVES)
         check_choice("method", method, METHODS)
+        limits = check_limits(epsilon, time_limit_s)
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
             raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
+        if not (isinstance(progress, bool) or callable(progress)):
+            raise TypeError(f"progress: expected True or False (or a callable), got {progress!r}")
+        size = check_chunk_size(chunk_size)
+        if client is not None:
+            check_client(client)
+        locs: list[tuple[tuple[int, float | None], tuple[int, float | None]]] = []
         if by_index:
             arr = index_pairs(pairs, self.skyway.n_nodes)
             src, tgt = np.ascontiguousarray(arr[:, 0]), np.ascontiguousarray(arr[:, 1])
@@ -243,20 +455,119 @@ class Planner:
             for k, p in enumerate(plist):
                 if not (isinstance(p, (tuple, list)) and len(p) == 2):
                     raise TypeError(f"pairs[{k}]: expected a (source, target) pair, got {p!r}")
-            src = np.array([self.index(f"pairs[{k}] source", p[0]) for k, p in enumerate(plist)], dtype=np.int64)
-            tgt = np.array([self.index(f"pairs[{k}] target", p[1]) for k, p in enumerate(plist)], dtype=np.int64)
-        out = self._core.route_many(src, tgt, objective, method, bool(full), threads)
+            locs = [(self.locate(f"pairs[{k}] source", p[0]), self.locate(f"pairs[{k}] target", p[1]))
+                    for k, p in enumerate(plist)]
+            src = np.array([a[0] for a, _ in locs], dtype=np.int64)
+            tgt = np.array([b[0] for _, b in locs], dtype=np.int64)
+        n = int(src.shape[0])
+        if client is not None and n:
+            size = size or auto_chunk_size(n, client)
+            by_host = host_threads(client) if threads is None else {}
+            items = [(src[c], tgt[c], objective, method, bool(full), threads, by_host, limits)
+                     for c in chunks(n, size)]
+            bar = None if callable(progress) else _bar(n, bool(progress))
+            user_tick = progress if callable(progress) else None
+            tick = None
+            if bar is not None:
+                tick = lambda k: bar.update(len(items[k][0]))  # noqa: E731
+            elif user_tick is not None:
+                tick = lambda k: user_tick(len(items[k][0]))  # noqa: E731
+            try:
+                batch = RouteBatch.concat(map_ordered(client, _route_chunk, self, items, retries=retries,
+                                                      label="sdaas-route", progress=tick))
+            finally:
+                if bar is not None:
+                    bar.close()
+            if ids is None or batch.routes is None:
+                return batch
+            out_routes = batch.routes
+        else:
+            out = self._route_many_chunked(src, tgt, objective, method, bool(full), threads, progress, size, limits)
+            out_routes = None
         routes = None
         if full:
             sky = self.skyway
             routes = []
-            for k, d in enumerate(out["routes"]):
-                a, b = (ids[k][0], ids[k][1]) if ids is not None else (sky._id(sky.node_ids, src[k]), sky._id(sky.node_ids, tgt[k]))
-                routes.append(self._route(d, a, b, objective, method))
+            for k in range(n):
+                snaps: tuple[float | None, float | None] = (None, None)
+                if ids is not None:
+                    (_, ds), (_, dt) = locs[k]
+                    snaps = (ds, dt)
+                    a = sky.node_id(int(src[k])) if ds is not None else ids[k][0]
+                    b = sky.node_id(int(tgt[k])) if dt is not None else ids[k][1]
+                else:
+                    a, b = sky._id(sky.node_ids, src[k]), sky._id(sky.node_ids, tgt[k])
+                if out_routes is not None:
+                    routes.append(dataclasses.replace(out_routes[k], source=a, target=b, source_snap_m=snaps[0],
+                                                      target_snap_m=snaps[1]))
+                else:
+                    routes.append(self._route(out["routes"][k], a, b, objective, method, snaps))
+        if out_routes is not None:
+            return dataclasses.replace(batch, routes=routes)
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
                           node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
-                          labels=out["labels"], optimal=out["optimal"], routes=routes)
+                          labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"], elapsed_s=out["elapsed_s"],
+                          routes=routes)
+
+
+
+def _route_chunk(planner: Planner, item: tuple[Any, ...]) -> RouteBatch:
+    """One chunk of :meth:`Planner.route_many` on a Dask worker (by node index)."""
+    src, tgt, objective, method, full, threads, by_host, limits = item
+    t = threads if threads is not None else task_threads(by_host)
+    return planner._batch(src, tgt, objective, method, full, t, limits)
+
+
+_LOCK = threading.Lock()
+_STATS = {"builds": 0, "restores": 0}
+PLANNER_CACHE_SIZE = 4
+"""Planners a process keeps (least recently used dropped first): those it unpickled and those
+:func:`compose` / :func:`compose_many` built (:func:`cached_planner`)."""
+_CACHE = TokenCache(PLANNER_CACHE_SIZE)
+
+
+def _restore(token: str, blob: bytes) -> Planner:
+    """Unpickles a :class:`Planner`: the cached one of this token, or a new one (built once)."""
+    with _LOCK:
+        _STATS["restores"] += 1
+
+    def build() -> Planner:
+        args = pickle.loads(blob)
+        skyway = args.pop("skyway")
+        p = Planner(skyway, **args)
+        p._token = token
+        return p
+
+    return _CACHE.get_or_build(token, build)
+
+
+def planner_cache_info() -> dict[str, int]:
+    """This process's planner counters: ``builds`` (compiled composers built, each with its own
+    station graph), ``restores`` (planners unpickled), ``hits`` (unpickled planners taken from
+    the cache, not built), ``cached`` (planners held). On a cluster:
+    ``client.run(planner_cache_info)`` gives them per worker."""
+    with _LOCK:
+        return {"builds": _STATS["builds"], "restores": _STATS["restores"], "hits": _CACHE.hits,
+                "cached": len(_CACHE)}
+
+
+def clear_planner_cache() -> None:
+    """Empties this process's planner cache and zeroes its counters."""
+    _CACHE.clear()
+    with _LOCK:
+        _STATS["builds"] = _STATS["restores"] = 0
+
+
+def _bar(total: int, enabled: bool) -> Any:
+    """A tqdm bar on stderr shown after 1 s (None when disabled)."""
+    if not isinstance(enabled, bool):
+        raise TypeError(f"progress: expected True or False, got {enabled!r}")
+    if not enabled:
+        return None
+    from tqdm import tqdm  # type: ignore[import-untyped, unused-ignore]
+
+    return tqdm(total=total, desc="routes", unit="route", delay=1.0, leave=False)
 
 
 def compose(
@@ -276,12 +587,17 @@ def compose(
     method: Method = "exact",
     max_labels: int = DEFAULT_MAX_LABELS,
     model: EnergyModel | None = None,
+    max_snap_m: float = DEFAULT_MAX_SNAP_M,
+    epsilon: float = 0.0,
+    time_limit_s: float | None = None,
 ) -> Route:
-    """The best delivery route of the swarm from ``source`` to ``target`` (node ids).
+    """The best delivery route of the swarm from ``source`` to ``target`` (node ids or places).
 
     Args:
         skyway: the network (:class:`~sdaas_fast.Skyway`).
-        source, target: node ids; an unknown id is a KeyError naming it.
+        source, target: node ids (an unknown id is a KeyError naming it), or places
+            ``(lat, lon)`` in degrees, snapped to the nearest node (:meth:`Skyway.nearest_node`);
+            the route reports the distance in ``source_snap_m`` / ``target_snap_m``.
         swarm, table: the swarm (battery levels, reserves, payloads) and formation table
             (defaults: the paper's five DJI Phantom 3 at full battery, Table 3).
         mode: ``"adaptive"``: each service in the formation the selection picks for its own wind;
@@ -302,14 +618,26 @@ def compose(
             (see :mod:`sdaas_fast.experiments.baselines`).
         max_labels: stop the search beyond this many labels (status 'label limit').
         model: an :class:`~sdaas_fast.energy.EnergyModel` instead of swarm, table and wind_scaling.
+        max_snap_m: a place farther than this (m, default 500) from every node is an
+            :class:`~sdaas_fast.InputError` naming the distance (``math.inf``: no limit).
+        epsilon: a bounded approximation (>= 0; 0, the default, is exact): the route is proven
+            within ``(1 + epsilon)`` of the optimum (``route.lower_bound``, ``route.gap``).
+        time_limit_s: stop the exact search after this long (s) and return the best route
+            known, not proven optimal, with its proven ``route.lower_bound`` and ``route.gap``
+            (status 'time limit' when none is known).
 
     Returns:
         A :class:`Route`; ``route.feasible`` is False with ``route.reason`` when there is none.
+
+    The planner (and its station graph, seconds to build on a city) comes from a small
+    process-wide cache keyed by the content of these arguments (:func:`cached_planner`), so a
+    loop of ``compose`` calls on one skyway costs what :meth:`Planner.route` costs after the
+    first call.
     """
-    p = Planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
-                formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
-                max_labels=max_labels, model=model)
-    return p.route(source, target, objective=objective, method=method)
+    p = cached_planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
+                       formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
+                       max_labels=max_labels, model=model, max_snap_m=max_snap_m)
+    return p.route(source, target, objective=objective, method=method, epsilon=epsilon, time_limit_s=time_limit_s)
 
 
 def compose_many(
@@ -329,13 +657,23 @@ def compose_many(
     max_labels: int = DEFAULT_MAX_LABELS,
     threads: int | None = None,
     model: EnergyModel | None = None,
-) -> list[Route]:
-    """:func:`compose` for many (source, target) pairs of node ids, run in parallel in Rust
-    (rayon, GIL released). Results do not depend on ``threads``. For summary arrays only (faster
-    on large batches) use ``Planner(...).route_many(pairs, full=False)``."""
-    p = Planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
-                formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
-                max_labels=max_labels, model=model)
-    batch = p.route_many(pairs, objective=objective, method=method, full=True, threads=threads)
-    assert batch.routes is not None
-    return batch.routes
+    max_snap_m: float = DEFAULT_MAX_SNAP_M,
+    progress: bool = True,
+    client: Any = None,
+    chunk_size: int | None = None,
+    epsilon: float = 0.0,
+    time_limit_s: float | None = None,
+) -> RouteBatch:
+    """:func:`compose` for many (source, target) pairs of node ids or places, run in parallel in
+    Rust (rayon, GIL released). Results do not depend on ``threads``. Returns a
+    :class:`RouteBatch` with every route: ``len(batch)``, ``batch[k]`` (a :class:`Route`),
+    ``for route in batch``, and the summary arrays. ``progress``: a tqdm bar after 1 s. With ``client`` (a ``distributed.Client``) the pairs run
+    in chunks of ``chunk_size`` on the Dask cluster (:meth:`Planner.route_many`); the routes
+    come back in order, identical to the local run. ``epsilon`` and ``time_limit_s`` (per
+    request): see :func:`compose`. For
+    summary arrays only (faster on large batches) use ``Planner(...).route_many(pairs, full=False)``."""
+    p = cached_planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
+                       formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
+                       max_labels=max_labels, model=model, max_snap_m=max_snap_m)
+    return p.route_many(pairs, objective=objective, method=method, full=True, threads=threads, progress=progress,
+                        client=client, chunk_size=chunk_size, epsilon=epsilon, time_limit_s=time_limit_s)

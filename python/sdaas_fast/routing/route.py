@@ -3,14 +3,34 @@ none) and :class:`RouteBatch` (summary arrays of many)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Iterator
+from dataclasses import dataclass, field, fields
+from typing import Any, TypeVar, overload
 
 import numpy as np
 
 from .defaults import STATUS
 
 __all__ = ["Route", "RouteBatch", "Stop"]
+
+_T = TypeVar("_T")
+
+
+def _restore(cls: type[_T], values: dict[str, Any]) -> _T:
+    """Unpickles a :class:`Route` or :class:`RouteBatch` from its fields."""
+    return cls(**values)
+
+
+def _fields(obj: Any) -> dict[str, Any]:
+    return {f.name: getattr(obj, f.name) for f in fields(obj)}
+
+
+def _gap(value: float, bound: float) -> float:
+    if value != value or bound != bound:
+        return float("nan")
+    if value > 0:
+        return max(0.0, (value - bound) / value)
+    return 0.0 if value == bound else float("nan")
 
 
 @dataclass(frozen=True)
@@ -56,8 +76,17 @@ class Route:
         total_energy_j: flight energy of the whole swarm (J).
         labels: labels the search created (its work).
         optimal: the exact search proved the route optimal. False for the baselines, and for
-            the exact search when it reached ``max_labels`` and returned the best route it knew
-            (the better baseline's); ``status`` is then 'ok'.
+            the exact search when it reached ``max_labels`` or ``time_limit_s`` and returned the
+            best route it knew (the better baseline's; ``status`` is then 'ok'), or ran with
+            ``epsilon > 0``.
+        lower_bound: a proven lower bound of the optimum in the route's objective (s for
+            ``time``, J for ``energy``): the route's own value when it is proven optimal; NaN for
+            the baselines and without a route. ``gap`` is ``(value - lower_bound) / value``, 0
+            when optimal; ``lower_bound_s`` the bound of a ``time`` route (NaN otherwise).
+        elapsed_s: the query's wall-clock time in the core (s).
+        source_snap_m, target_snap_m: when the source (target) was given as a place
+            ``(lat, lon)``, the distance (m) from it to the node it was snapped to; None for a
+            node id.
     """
 
     feasible: bool
@@ -87,6 +116,27 @@ class Route:
     length_m: np.ndarray = field(repr=False)
     lat: np.ndarray = field(repr=False)
     lon: np.ndarray = field(repr=False)
+    source_snap_m: float | None = None
+    target_snap_m: float | None = None
+    lower_bound: float = float("nan")
+    elapsed_s: float = float("nan")
+
+    @property
+    def value(self) -> float:
+        """The route's value in its objective: ``total_time_s`` (time) or ``total_energy_j``."""
+        return self.total_time_s if self.objective == "time" else self.total_energy_j
+
+    @property
+    def gap(self) -> float:
+        """Proven relative gap ``(value - lower_bound) / value`` (0: proven optimal; NaN without
+        a bound)."""
+        return _gap(self.value, self.lower_bound)
+
+    @property
+    def lower_bound_s(self) -> float:
+        """The proven lower bound of the optimal delivery time (s) of a ``time`` route (NaN for
+        an ``energy`` route, whose bound is ``lower_bound`` in J)."""
+        return self.lower_bound if self.objective == "time" else float("nan")
 
     @property
     def battery_level(self) -> np.ndarray:
@@ -113,6 +163,10 @@ class Route:
 
     def __bool__(self) -> bool:
         return self.feasible
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its fields (arrays, stops and numbers)."""
+        return (_restore, (Route, _fields(self)))
 
     def __repr__(self) -> str:
         if not self.feasible:
@@ -195,9 +249,11 @@ def _jsonable(x: Any) -> Any:
     return x if isinstance(x, (int, float, str)) else str(x)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class RouteBatch:
-    """Per-request summary arrays of :meth:`Planner.route_many` (one entry per request).
+    """Many routes: what :meth:`Planner.route_many` and :func:`compose_many` return. Per-request
+    summary arrays (one entry per request), and with ``full`` every :class:`Route`: the batch is
+    a sequence of them (``len(batch)``, ``batch[k]``, ``batch[a:b]`` (a list), ``for r in batch``).
 
     ``status`` codes index :data:`STATUS` ('ok', 'unreachable', 'battery', 'label limit');
     times (s) and energies (J) are NaN where infeasible."""
@@ -213,11 +269,64 @@ class RouteBatch:
     n_hops: np.ndarray
     labels: np.ndarray
     optimal: np.ndarray
+    lower_bound: np.ndarray
+    """Per request: the proven lower bound of the optimum (see :attr:`Route.lower_bound`)."""
+    elapsed_s: np.ndarray
+    """Per request: its wall-clock time in the core (s), measured inside the batch."""
     routes: list[Route] | None = None
 
     @property
     def feasible(self) -> np.ndarray:
+        """Per request: a route exists."""
         return np.asarray(self.status == 0)
+
+    def gap(self, objective: str = "time") -> np.ndarray:
+        """Per request: the proven relative gap in ``objective`` (that of the batch's requests;
+        0 where proven optimal, NaN without a route or a bound)."""
+        v = self.total_time_s if objective == "time" else self.total_energy_j
+        return np.array([_gap(float(a), float(b)) for a, b in zip(v, self.lower_bound, strict=True)])
+
+    def __len__(self) -> int:
+        return int(self.status.shape[0])
+
+    def _full(self) -> list[Route]:
+        if self.routes is None:
+            raise TypeError("this batch holds summary arrays only (route_many(..., full=False)); use full=True for "
+                            "the routes")
+        return self.routes
+
+    @overload
+    def __getitem__(self, k: int) -> Route: ...
+
+    @overload
+    def __getitem__(self, k: slice) -> list[Route]: ...
+
+    def __getitem__(self, k: int | slice) -> Route | list[Route]:
+        return self._full()[k]
+
+    def __iter__(self) -> Iterator[Route]:
+        return iter(self._full())
+
+    def __repr__(self) -> str:
+        c = self.counts()
+        return (f"RouteBatch({len(self)} requests: " + ", ".join(f"{k} {v}" for k, v in c.items() if v)
+                + ("" if self.routes is not None else "; summary only") + ")")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its arrays (and routes, when it holds them)."""
+        return (_restore, (RouteBatch, _fields(self)))
+
+    @classmethod
+    def concat(cls, parts: list[RouteBatch]) -> RouteBatch:
+        """The batches one after the other (request order kept); routes only if every part has them."""
+        if not parts:
+            raise ValueError("RouteBatch.concat: no batches")
+        names = [f.name for f in fields(cls) if f.name != "routes"]
+        values: dict[str, Any] = {n: np.concatenate([getattr(p, n) for p in parts]) for n in names}
+        routes = None
+        if all(p.routes is not None for p in parts):
+            routes = [r for p in parts for r in (p.routes or [])]
+        return cls(**values, routes=routes)
 
     def counts(self) -> dict[str, int]:
         c = np.bincount(self.status.astype(np.int64), minlength=len(STATUS))

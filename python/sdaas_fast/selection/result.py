@@ -4,14 +4,14 @@
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
     from .._types import OutputName
-    from ..energy.model import Mode, Objective
+    from ..energy.model import Assignment, Mode, Objective
     from ..wind.scaling import Scaling
 
 __all__ = ["OUTPUTS", "REASON_LABELS", "PartialSelection", "Reason", "SelectionResult"]
@@ -49,9 +49,14 @@ class SelectionResult:
             batteries and no reserve this is the fraction of battery used. NaN if unsafe.
         min_reserve_j: the worst drone's energy left above its reserve after the flight (J).
         drone_energy_j: (services, drones) per-drone energy (J), when asked for.
+        assignment_rule: ``"fixed"`` (drone i flies position i, the paper) or ``"best"``.
+        assignment: with ``assignment_rule="best"``, (services, drones) int8: the formation
+            position each drone flies on the service (a permutation per row); rows of -1 where
+            the wind is unsafe (not evaluated). None with ``"fixed"`` (the identity).
         fixed_formation, fixed_wind_speed, fixed_wind_dir, fixed_length_m: for Fixed, the formation
             chosen and the averaged wind (mean speed m/s, modal direction code) and mean length
-            (m) it was chosen from, over the services with safe wind; None for Adaptive.
+            (m) it was chosen from, over the services with safe wind; None for Adaptive. The
+            name forms: ``fixed_formation_name``, ``fixed_wind_dir_name``.
     """
 
     selected: np.ndarray
@@ -66,6 +71,8 @@ class SelectionResult:
     formations: tuple[str, ...]
     directions: tuple[str, ...]
     drone_energy_j: np.ndarray | None = None
+    assignment_rule: Assignment = "fixed"
+    assignment: np.ndarray | None = None
     fixed_formation: int | None = None
     fixed_wind_speed: float | None = None
     fixed_wind_dir: int | None = None
@@ -73,6 +80,10 @@ class SelectionResult:
 
     def __len__(self) -> int:
         return int(self.selected.shape[0])
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as its arrays and fields."""
+        return (_restore, ({f.name: getattr(self, f.name) for f in fields(self)},))
 
     @property
     def n_selected(self) -> int:
@@ -97,6 +108,13 @@ class SelectionResult:
         f = self.fixed_formation
         return None if f is None or f < 0 else self.formations[f]
 
+    @property
+    def fixed_wind_dir_name(self) -> str | None:
+        """Name of the modal wind direction Fixed chose from (``front``, ``right``, ``left``),
+        or None for Adaptive."""
+        d = self.fixed_wind_dir
+        return None if d is None or d < 0 else self.directions[d]
+
     def counts(self) -> dict[str, int]:
         """How many services were kept and why the others were left out."""
         c = np.bincount(self.reason, minlength=3)
@@ -107,10 +125,15 @@ class SelectionResult:
         return float(self.energy_j[self.selected].sum())
 
     def __repr__(self) -> str:
-        extra = ""
+        extra = "" if self.assignment_rule == "fixed" else f", assignment={self.assignment_rule!r}"
         if self.mode == "fixed":
-            extra = f", fixed_formation={self.fixed_formation_name!r}"
+            extra += f", fixed_formation={self.fixed_formation_name!r}"
         return f"SelectionResult(mode={self.mode!r}, objective={self.objective!r}, {self.counts()}{extra})"
+
+
+def _restore(values: dict[str, Any]) -> SelectionResult:
+    """Unpickles a :class:`SelectionResult`."""
+    return SelectionResult(**values)
 
 
 @dataclass(frozen=True, eq=False)

@@ -5,7 +5,7 @@ Rust core through the one :class:`~sdaas_fast.energy.EnergyModel`. See
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any, overload
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -13,9 +13,11 @@ from .._types import OutputName
 from .._input import as_codes, as_float64, check_choice, check_lengths
 from ..energy.formation import FormationTable
 from ..energy.model import (
+    ASSIGNMENTS,
     DEFAULT_PARALLEL_THRESHOLD,
     MODES,
     OBJECTIVES,
+    Assignment,
     EnergyModel,
     Mode,
     Objective,
@@ -28,8 +30,8 @@ from ..skyway import Skyway
 from ..wind.scaling import SCALINGS, Scaling
 from .result import OUTPUTS, PartialSelection, SelectionResult
 
-__all__ = ["DEFAULT_PARALLEL_THRESHOLD", "DTYPES", "MODES", "OBJECTIVES", "Mode", "Objective", "check_outputs", "model_for",
-           "prepare", "resolve", "select"]
+__all__ = ["ASSIGNMENTS", "DEFAULT_PARALLEL_THRESHOLD", "DTYPES", "MODES", "OBJECTIVES", "Assignment", "Mode", "Objective",
+           "check_outputs", "model_for", "prepare", "resolve", "select"]
 
 
 def prepare(length_m: Any, wind_speed: Any, wind_dir: Any, mode: Any, objective: Any, wind_scaling: Any,
@@ -92,6 +94,7 @@ def select(
     return_drone_energy: bool = False,
     parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
     threads: int | None = None,
+    assignment: Assignment = "fixed",
     out: SelectionResult | PartialSelection | None = None,
     outputs: None = None,
 ) -> SelectionResult: ...
@@ -112,6 +115,7 @@ def select(
     return_drone_energy: bool = False,
     parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
     threads: int | None = None,
+    assignment: Literal["fixed"] = "fixed",
     out: SelectionResult | PartialSelection | None = None,
     outputs: Iterable[OutputName],
 ) -> PartialSelection: ...
@@ -131,6 +135,7 @@ def select(
     return_drone_energy: bool = False,
     parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
     threads: int | None = None,
+    assignment: Assignment = "fixed",
     out: SelectionResult | PartialSelection | None = None,
     outputs: Iterable[OutputName] | None = None,
 ) -> SelectionResult | PartialSelection:
@@ -154,6 +159,11 @@ def select(
         return_drone_energy: also return the (services, drones) per-drone energies (J).
         parallel_threshold: run in parallel (rayon, GIL released) from this many services on.
         threads: number of threads (default: all cores). Results do not depend on it.
+        assignment: who flies where. ``"fixed"`` (the paper): drone i flies position i of the
+            formation. ``"best"``: per service, the assignment of drones to positions with the
+            largest worst-drone reserve (ties: the lexicographically smallest); it keeps every
+            service ``"fixed"`` keeps, never with a lower reserve, and the positions flown are in
+            :attr:`SelectionResult.assignment`. See docs/model.md, "Who flies where".
         out: an earlier result (:class:`SelectionResult` or :class:`PartialSelection`) of the
             same number of services whose arrays are reused: the core writes into them (GIL
             released) instead of allocating new ones, and the result returned shares them. **The
@@ -165,7 +175,8 @@ def select(
         outputs: the names of the per-service outputs to compute (from :data:`OUTPUTS`:
             ``"selected"``, ``"formation"``, ``"energy_j"``, ``"reason"``, ``"worst_fraction"``,
             ``"min_reserve_j"``); the others are neither computed nor written, and the result is
-            a :class:`PartialSelection`. Default: all, and a :class:`SelectionResult`.
+            a :class:`PartialSelection`. Default: all, and a :class:`SelectionResult`. ``out`` and
+            ``outputs`` need ``assignment="fixed"``.
 
     Returns:
         A :class:`SelectionResult` (a :class:`PartialSelection` when ``outputs`` is given); the
@@ -194,16 +205,22 @@ def select(
         length, speed, codes, _, _ = prepare(length_m, wind_speed, wind_dir, mode, objective, m.wind_scaling, m.swarm, m.table)
     if isinstance(parallel_threshold, bool) or not isinstance(parallel_threshold, (int, np.integer)) or parallel_threshold < 0:
         raise InputError(f"parallel_threshold: expected an integer >= 0, got {parallel_threshold!r}", arg="parallel_threshold")
+    check_choice("assignment", assignment, ASSIGNMENTS)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
         raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
     if out is not None or outputs is not None:
+        if assignment != "fixed":
+            raise InputError(f"assignment: out= and outputs= need assignment='fixed', got {assignment!r}",
+                             arg="assignment")
         return _select_into(m, length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold),
                             threads, out, outputs)
-    arrays = m.select(length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold), threads)
-    return _result(m, mode, objective, dict(arrays))
+    arrays = m.select(length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold), threads,
+                      assignment)
+    return _result(m, mode, objective, assignment, dict(arrays))
 
 
-def _result(m: EnergyModel, mode: Mode, objective: Objective, out: dict[str, Any]) -> SelectionResult:
+def _result(m: EnergyModel, mode: Mode, objective: Objective, assignment: Assignment,
+            out: dict[str, Any]) -> SelectionResult:
     return SelectionResult(
         selected=out["selected"],
         formation=out["formation"],
@@ -212,6 +229,8 @@ def _result(m: EnergyModel, mode: Mode, objective: Objective, out: dict[str, Any
         worst_fraction=out["worst_fraction"],
         min_reserve_j=out["min_reserve_j"],
         drone_energy_j=out.get("drone_energy_j"),
+        assignment_rule=assignment,
+        assignment=out.get("assignment"),
         mode=mode,
         objective=objective,
         wind_scaling=m.wind_scaling,
@@ -247,7 +266,7 @@ def _select_into(m: EnergyModel, length: np.ndarray, speed: np.ndarray, codes: n
             bufs["drone_energy_j"] = np.empty((n, m.n_drones), dtype=np.float64)
     fixed = m.select_into(length, speed, codes, mode, objective, bufs, parallel_threshold, threads)
     if outputs is None:
-        return _result(m, mode, objective, {**bufs, **fixed})
+        return _result(m, mode, objective, "fixed", {**bufs, **fixed})
     return PartialSelection(
         outputs=names, n_services=n, mode=mode, objective=objective, wind_scaling=m.wind_scaling,
         formations=m.table.formations, directions=m.table.directions,

@@ -20,12 +20,14 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from .._executor import aligned, content_token
 from .._geo import bearing_deg
 from ..errors import InputError, warn
 from ..wind.measured import measured_wind
 from ..wind.service import ServiceWind
 from ..wind.synth import field_wind, paper_wind
 from .build import Roads, components, fmt_items, from_arrays, node_id
+from .places import nearest
 
 __all__ = ["REMOVED", "Skyway"]
 
@@ -203,6 +205,28 @@ class Skyway(metaclass=_SkywayType):
     def __deepcopy__(self, memo: dict[int, Any]) -> Skyway:
         return self
 
+    # ------------------------------------------------------------------ pickling
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as the constructor's arrays (nodes, roads, both lengths, stations, wind); the
+        derived arrays (services, headings, CSR, components) are computed again on the other
+        side, so a round trip gives the same skyway, read-only, with the same answers."""
+        return (_restore, ({
+            "node_ids": self.node_ids, "lat": self.lat, "lon": self.lon, "road_u": self.road_u,
+            "road_v": self.road_v, "length_fwd": self.length_m[0::2], "length_rev": self.length_m[1::2],
+            "pads": self.pads, "charge_power_w": self.charge_power_w, "highway": self.highway,
+            "dropped": {k: list(v) for k, v in self.dropped.items()}, "name": self.name, "wind": self._wind},))
+
+    def token(self) -> str:
+        """A content token (hex digest) of the network and its wind: equal skyways, in any
+        process, have equal tokens. Dask uses it as the key of a scattered skyway."""
+        w = self._wind
+        wind = None if w is None else (w.speed_mps, w.direction, w.head_mps, w.cross_mps, w.model)
+        return content_token("Skyway", self.name, self.node_ids, self.lat, self.lon, self.road_u, self.road_v,
+                             self.length_m, self.pads, self.charge_power_w, wind)
+
+    def __dask_tokenize__(self) -> str:
+        return self.token()
+
     # ------------------------------------------------------------------ sizes
     @property
     def n_nodes(self) -> int:
@@ -284,6 +308,12 @@ class Skyway(metaclass=_SkywayType):
         except TypeError:  # unhashable: a list, a dict, an array
             raise TypeError(f"node {node_id!r}: a node id is one hashable value (an int or a str), "
                             f"got {type(node_id).__name__}") from None
+
+    def nearest_node(self, lat: float, lon: float) -> tuple[Any, float]:
+        """(node id, distance in m) of the node nearest to the place (lat, lon) in degrees, by
+        great-circle distance. An :class:`InputError` when the network has no coordinates."""
+        i, d = nearest(self, lat, lon)
+        return self.node_id(i), d
 
     def out_services(self, node: int) -> np.ndarray:
         """Services leaving node index ``node`` (CSR slice)."""
@@ -369,13 +399,38 @@ class Skyway(metaclass=_SkywayType):
     def largest_component(self) -> Skyway:
         """A new skyway with only the largest connected component (wind kept).
         The nodes left out are recorded in ``dropped['outside_largest_component']``."""
-        node_keep = self.component == 0
-        road_keep = node_keep[self.road_u]
+        return self._keep(self.component == 0, "outside_largest_component")
+
+    def subnetwork(self, nodes: Any) -> Skyway:
+        """A new skyway of the given nodes (node indices, or a boolean mask over the nodes) and
+        the roads between them, with their wind. The nodes left out are recorded in
+        ``dropped['outside_subnetwork']``. The result may have several components
+        (:meth:`largest_component`)."""
+        a = np.asarray(nodes)
+        if a.dtype == bool:
+            if a.shape != (self.n_nodes,):
+                raise InputError(f"nodes: a mask needs shape ({self.n_nodes},), got {a.shape}", arg="nodes")
+            mask = a
+        else:
+            if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer):
+                raise InputError("nodes: expected node indices (1-d integers) or a boolean mask", arg="nodes")
+            if a.size and (a.min() < 0 or a.max() >= self.n_nodes):
+                k = int(np.flatnonzero((a < 0) | (a >= self.n_nodes))[0])
+                raise InputError(f"nodes[{k}] = {int(a[k])}: node indices must be in 0..{self.n_nodes}", arg="nodes",
+                                 index=k)
+            mask = np.zeros(self.n_nodes, dtype=bool)
+            mask[a] = True
+        if not mask.any():
+            raise InputError("nodes: no node selected", arg="nodes")
+        return self._keep(mask, "outside_subnetwork")
+
+    def _keep(self, node_keep: np.ndarray, reason: str) -> Skyway:
+        road_keep = node_keep[self.road_u] & node_keep[self.road_v]
         new_index = np.cumsum(node_keep) - 1
         dropped = dict(self.dropped)
         out_nodes = np.flatnonzero(~node_keep)
         if out_nodes.size:
-            dropped["outside_largest_component"] = [(self.node_id(i),) for i in out_nodes.tolist()]
+            dropped[reason] = [(self.node_id(i),) for i in out_nodes.tolist()]
         hw = None if self.highway is None else self.highway[road_keep]
         if hw is not None:
             hw.setflags(write=False)
@@ -390,3 +445,12 @@ class Skyway(metaclass=_SkywayType):
 
 def _warn_here(message: str) -> None:
     warn(message)
+
+
+def _restore(kwargs: dict[str, Any]) -> Skyway:
+    """Unpickles a :class:`Skyway` (see ``Skyway.__reduce__``)."""
+    kwargs = {k: aligned(v) for k, v in kwargs.items()}  # Dask may hand over unaligned buffers
+    for k in ("node_ids", "highway"):  # kept as given by the constructor
+        if isinstance(kwargs[k], np.ndarray):
+            kwargs[k].setflags(write=False)
+    return Skyway(**kwargs, warn=False)

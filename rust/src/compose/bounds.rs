@@ -124,6 +124,8 @@ pub(super) struct Scratch {
     aux2: Vec<f64>,
     touched: Vec<u32>,
     heap: BinaryHeap<Key1>,
+    /// Per node: in the region being built (every drone reaches the station); reset by `region`.
+    reach: Vec<bool>,
 }
 
 impl Scratch {
@@ -134,7 +136,13 @@ impl Scratch {
             aux2: vec![f64::INFINITY; n],
             touched: vec![],
             heap: BinaryHeap::new(),
+            reach: vec![false; n],
         }
+    }
+
+    /// The nodes the last search reached (finite `dist`), in the order reached.
+    pub(super) fn touched(&self) -> &[u32] {
+        &self.touched
     }
 
     fn clear(&mut self) {
@@ -151,7 +159,8 @@ impl Scratch {
 type Region = (Vec<(u32, f32, f32, f32, f32)>, u32);
 
 impl Composer {
-    /// Reverse Dijkstra over flyable services with weight `w(s)`: `dist[x] = min over (z, d0)
+    /// Reverse Dijkstra over flyable services with weight `w(r)` of reverse edge `r`
+    /// ([`Reverse`](super::network::Reverse)): `dist[x] = min over (z, d0)
     /// in init (d0 + path weight x -> z)`, only over nodes `allowed` and up to `limit`; the
     /// result is in `sc.dist` for the nodes in `sc.touched` (INF elsewhere).
     pub(super) fn reverse_limited(
@@ -177,13 +186,10 @@ impl Composer {
             if d > sc.dist[x] {
                 continue;
             }
-            for &s in &self.radj[self.rindptr[x]..self.rindptr[x + 1]] {
-                let s = s as usize;
-                if !self.flyable[s] {
-                    continue;
-                }
-                let y = self.u[s] as usize;
-                let nd = d + w(s);
+            let rev = &self.rev;
+            for r in rev.indptr[x]..rev.indptr[x + 1] {
+                let y = rev.from[r] as usize;
+                let nd = d + w(r);
                 if nd <= limit && nd < sc.dist[y] && allowed(y) {
                     if !sc.dist[y].is_finite() {
                         sc.touched.push(y as u32);
@@ -200,23 +206,25 @@ impl Composer {
         let n = self.n_drones;
         // energy[x * n + i]: drone i's least energy from x to dst (INF beyond a full battery)
         let mut first: Vec<u32> = vec![];
+        // drones after the first search only the nodes every drone before them reaches (every
+        // node of a feasible leg is in the region, so the least energy inside it is still a
+        // lower bound of a leg's)
+        let mut reach = std::mem::take(&mut sc.reach);
         for i in 0..n {
             let lim = self.full_j[i] * (1.0 + 1e-9);
-            self.reverse_limited(
-                sc,
-                &[(dst, 0.0)],
-                lim,
-                |s| self.drone_j[s * n + i],
-                |_| true,
-            );
+            let allowed = |y: usize| i == 0 || reach[y];
+            self.reverse_limited(sc, &[(dst, 0.0)], lim, |r| self.rev.drone(i)[r], allowed);
             if i == 0 {
                 first.extend_from_slice(&sc.touched);
             }
             for &x in &first {
-                energy[x as usize * n + i] = sc.dist[x as usize];
+                let x = x as usize;
+                let d = sc.dist[x];
+                energy[x * n + i] = d;
+                reach[x] = (i == 0 || reach[x]) && d.is_finite();
             }
         }
-        let ok = |x: usize| (0..n).all(|i| energy[x * n + i].is_finite());
+        let ok = |x: usize| reach[x];
         let p = self.power_w[dst];
         let k = self.pads[dst] as usize;
         // travel plus node time along one path: the node time is at least the sum of the jobs
@@ -227,7 +235,7 @@ impl Composer {
             sc,
             &[(dst, 0.0)],
             f64::INFINITY,
-            |s| self.time_s[s] + self.energy_j[s] / kp,
+            |r| self.rev.time[r] + self.rev.energy[r] / kp,
             ok,
         );
         for &x in &sc.touched {
@@ -243,14 +251,14 @@ impl Composer {
                 sc,
                 &[(dst, 0.0)],
                 f64::INFINITY,
-                |s| self.time_s[s] + smallest[s * (n + 1) + c] / p,
+                |r| self.rev.time[r] + smallest[r * (n + 1) + c] / p,
                 ok,
             );
             for &x in &sc.touched {
                 sc.aux2[x as usize] = sc.dist[x as usize];
             }
         }
-        self.reverse_limited(sc, &[(dst, 0.0)], f64::INFINITY, |s| self.time_s[s], ok);
+        self.reverse_limited(sc, &[(dst, 0.0)], f64::INFINITY, |r| self.rev.time[r], ok);
         let mut jobs = vec![0.0; n];
         let mut st = vec![];
         let mut other = vec![];
@@ -283,7 +291,9 @@ impl Composer {
             for i in 0..n {
                 energy[x as usize * n + i] = f64::INFINITY;
             }
+            reach[x as usize] = false;
         }
+        sc.reach = reach;
         for &x in &comb_nodes {
             sc.aux[x as usize] = f64::INFINITY;
             sc.aux2[x as usize] = f64::INFINITY;
@@ -348,20 +358,20 @@ impl Composer {
                 .filter(|&x| self.is_station(x))
                 .map(|x| x as u32)
                 .collect();
-            // per service, prefix sums of its drone energies in ascending order (usable when no
-            // drone flies a service of positive length for nothing: every job is then > 0)
-            let mut smallest = vec![0.0; self.n_services * (n + 1)];
+            // per flyable service (in reverse edge order), prefix sums of its drone energies in
+            // ascending order (usable when no drone flies a service of positive length for
+            // nothing: every job is then > 0)
+            let m = self.rev.svc.len();
+            let mut smallest = vec![0.0; m * (n + 1)];
             let mut usable = true;
             let mut e = vec![0.0; n];
-            for s in 0..self.n_services {
-                if !self.flyable[s] {
-                    continue;
-                }
+            for (r, &s) in self.rev.svc.iter().enumerate() {
+                let s = s as usize;
                 e.copy_from_slice(self.e(s));
                 e.sort_unstable_by(f64::total_cmp);
                 usable &= self.time_s[s] == 0.0 || e[0] > 0.0;
                 for i in 0..n {
-                    smallest[s * (n + 1) + i + 1] = smallest[s * (n + 1) + i] + e[i];
+                    smallest[r * (n + 1) + i + 1] = smallest[r * (n + 1) + i] + e[i];
                 }
             }
             if !usable {

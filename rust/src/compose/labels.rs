@@ -17,7 +17,7 @@ impl Composer {
     pub(super) fn insert(
         &self,
         ar: &mut Arena,
-        lists: &mut [Vec<Entry>],
+        lists: &mut Lists,
         objective: RouteObjective,
         node: usize,
         pred: u32,
@@ -26,55 +26,167 @@ impl Composer {
         e: f64,
         bat: &[f64],
     ) -> Option<u32> {
-        let list = &mut lists[node];
-        let geq = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
-        let cost_le = |at: f64, ae: f64, bt: f64, be: f64| match objective {
-            RouteObjective::Time => at <= bt,
-            RouteObjective::Energy => ae <= be && at <= bt,
-        };
+        let n = self.n_drones;
         // the battery sum is a necessary condition for componentwise >= (rounding is monotone,
         // and every sum is taken in the same order), so it filters before the vector compare
         let sum: f64 = bat.iter().sum();
-        for o in list.iter() {
-            if o.sum >= sum && cost_le(o.t, o.e, t, e) && geq(ar.battery(o.id), bat) {
-                return None;
+        let energy = objective == RouteObjective::Energy;
+        let slot = lists.slot_of(node);
+        let Lists {
+            lists: all, doomed, ..
+        } = lists;
+        let list = &all[slot];
+        let geq = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
+        // one pass over the node's labels (the list is an antichain of the weak dominance, so no
+        // label both dominates the new one and is dominated by it: the removals found on the way
+        // are applied only when the new label is kept). The cheap tests (battery sum, time,
+        // energy) run branch-free over blocks of 8 labels (vectorised), and only the labels
+        // that pass them have their battery vectors compared.
+        // Newest block first: a label is most often dominated by one made shortly before it
+        // (from the same expansions), and a dominated label ends the scan.
+        doomed.clear();
+        let len = list.sum.len();
+        for blk in (0..len.div_ceil(8)).rev() {
+            let k0 = blk * 8;
+            let m = (len - k0).min(8);
+            let (os, ot, oe) = (
+                &list.sum[k0..k0 + m],
+                &list.t[k0..k0 + m],
+                &list.e[k0..k0 + m],
+            );
+            // a constant trip count for full blocks, so the compiler vectorises them
+            let (mut dom, mut rem) = if m == 8 {
+                block_masks(&os[..8], &ot[..8], &oe[..8], sum, t, e, energy)
+            } else {
+                block_masks(os, ot, oe, sum, t, e, energy)
+            };
+            while dom != 0 {
+                let k = k0 + dom.trailing_zeros() as usize;
+                dom &= dom - 1;
+                if geq(&list.bat[k * n..(k + 1) * n], bat) {
+                    return None;
+                }
+            }
+            while rem != 0 {
+                let k = k0 + rem.trailing_zeros() as usize;
+                rem &= rem - 1;
+                if geq(bat, &list.bat[k * n..(k + 1) * n]) {
+                    doomed.push(k as u32);
+                }
             }
         }
-        let mut k = 0;
-        while k < list.len() {
-            let o = list[k];
-            if sum >= o.sum && cost_le(t, e, o.t, o.e) && geq(bat, ar.battery(o.id)) {
-                ar.labels[o.id as usize].alive = false;
-                list.swap_remove(k);
-            } else {
-                k += 1;
-            }
+        let list = &mut all[slot];
+        // remove from the back so that each swap_remove moves a label that stays
+        doomed.sort_unstable();
+        for &k in doomed.iter().rev() {
+            let k = k as usize;
+            ar.labels[list.id[k] as usize].alive = false;
+            list.swap_remove(k, n);
         }
         let id = ar.push(node as u32, pred, via, t, e, bat);
-        lists[node].push(Entry { t, e, sum, id });
+        list.push(sum, t, e, bat, id);
         Some(id)
     }
 }
 
-/// A label in a node's dominance list, with what the dominance test reads first.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Entry {
-    pub(super) t: f64,
-    pub(super) e: f64,
-    /// Sum of the battery vector (J).
-    pub(super) sum: f64,
-    pub(super) id: u32,
+/// Bit `j` set in the first mask: label `j` of the block may dominate the new label (battery
+/// sum, time and, for the energy objective, energy); in the second: the new label may dominate
+/// it. The battery vectors decide.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn block_masks(
+    os: &[f64],
+    ot: &[f64],
+    oe: &[f64],
+    sum: f64,
+    t: f64,
+    e: f64,
+    energy: bool,
+) -> (u32, u32) {
+    let (mut dom, mut rem) = (0u32, 0u32);
+    for j in 0..os.len() {
+        let (a, b) = if energy {
+            (oe[j] <= e, e <= oe[j])
+        } else {
+            (true, true)
+        };
+        dom |= (((os[j] >= sum) & (ot[j] <= t) & a) as u32) << j;
+        rem |= (((sum >= os[j]) & (t <= ot[j]) & b) as u32) << j;
+    }
+    (dom, rem)
 }
 
-impl Entry {
-    pub(super) fn new(ar: &Arena, id: u32) -> Entry {
-        let l = &ar.labels[id as usize];
-        Entry {
-            t: l.t,
-            e: l.e,
-            sum: ar.battery(id).iter().sum(),
-            id,
+/// The dominance lists of one search: per node its labels that no other label there dominates,
+/// with what the dominance test reads stored inline and contiguous (battery sum, time, energy,
+/// and the battery vector), so a test never reaches into the arena.
+pub(super) struct Lists {
+    /// Per node: its list's index in `lists` (NONE: no list yet).
+    slot: Vec<u32>,
+    lists: Vec<NodeList>,
+    /// Scratch: the positions a new label dominates.
+    doomed: Vec<u32>,
+}
+
+#[derive(Default)]
+struct NodeList {
+    /// Battery sum, time and energy per label (separate arrays: the tests run on blocks).
+    sum: Vec<f64>,
+    t: Vec<f64>,
+    e: Vec<f64>,
+    /// The battery vectors, `n` per label.
+    bat: Vec<f64>,
+    id: Vec<u32>,
+}
+
+impl NodeList {
+    fn push(&mut self, sum: f64, t: f64, e: f64, bat: &[f64], id: u32) {
+        self.sum.push(sum);
+        self.t.push(t);
+        self.e.push(e);
+        self.bat.extend_from_slice(bat);
+        self.id.push(id);
+    }
+
+    fn swap_remove(&mut self, k: usize, n: usize) {
+        let last = self.sum.len() - 1;
+        if k != last {
+            self.bat.copy_within(last * n..(last + 1) * n, k * n);
         }
+        self.bat.truncate(last * n);
+        self.sum.swap_remove(k);
+        self.t.swap_remove(k);
+        self.e.swap_remove(k);
+        self.id.swap_remove(k);
+    }
+}
+
+impl Lists {
+    pub(super) fn new(n_nodes: usize) -> Lists {
+        Lists {
+            slot: vec![NONE; n_nodes],
+            lists: Vec::new(),
+            doomed: Vec::new(),
+        }
+    }
+
+    /// The index of `node`'s list in `lists` (made empty on first use).
+    fn slot_of(&mut self, node: usize) -> usize {
+        if self.slot[node] == NONE {
+            self.slot[node] = self.lists.len() as u32;
+            self.lists.push(NodeList::default());
+        }
+        self.slot[node] as usize
+    }
+
+    /// Puts the start label in (no dominance test: the lists are empty).
+    pub(super) fn push_start(&mut self, ar: &Arena, id: u32) {
+        let l = &ar.labels[id as usize];
+        let bat = ar.battery(id);
+        let node = l.node as usize;
+        let sum: f64 = bat.iter().sum();
+        let (t, e) = (l.t, l.e);
+        let slot = self.slot_of(node);
+        self.lists[slot].push(sum, t, e, bat, id);
     }
 }
 

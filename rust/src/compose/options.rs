@@ -89,6 +89,7 @@ pub struct Options {
     fixed_formation: Option<usize>,
     max_labels: usize,
     station_graph_max_entries: usize,
+    warm_start: bool,
 }
 
 impl Default for Options {
@@ -100,6 +101,7 @@ impl Default for Options {
             fixed_formation: None,
             max_labels: DEFAULT_MAX_LABELS,
             station_graph_max_entries: DEFAULT_STATION_GRAPH_MAX_ENTRIES,
+            warm_start: true,
         }
     }
 }
@@ -142,7 +144,16 @@ impl Options {
             fixed_formation,
             max_labels,
             station_graph_max_entries,
+            warm_start: true,
         })
+    }
+
+    /// The same options with the exact search's warm start on (the default) or off: on the
+    /// requests that must charge, a weighted search (epsilon 0.02) first finds a near-optimal
+    /// incumbent that prunes the exact search. The answers are the same either way.
+    pub fn with_warm_start(mut self, on: bool) -> Options {
+        self.warm_start = on;
+        self
     }
 
     /// [`Options::new`] from the option names (`mode`: `"adaptive"` / `"fixed"`,
@@ -177,5 +188,63 @@ impl Options {
     }
     pub fn station_graph_max_entries(&self) -> usize {
         self.station_graph_max_entries
+    }
+    pub fn warm_start(&self) -> bool {
+        self.warm_start
+    }
+}
+
+/// Per-request limits of the exact search (the default is the exact search without a budget):
+///
+/// * `epsilon >= 0`: a bounded approximation. The search orders labels by `cost + (1 + epsilon)
+///   * bound` (weighted A*), and the route it returns is proven within `(1 + epsilon)` of the
+///   optimum (`Route::lower_bound` says how close). `0` is the exact search.
+/// * `time_limit_s > 0`: the search stops after this long (s, wall clock, checked every 1,024
+///   labels) and returns the best route it knows (a baseline's), not proven optimal, with its
+///   proven lower bound; `TimeLimit` when it knows none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    epsilon: f64,
+    time_limit_s: Option<f64>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            epsilon: 0.0,
+            time_limit_s: None,
+        }
+    }
+}
+
+impl Limits {
+    pub fn new(epsilon: f64, time_limit_s: Option<f64>) -> Result<Limits, CoreError> {
+        if !(epsilon.is_finite() && epsilon >= 0.0) {
+            return Err(CoreError::BadParameter {
+                arg: "epsilon",
+                index: None,
+                message: format!("expected a finite number >= 0, got {epsilon}"),
+            });
+        }
+        if let Some(t) = time_limit_s {
+            if t.is_nan() || t <= 0.0 {
+                return Err(CoreError::BadParameter {
+                    arg: "time_limit_s",
+                    index: None,
+                    message: format!("expected a number of seconds > 0 (or None), got {t}"),
+                });
+            }
+        }
+        Ok(Limits {
+            epsilon,
+            time_limit_s,
+        })
+    }
+
+    pub fn epsilon(&self) -> f64 {
+        self.epsilon
+    }
+    pub fn time_limit_s(&self) -> Option<f64> {
+        self.time_limit_s
     }
 }

@@ -17,6 +17,8 @@ pub enum Status {
     Battery = 2,
     /// The search created more labels than allowed (`max_labels`) and stopped; no answer.
     LabelLimit = 3,
+    /// The search ran out of its time limit (`Limits::time_limit_s`) before it knew a route.
+    TimeLimit = 4,
 }
 
 /// A stop at a node of the route.
@@ -42,8 +44,9 @@ pub struct Stop {
     pub lower_bound_s: f64,
 }
 
-/// The answer to one query.
-#[derive(Debug, Clone, PartialEq)]
+/// The answer to one query. Two routes are equal when their answers are: every field but the
+/// wall-clock `elapsed_s`, with NaN lower bounds equal.
+#[derive(Debug, Clone)]
 pub struct Route {
     pub status: Status,
     /// Node indices, source first, target last (empty unless `Ok`).
@@ -72,6 +75,36 @@ pub struct Route {
     /// search when it reached its label cap and returned the best route it knew (a baseline's),
     /// and whenever a stop's node time is not proven optimal (`Stop::exact` false).
     pub optimal: bool,
+    /// A proven lower bound of the optimum in the query's objective (s for time, J for energy):
+    /// the route's own value when it is proven optimal, lower when the search stopped at its
+    /// label cap or time limit or ran with `epsilon > 0`. NaN for the baselines and without a
+    /// route. (Node times beyond 8 charging drones are LPT schedules; the bound is relative to
+    /// them.)
+    pub lower_bound: f64,
+    /// Wall-clock time of the query (s), from [`Composer::route`] on: the per-request latency.
+    pub elapsed_s: f64,
+}
+
+impl PartialEq for Route {
+    fn eq(&self, o: &Self) -> bool {
+        let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+        self.status == o.status
+            && self.nodes == o.nodes
+            && self.services == o.services
+            && self.formation == o.formation
+            && self.energy_j == o.energy_j
+            && self.travel_s == o.travel_s
+            && self.battery_j == o.battery_j
+            && self.start_battery_j == o.start_battery_j
+            && self.stops == o.stops
+            && same(self.total_time_s, o.total_time_s)
+            && same(self.total_energy_j, o.total_energy_j)
+            && same(self.travel_time_s, o.travel_time_s)
+            && same(self.node_time_s, o.node_time_s)
+            && self.labels == o.labels
+            && self.optimal == o.optimal
+            && same(self.lower_bound, o.lower_bound)
+    }
 }
 
 impl Route {
@@ -92,6 +125,20 @@ impl Route {
             node_time_s: f64::NAN,
             labels,
             optimal: false,
+            lower_bound: f64::NAN,
+            elapsed_s: 0.0,
+        }
+    }
+
+    /// The relative gap `(value - lower_bound) / value` in the objective (0: proven optimal;
+    /// NaN without a bound).
+    pub fn gap(&self, value: f64) -> f64 {
+        if value > 0.0 {
+            ((value - self.lower_bound) / value).max(0.0)
+        } else if value == self.lower_bound {
+            0.0
+        } else {
+            f64::NAN
         }
     }
 }
@@ -129,6 +176,8 @@ impl Composer {
             node_time_s: 0.0,
             labels: ar.labels.len(),
             optimal: true,
+            lower_bound: f64::NAN,
+            elapsed_s: 0.0,
         };
         let mut buf = Vec::with_capacity(n);
         for w in chain.windows(2) {

@@ -13,8 +13,10 @@ use pyo3::types::PyDict;
 use super::errors::{slice, Int, OrRaise};
 use super::{run_cancellable, thread_pool};
 use crate::aggregate::{self, AggregateOptions, Scenarios};
+use crate::assign::Assignment;
 use crate::energy::EnergyModel;
-use crate::error::{threads_arg, CoreError};
+use crate::error::{threads_arg, Cancel, CoreError};
+use crate::select::assigned::select_assigned;
 use crate::select::{self, Mode, Objective, Options, OutBuffers, Services};
 
 /// From this many values computed (services, or services x drones with `drone_energy`), a
@@ -31,7 +33,7 @@ pub(super) fn select<'py>(
     py: Python<'py>,
     model: &EnergyModel,
     (length_m, wind_speed, wind_dir): Arrays<'_, 'py>,
-    (mode, objective): (&str, &str),
+    (mode, objective, assignment): (&str, &str, &str),
     drone_energy: bool,
     parallel_threshold: Int,
     threads: Option<Int>,
@@ -43,6 +45,7 @@ pub(super) fn select<'py>(
     let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
     let mode = Mode::parse(mode).or_raise(py)?;
     let objective = Objective::parse(objective).or_raise(py)?;
+    let assignment = Assignment::parse(assignment).or_raise(py)?;
     let dirs = slice(py, "wind_dir", wind_dir)?;
     let services = Services {
         length_m: slice(py, "length_m", length_m)?,
@@ -61,11 +64,51 @@ pub(super) fn select<'py>(
         Some(k) if n >= parallel_threshold => Some(thread_pool(py, k)?),
         _ => None,
     };
-    let values = if drone_energy {
+    let values = if drone_energy || assignment == Assignment::Best {
         n.saturating_mul(model.n_drones())
     } else {
         n
     };
+    if assignment == Assignment::Best {
+        // the assigned kernel returns its own vectors (and the assignment)
+        let result = if values >= CANCELLABLE_FROM {
+            run_cancellable(py, pool.as_deref(), |cancel| {
+                select_assigned(model, &services, &opts, assignment, cancel)
+            })?
+        } else {
+            let run = || select_assigned(model, &services, &opts, assignment, &Cancel::new());
+            py.detach(|| match &pool {
+                Some(p) => p.install(run),
+                None => run(),
+            })
+        };
+        let assigned = result.or_raise(py)?;
+        let sel = assigned.selection;
+        let n = sel.selected.len();
+        let out = PyDict::new(py);
+        out.set_item("selected", sel.selected.into_pyarray(py))?;
+        out.set_item("formation", sel.formation.into_pyarray(py))?;
+        out.set_item("energy_j", sel.energy_j.into_pyarray(py))?;
+        out.set_item("reason", sel.reason.into_pyarray(py))?;
+        out.set_item("worst_fraction", sel.worst_fraction.into_pyarray(py))?;
+        out.set_item("min_reserve_j", sel.min_reserve_j.into_pyarray(py))?;
+        if let Some(de) = sel.drone_energy_j {
+            out.set_item(
+                "drone_energy_j",
+                de.into_pyarray(py).reshape([n, model.n_drones()])?,
+            )?;
+        }
+        if let Some(a) = assigned.assignment {
+            out.set_item(
+                "assignment",
+                a.into_pyarray(py).reshape([n, model.n_drones()])?,
+            )?;
+        }
+        if let Some(fc) = sel.fixed {
+            set_fixed(&out, &fc)?;
+        }
+        return Ok(out);
+    }
     // The outputs are numpy arrays, uninitialised (the kernel writes every entry, in parallel,
     // so first touch is spread over the threads) and from numpy's allocator, which asks for
     // transparent huge pages on large arrays as for any numpy array: 66,000 page faults fewer at
@@ -94,7 +137,7 @@ pub(super) fn select<'py>(
         })?
     } else {
         py.detach(|| {
-            let cancel = crate::error::Cancel::new();
+            let cancel = Cancel::new();
             match &pool {
                 Some(p) => {
                     p.install(|| select::select_out(model, &services, &opts, buffers, &cancel))

@@ -1,0 +1,244 @@
+"""Routing at city scale (issue 12): the one-off calls reuse a cached planner, and the
+per-request controls (proven gap, time limit, bounded approximation) keep their promises."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import sdaas_fast as sf
+from sdaas_fast.routing import Planner, Stations, cached_planner, clear_planner_cache, compose, compose_many, \
+    planner_cache_info
+
+
+def _sky() -> sf.Skyway:
+    return sf.datasets.resolve("copenhagen-2732").paper_wind(seed=0)
+
+
+def test_compose_reuses_one_planner_per_content() -> None:
+    sky = _sky()
+    st = Stations.random(sky, seed=0)
+    clear_planner_cache()
+    first = compose(sky, 0, 2500, stations=st)
+    assert planner_cache_info()["builds"] == 1
+    again = compose(sky, 0, 2500, stations=st)
+    other = compose(sky, 5, 2000, stations=st)
+    assert planner_cache_info()["builds"] == 1 and planner_cache_info()["hits"] == 2
+    # an equal skyway built again (a new object) has the same content: same planner
+    sky2 = _sky()
+    compose(sky2, 0, 2500, stations=Stations.random(sky2, seed=0))
+    assert planner_cache_info()["builds"] == 1
+    # the answers are those of a fresh planner
+    fresh = Planner(sky, stations=st)
+    assert again.total_time_s == first.total_time_s == fresh.route(0, 2500).total_time_s
+    assert other.total_time_s == fresh.route(5, 2000).total_time_s
+    # anything that changes the answer changes the key
+    compose(sky, 0, 2500, stations=Stations.random(sky, seed=1))
+    compose(sky, 0, 2500, stations=st, swarm=sf.Swarm(reserve=0.5))
+    compose(sky.paper_wind(seed=1), 0, 2500, stations=st)
+    assert planner_cache_info()["builds"] == 5  # with `fresh`
+    b = compose_many(sky, [(0, 2500), (5, 2000)], stations=st, progress=False)
+    assert planner_cache_info()["builds"] == 5
+    assert [r.total_time_s for r in b] == [first.total_time_s, other.total_time_s]
+
+
+def test_the_cache_is_bounded() -> None:
+    from sdaas_fast.routing.planner import PLANNER_CACHE_SIZE
+
+    sky = _sky()
+    clear_planner_cache()
+    for seed in range(PLANNER_CACHE_SIZE + 3):
+        cached_planner(sky, stations=Stations.random(sky, seed=seed))
+    info = planner_cache_info()
+    assert info["builds"] == PLANNER_CACHE_SIZE + 3 and info["cached"] == PLANNER_CACHE_SIZE
+    # the oldest were dropped, the newest kept
+    cached_planner(sky, stations=Stations.random(sky, seed=PLANNER_CACHE_SIZE + 2))
+    assert planner_cache_info()["builds"] == PLANNER_CACHE_SIZE + 3
+    cached_planner(sky, stations=Stations.random(sky, seed=0))
+    assert planner_cache_info()["builds"] == PLANNER_CACHE_SIZE + 4
+    clear_planner_cache()
+    assert planner_cache_info()["cached"] == 0
+
+
+def _planner() -> Planner:
+    sky = _sky()
+    return Planner(sky, stations=Stations.random(sky, seed=0))
+
+
+def _requests(n: int, seed: int) -> np.ndarray:
+    from sdaas_fast.experiments.baselines import random_requests
+
+    return random_requests(2732, n, seed=seed)
+
+
+def test_exact_routes_carry_a_zero_gap() -> None:
+    p = _planner()
+    b = p.route_many(_requests(40, 3), by_index=True, full=False, progress=False)
+    ok = b.feasible & b.optimal
+    assert ok.sum() > 30
+    np.testing.assert_array_equal(b.lower_bound[ok], b.total_time_s[ok])
+    assert (b.gap()[ok] == 0).all()
+    assert np.isnan(b.lower_bound[~b.feasible]).all()
+    # the energy objective: the bound is in J
+    r = p.route(p.skyway.node_id(1), p.skyway.node_id(2000), objective="energy")
+    assert r.optimal and r.lower_bound == r.total_energy_j and np.isnan(r.lower_bound_s) and r.gap == 0
+
+
+def test_epsilon_is_within_its_bound_and_proves_it() -> None:
+    p = _planner()
+    pairs = _requests(60, 4)
+    exact = p.route_many(pairs, by_index=True, full=False, progress=False)
+    for eps in (0.01, 0.1, 0.5):
+        b = p.route_many(pairs, by_index=True, full=False, progress=False, epsilon=eps)
+        np.testing.assert_array_equal(b.status, exact.status)  # feasibility is never approximated
+        ok = exact.feasible
+        opt = exact.total_time_s[ok]
+        got = b.total_time_s[ok]
+        assert (got >= opt * (1 - 1e-12)).all()  # never better than the optimum
+        assert (got <= opt * (1 + eps) * (1 + 1e-9)).all()  # within its promise
+        lb = b.lower_bound[ok]
+        assert (lb <= opt * (1 + 1e-12)).all()  # the bound is a bound
+        assert (lb >= got / (1 + eps) * (1 - 1e-12)).all()  # and it proves the promise
+        assert (b.gap()[ok] <= eps / (1 + eps) + 1e-12).all()
+
+
+def test_a_time_limit_returns_the_best_known_route_with_its_bound() -> None:
+    p = _planner()
+    p.prepare()
+    pairs = _requests(60, 5)
+    exact = p.route_many(pairs, by_index=True, full=False, progress=False)
+    hard = np.argsort(-exact.labels)[:5]  # the requests with the most labels (each > 1,024 pops)
+    assert exact.labels[hard].min() > 2000
+    b = p.route_many(pairs[hard], by_index=True, full=False, progress=False, time_limit_s=1e-9)
+    for k in range(len(hard)):
+        opt = exact.total_time_s[hard[k]]
+        if b.status[k] == 0:
+            assert not b.optimal[k]
+            assert b.total_time_s[k] >= opt * (1 - 1e-12)  # a baseline's route
+            assert b.lower_bound[k] <= opt * (1 + 1e-12) and 0 <= b.gap()[k] < 1
+        else:
+            assert b.status[k] == 4 and np.isnan(b.lower_bound[k])  # 'time limit': no route known
+    r = p.route(p.skyway.node_id(int(pairs[hard[0], 0])), p.skyway.node_id(int(pairs[hard[0], 1])), time_limit_s=60.0)
+    assert r.optimal and r.total_time_s == exact.total_time_s[hard[0]]  # a generous limit changes nothing
+
+
+def test_bad_limits_name_the_argument() -> None:
+    import pytest
+
+    p = _planner()
+    for kw, arg in [({"epsilon": -0.1}, "epsilon"), ({"epsilon": float("nan")}, "epsilon"),
+                    ({"epsilon": True}, "epsilon"), ({"time_limit_s": 0}, "time_limit_s"),
+                    ({"time_limit_s": float("nan")}, "time_limit_s"), ({"time_limit_s": "1"}, "time_limit_s")]:
+        with pytest.raises(sf.InputError) as e:
+            p.route(p.skyway.node_id(0), p.skyway.node_id(5), **kw)
+        assert e.value.arg == arg
+        with pytest.raises(sf.InputError):
+            p.route_many([(0, 5)], by_index=True, progress=False, **kw)
+    with pytest.raises(sf.InputError) as e:  # the core checks too
+        p._core.route(0, 5, "time", "exact", -1.0, None)
+    assert e.value.arg == "epsilon"
+
+
+def test_subnetwork_keeps_the_roads_between_the_nodes_given() -> None:
+    import pytest
+
+    sky = _sky()
+    keep = np.arange(0, sky.n_nodes, 2)
+    sub = sky.subnetwork(keep)
+    assert sub.n_nodes == keep.size
+    ids = set(sky.node_ids[keep].tolist())
+    # every road of the sub-network is a road of the skyway between two kept nodes, and all are
+    road_ids = {(sky.node_id(int(a)), sky.node_id(int(b))) for a, b in zip(sky.road_u, sky.road_v, strict=True)}
+    got = {(sub.node_id(int(a)), sub.node_id(int(b))) for a, b in zip(sub.road_u, sub.road_v, strict=True)}
+    want = {r for r in road_ids if r[0] in ids and r[1] in ids}
+    assert got == want and sub.n_roads == len(want)
+    assert len(sub.dropped["outside_subnetwork"]) == sky.n_nodes - keep.size
+    assert sub.wind is not None and sub.wind.speed_mps.shape == (sub.n_services,)
+    mask = np.zeros(sky.n_nodes, dtype=bool)
+    mask[keep] = True
+    assert sky.subnetwork(mask).token() == sub.token()
+    for bad in (np.array([0, sky.n_nodes]), np.array([0.5]), np.zeros(3, dtype=bool), np.array([], dtype=np.int64)):
+        with pytest.raises(sf.InputError) as e:
+            sky.subnetwork(bad)
+        assert e.value.arg == "nodes"
+
+
+def test_tiled_city_is_one_network_of_k_squared_copies() -> None:
+    from sdaas_fast.experiments.city_scale import ball, tile
+
+    sky = sf.datasets.resolve("copenhagen-2732")
+    big = tile(sky, 3, bridges=10)
+    assert big.n_nodes == 9 * sky.n_nodes
+    assert big.n_roads == 9 * sky.n_roads + 12 * 10  # 12 shared edges between neighbouring copies
+    assert big.n_components == 1
+    # each copy is the original, shifted
+    n = sky.n_nodes
+    np.testing.assert_allclose(np.diff(big.lon[[0, n, 2 * n]]), np.diff(big.lon[[0, n, 2 * n]])[0])
+    np.testing.assert_array_equal(big.length_m[: sky.n_services], sky.length_m)
+    small = ball(sky, 1000)
+    assert 500 <= small.n_nodes <= 1000 and small.n_components == 1
+
+
+def test_city_scale_measures_and_compares_answers(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import json
+
+    from sdaas_fast.experiments import city_scale
+
+    res = city_scale.measure(sf.datasets.resolve("copenhagen-2732"), n_requests=30, networkx_requests=10)
+    e = res["exact"]
+    assert res["requests"] == 30 and e["status"]["ok"] + e["status"]["battery"] + e["status"]["unreachable"] == 30
+    assert e["proven_optimal"] == e["status"]["ok"] and e["max_gap"] == 0
+    assert 0 < e["p50_ms"] <= e["p99_ms"] <= e["max_ms"] and res["networkx_dijkstra"]["requests"] == 10
+    assert res["dijkstra_check"]["share_served"] <= 1
+    same = city_scale.compare_answers(res, res)
+    assert same["compared"] == 30 and not same["status_differs"] and not same["time_differs"]
+    other = json.loads(json.dumps(res))
+    k = next(i for i, s in enumerate(other["answers"]["status"]) if s == 0)
+    other["answers"]["total_time_s"][k] *= 1.001
+    other["answers"]["status"][(k + 1) % 30] = 2 if other["answers"]["status"][(k + 1) % 30] == 0 else 0
+    diff = city_scale.compare_answers(res, other)
+    assert diff["time_differs"] == [k] and diff["new_is_faster_route"] == [k] and len(diff["status_differs"]) == 1
+    # the CLI writes what it measured, and compares against a file
+    out = tmp_path / "c.json"
+    assert city_scale.main(["--network", "copenhagen-2732", "--requests", "12", "--networkx-requests", "4",
+                            "--json", str(out)]) == 0
+    again = tmp_path / "d.json"
+    assert city_scale.main(["--network", "copenhagen-2732", "--requests", "12", "--networkx-requests", "4",
+                            "--json", str(again), "--compare", str(out)]) == 0
+    cmp = json.loads(again.read_text())["comparison"]
+    assert cmp["compared"] == 12 and not cmp["status_differs"] and not cmp["time_differs"]
+
+
+def test_city_scale_scaling_figure(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import json
+
+    from sdaas_fast.experiments import city_scale
+
+    out, fig = tmp_path / "s.json", tmp_path / "s.png"
+    assert city_scale.main(["--network", "copenhagen-2732", "--sizes", "800,1600", "--tile", "2", "--requests", "8",
+                            "--json", str(out), "--plot", str(fig)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["label"] for r in rows] == ["ball 800", "ball 1600", "whole", "tiled 2x2"]
+    assert rows[-1]["nodes"] == 4 * 2732 and fig.stat().st_size > 10_000
+
+
+def test_recorded_porto_runs_support_the_claims() -> None:
+    """The raw numbers in docs/city_scale (measured, not re-run here): the exact answers on the
+    1,000 Porto requests are those of 0.2.0, request by request, and epsilon=0.01 stays within
+    its bound of the optimum."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    d = Path(__file__).resolve().parents[1] / "docs" / "city_scale"
+    exact = json.loads((d / "porto_1000_exact.json").read_text())
+    old = json.loads((d / "porto_1000_answers_v0.2.0.json").read_text())
+    eps = json.loads((d / "porto_1000_epsilon_0.01.json").read_text())
+    cmp = compare_answers(exact, old)
+    assert cmp["compared"] == 1000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert exact["exact"]["status"]["label limit"] == 0
+    a = np.array(eps["answers"]["total_time_s"])
+    b = np.array(exact["answers"]["total_time_s"])
+    ok = ~np.isnan(b)
+    np.testing.assert_array_equal(np.isnan(a), ~ok)
+    assert (a[ok] >= b[ok] * (1 - 1e-12)).all() and (a[ok] <= b[ok] * 1.01 * (1 + 1e-12)).all()
