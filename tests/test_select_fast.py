@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 import sdaas_fast as sf
@@ -262,3 +262,48 @@ def test_property_aggregate_equals_reference(data: st.DataObject) -> None:
         assert same(a.selected_energy_j, ref.selected_energy_j)
     else:
         np.testing.assert_allclose(a.selected_energy_j, ref.selected_energy_j, rtol=1e-9)
+
+
+@st.composite
+def edge_services(draw: st.DrawFn, n_dirs: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Services with lengths from 0 (and -0.0) through subnormal and tiny to huge, and winds on
+    and around every Beaufort bound."""
+    k = draw(st.integers(0, 120))
+    special = st.sampled_from([0.0, -0.0, 5e-324, 1e-310, 1e-300, 1e-9, 1e-3, 1e6, 1e12, 1e300])
+    lengths = draw(st.lists(st.one_of(special, st.floats(0, 20_000, allow_nan=False)), min_size=k, max_size=k))
+    bounds = [0.0, 0.5, 1.6, 3.4, 5.5, 8.0, 10.8, 13.8]
+    near = st.sampled_from(bounds).map(lambda b: float(np.nextafter(b, -1.0)) if b > 0 else b)
+    speeds = draw(st.lists(st.one_of(st.sampled_from(bounds), near, st.floats(0, 16, allow_nan=False)),
+                           min_size=k, max_size=k))
+    dirs = draw(st.lists(st.integers(0, n_dirs - 1), min_size=k, max_size=k))
+    return np.array(lengths, dtype=float), np.array(speeds, dtype=float), np.array(dirs, dtype=np.int64)
+
+
+@settings(max_examples=150, deadline=None)
+@given(data=st.data())
+def test_property_class_shortcuts_equal_the_full_loop_bit_for_bit(data: st.DataObject) -> None:
+    """Under the paper's scaling the core looks up the per-class powers and the proven
+    formation, feasibility and worst drones (``crate::classes``); with the per-drone energies
+    asked for it runs the full per-drone loop instead. On heterogeneous swarms and edge inputs
+    the two are equal bit for bit, and equal to the literal reference: bit for bit but for the
+    worst fraction, which the reference divides (``E_i / available_i``) where the core multiplies
+    by the stored reciprocal. (The numpy reference's base power, numpy's ``**``, may differ from
+    Python's and Rust's ``pow`` by one unit in the last place, so it is not used here.)"""
+    table = data.draw(st.one_of(st.just(sf.FormationTable.paper()), tables()))
+    swarm = data.draw(swarms(table.n_drones))
+    L, W, D = data.draw(edge_services(len(table.directions)))
+    kw = dict(mode=data.draw(st.sampled_from(MODES)), objective=data.draw(st.sampled_from(OBJECTIVES)),
+              swarm=swarm, table=table, wind_scaling="paper")
+    try:
+        ref = reference.select(L, W, D, return_drone_energy=True, **kw)  # type: ignore[arg-type]
+    except (InputError, FloatingPointError, OverflowError):
+        event("refused")
+        return  # inputs the model refuses (huge lengths with extreme swarms): not this test's topic
+    fast = sf.select(L, W, D, parallel_threshold=data.draw(st.sampled_from([0, 10**9])), **kw)  # type: ignore[arg-type]
+    full = sf.select(L, W, D, return_drone_energy=True, **kw)  # type: ignore[arg-type]
+    for k in OUTPUTS:
+        assert same(getattr(fast, k), getattr(full, k)), k
+        if k != "worst_fraction":
+            assert same(getattr(full, k), getattr(ref, k)), k
+    np.testing.assert_allclose(full.worst_fraction, ref.worst_fraction, rtol=1e-12, atol=0)
+    assert same(full.drone_energy_j, ref.drone_energy_j)

@@ -16,6 +16,7 @@
 
 use rayon::prelude::*;
 
+use crate::classes::ClassTable;
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::select::{
@@ -147,6 +148,7 @@ fn chunk_generic(
     len: usize,
     fixed: Option<usize>,
     objective: Objective,
+    tab: Option<&ClassTable>,
 ) -> Partial {
     let nd = model.n_directions as i64;
     let mut p = Partial {
@@ -175,13 +177,40 @@ fn chunk_generic(
         }
         let d = dc as usize;
         let t = l / model.speed_mps;
-        let sf = model.wind_factor(w);
-        let f = match fixed {
-            Some(f) => f,
-            None => best_formation(model, objective, d, t, sf),
+        let (fly, e, f) = match tab {
+            // the class table (paper scaling): the formation, the feasibility and the power of
+            // the service's class, proven once per class (see crate::classes)
+            Some(tab) => {
+                let b = crate::wind::beaufort(w) as usize;
+                let k = tab.class_of(b, d);
+                let sf = model.paper_factor[b];
+                let f = match (fixed, objective) {
+                    (Some(f), _) => f,
+                    (None, Objective::Energy) => match tab.best(k, t) {
+                        Some(f) => f,
+                        None => best_formation(model, objective, d, t, sf),
+                    },
+                    (None, Objective::Reserve) => best_formation(model, objective, d, t, sf),
+                };
+                let fly = match tab.flies(k, f, t) {
+                    Some(fly) => fly,
+                    None => {
+                        let y = tab.drone_power(k, f);
+                        model.check_powers(|i| y[i], t, None).0
+                    }
+                };
+                (fly, t * tab.power(k, f), f)
+            }
+            None => {
+                let sf = model.wind_factor(w);
+                let f = match fixed {
+                    Some(f) => f,
+                    None => best_formation(model, objective, d, t, sf),
+                };
+                let (fly, _, _) = model.check(f, d, t, sf, None);
+                (fly, model.swarm_energy(f, d, t, sf), f)
+            }
         };
-        let (fly, _, _) = model.check(f, d, t, sf, None);
-        let e = model.swarm_energy(f, d, t, sf);
         p.formation[f] += 1;
         p.selected_formation[f] += u64::from(fly);
         p.reason[usize::from(!fly)] += 1;
@@ -200,8 +229,9 @@ unsafe fn chunk_avx2(
     len: usize,
     fixed: Option<usize>,
     objective: Objective,
+    tab: Option<&ClassTable>,
 ) -> Partial {
-    chunk_generic(model, sv, start, len, fixed, objective)
+    chunk_generic(model, sv, start, len, fixed, objective, tab)
 }
 
 /// [`chunk_generic`], compiled for AVX2 too (no FMA: bit for bit the baseline results).
@@ -212,13 +242,14 @@ fn chunk(
     len: usize,
     fixed: Option<usize>,
     objective: Objective,
+    tab: Option<&ClassTable>,
 ) -> Partial {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { chunk_avx2(model, sv, start, len, fixed, objective) };
+        return unsafe { chunk_avx2(model, sv, start, len, fixed, objective, tab) };
     }
-    chunk_generic(model, sv, start, len, fixed, objective)
+    chunk_generic(model, sv, start, len, fixed, objective, tab)
 }
 
 /// The aggregates of every scenario (see the module docs); the result does not depend on the
@@ -278,6 +309,7 @@ pub fn aggregate_cancellable(
             Some(out)
         }
     };
+    let tab = ClassTable::new(model);
     let per = n.div_ceil(AGGREGATE_CHUNK);
     let item = |i: usize| -> Option<Partial> {
         if cancel.is_cancelled() {
@@ -291,7 +323,15 @@ pub fn aggregate_cancellable(
         let f = fixed
             .as_ref()
             .map(|v| usize::try_from(v[s].formation).unwrap_or(0));
-        Some(chunk(model, &sc.services(s), start, len, f, opts.objective))
+        Some(chunk(
+            model,
+            &sc.services(s),
+            start,
+            len,
+            f,
+            opts.objective,
+            tab.as_ref(),
+        ))
     };
     let parts: Vec<Option<Partial>> = if parallel {
         (0..ns * per).into_par_iter().map(item).collect()

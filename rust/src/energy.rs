@@ -407,7 +407,7 @@ impl EnergyModel {
     }
 
     #[inline]
-    fn aero(&self, f: usize, d: usize) -> &[f64] {
+    pub(crate) fn aero(&self, f: usize, d: usize) -> &[f64] {
         let k = (f * self.n_directions + d) * self.n_drones;
         &self.aero_w[k..k + self.n_drones]
     }
@@ -446,14 +446,53 @@ impl EnergyModel {
         d: usize,
         t: f64,
         s: f64,
-        mut drone_out: Option<&mut [std::mem::MaybeUninit<f64>]>,
+        drone_out: Option<&mut [std::mem::MaybeUninit<f64>]>,
     ) -> (bool, f64, f64) {
         let a = self.aero(f, d);
+        self.check_powers(|i| self.base_w[i] + s * a[i], t, drone_out)
+    }
+
+    /// [`EnergyModel::check_powers`] for a swarm of `N` drones known at compile time (the loop
+    /// unrolled, no bounds checks): `available` and `inv_available` are the model's, as arrays.
+    #[inline(always)]
+    pub(crate) fn check_n<const N: usize>(
+        available: &[f64; N],
+        inv_available: &[f64; N],
+        power: impl Fn(usize) -> f64,
+        t: f64,
+        mut drone_out: Option<&mut [std::mem::MaybeUninit<f64>]>,
+    ) -> (bool, f64, f64) {
+        let mut ok = true;
+        let mut worst_frac = f64::NEG_INFINITY;
+        let mut min_res = f64::INFINITY;
+        for i in 0..N {
+            let e = t * power(i);
+            if let Some(out) = drone_out.as_deref_mut() {
+                out[i].write(e);
+            }
+            let avail = available[i];
+            ok &= e <= avail;
+            let frac = e * inv_available[i];
+            worst_frac = if frac > worst_frac { frac } else { worst_frac };
+            let r = avail - e;
+            min_res = if r < min_res { r } else { min_res };
+        }
+        (ok, worst_frac, min_res)
+    }
+
+    /// [`EnergyModel::check`] from the drones' powers `power(i)` (W): `E_i = t * power(i)`.
+    #[inline(always)]
+    pub(crate) fn check_powers(
+        &self,
+        power: impl Fn(usize) -> f64,
+        t: f64,
+        mut drone_out: Option<&mut [std::mem::MaybeUninit<f64>]>,
+    ) -> (bool, f64, f64) {
         let mut ok = true;
         let mut worst_frac = f64::NEG_INFINITY;
         let mut min_res = f64::INFINITY;
         for i in 0..self.n_drones {
-            let e = t * (self.base_w[i] + s * a[i]);
+            let e = t * power(i);
             if let Some(out) = drone_out.as_deref_mut() {
                 out[i].write(e);
             }

@@ -19,6 +19,7 @@
 
 pub mod aggregate;
 pub mod assign;
+mod classes;
 pub mod compose;
 pub mod energy;
 pub mod error;

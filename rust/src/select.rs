@@ -13,6 +13,7 @@ use std::mem::MaybeUninit;
 
 use rayon::prelude::*;
 
+use crate::classes::ClassTable;
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::shared::read_once;
@@ -416,150 +417,6 @@ pub(crate) struct Out<'a> {
     pub(crate) drone_energy_j: Option<&'a mut [MaybeUninit<f64>]>,
 }
 
-/// `o[j] = v` when the output is asked for.
-#[inline(always)]
-fn put<T>(o: &mut Option<&mut [MaybeUninit<T>]>, j: usize, v: T) {
-    if let Some(o) = o {
-        o[j].write(v);
-    }
-}
-
-/// The per-service loop over `out`'s services from `start`. Each input value is read once,
-/// checked, and only that value is used: the first bad service is returned (the output is then
-/// discarded).
-///
-/// `READ` is how the inputs are read: [`READ_ONCE`] in production; the timing probe also runs
-/// [`READ_PLAIN`] (checked, plain loads) and [`READ_UNCHECKED`] (the former kernel, which relied
-/// on a separate validation pass) to measure what the check costs.
-#[inline(always)]
-fn run_chunk_generic<const READ: u8>(
-    model: &EnergyModel,
-    s: &Services,
-    start: usize,
-    fixed: Option<usize>,
-    objective: Objective,
-    mut out: Out,
-) -> Option<Bad> {
-    let n_drones = model.n_drones;
-    let nd = model.n_directions as i64;
-    let mut drone = out.drone_energy_j.take();
-    // the battery check is needed by every output but formation and energy
-    let need_check = out.selected.is_some()
-        | out.reason.is_some()
-        | out.worst_fraction.is_some()
-        | out.min_reserve_j.is_some()
-        | drone.is_some();
-    let mut bad = None;
-    for j in 0..out.len {
-        let k = start + j;
-        let (l, w, dc) = if READ == READ_ONCE {
-            read_service(s, k)
-        } else {
-            (s.length_m[k], s.wind_mps[k], s.wind_dir[k])
-        };
-        // a bad value is recorded (the first one) and replaced by a harmless one, so that the
-        // loop never indexes with an unchecked code and keeps the shape of the unchecked loop
-        // (an early exit was measured slower); the output is discarded when `bad` is set
-        let ok = READ == READ_UNCHECKED || valid(l, w, dc, nd);
-        if !ok && bad.is_none() {
-            bad = Some(Bad {
-                index: k,
-                length_m: l,
-                wind_mps: w,
-                wind_dir: dc,
-            });
-        }
-        let (l, w, dc) = if ok { (l, w, dc) } else { (0.0, 0.0, 0) };
-        let row = drone
-            .as_deref_mut()
-            .map(|d| &mut d[j * n_drones..(j + 1) * n_drones]);
-        if w >= UNSAFE_WIND_MPS {
-            put(&mut out.selected, j, false);
-            put(&mut out.formation, j, -1);
-            put(&mut out.energy_j, j, f64::NAN);
-            put(&mut out.reason, j, REASON_UNSAFE_WIND);
-            put(&mut out.worst_fraction, j, f64::NAN);
-            put(&mut out.min_reserve_j, j, f64::NAN);
-            if let Some(r) = row {
-                r.fill(MaybeUninit::new(f64::NAN));
-            }
-            continue;
-        }
-        let d = dc as usize;
-        let t = l / model.speed_mps;
-        let sf = model.wind_factor(w);
-        let f = match fixed {
-            Some(f) => f,
-            None => best_formation(model, objective, d, t, sf),
-        };
-        if need_check {
-            let (ok, worst, res) = model.check(f, d, t, sf, row);
-            put(&mut out.selected, j, ok);
-            put(
-                &mut out.reason,
-                j,
-                if ok { REASON_OK } else { REASON_BATTERY },
-            );
-            put(&mut out.worst_fraction, j, worst);
-            put(&mut out.min_reserve_j, j, res);
-        }
-        put(&mut out.formation, j, f as i8);
-        put(&mut out.energy_j, j, model.swarm_energy(f, d, t, sf));
-    }
-    bad
-}
-
-/// Inputs read once (volatile) and checked: the production kernel.
-const READ_ONCE: u8 = 0;
-/// Checked, plain loads (timing probe only).
-#[cfg(test)]
-const READ_PLAIN: u8 = 1;
-/// Unchecked plain loads, the former kernel (timing probe only: it trusts a prior validation).
-const READ_UNCHECKED: u8 = 2;
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn run_chunk_avx2<const READ: u8>(
-    model: &EnergyModel,
-    s: &Services,
-    start: usize,
-    fixed: Option<usize>,
-    objective: Objective,
-    out: Out,
-) -> Option<Bad> {
-    run_chunk_generic::<READ>(model, s, start, fixed, objective, out)
-}
-
-/// The per-service loop, compiled for AVX2 too and chosen at run time. No FMA is enabled, so
-/// every result is bit for bit the baseline one (and the Python reference's).
-fn run_chunk(
-    model: &EnergyModel,
-    s: &Services,
-    start: usize,
-    fixed: Option<usize>,
-    objective: Objective,
-    out: Out,
-) -> Option<Bad> {
-    run_chunk_read::<READ_ONCE>(model, s, start, fixed, objective, out)
-}
-
-#[inline(always)]
-fn run_chunk_read<const READ: u8>(
-    model: &EnergyModel,
-    s: &Services,
-    start: usize,
-    fixed: Option<usize>,
-    objective: Objective,
-    out: Out,
-) -> Option<Bad> {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { run_chunk_avx2::<READ>(model, s, start, fixed, objective, out) };
-    }
-    run_chunk_generic::<READ>(model, s, start, fixed, objective, out)
-}
-
 /// An uninitialised output buffer of `n` entries (no zero-fill: the kernel writes every entry,
 /// in parallel, so the pages are first touched by the thread that owns the chunk). Madvising
 /// transparent huge pages was measured and dropped: with `defrag=madvise` the faults compact
@@ -679,6 +536,7 @@ pub(crate) fn select_out(
         Mode::Fixed => Some(fixed_f.unwrap_or(0)),
         Mode::Adaptive => None,
     };
+    let tab = ClassTable::new(model);
     let nd = model.n_drones;
     let step = if parallel { chunk } else { SEQ_BLOCK };
     let count = n.div_ceil(step);
@@ -705,7 +563,15 @@ pub(crate) fn select_out(
         if cancel.is_cancelled() {
             return None;
         }
-        run_chunk(model, s, c * step, fixed_arg, opts.objective, o)
+        run_chunk(
+            model,
+            s,
+            c * step,
+            fixed_arg,
+            opts.objective,
+            tab.as_ref(),
+            o,
+        )
     };
     let bad = if parallel {
         chunks
@@ -793,6 +659,13 @@ pub fn select_into(
     };
     select_out(model, s, opts, o, cancel)
 }
+
+/// The per-service loop, in its own file.
+#[path = "select_kernel.rs"]
+mod kernel;
+use kernel::run_chunk;
+#[cfg(test)]
+use kernel::{run_chunk_read, READ_ONCE, READ_PLAIN, READ_UNCHECKED};
 
 /// Selection with drones assigned to positions (`assignment="best"`), in its own file.
 #[path = "select_assign.rs"]

@@ -351,6 +351,12 @@ mod timing {
             );
             let mut sel = select(&m, &s, &o).unwrap();
             let fixed = (mode == Mode::Fixed).then_some(3);
+            let table = crate::classes::ClassTable::new(&m);
+            let tab = if std::env::var("SDAAS_TIME_TABLE").as_deref() == Ok("0") {
+                None
+            } else {
+                table.as_ref()
+            };
             let mut kernel = |read: u8| {
                 let t = std::time::Instant::now();
                 for _ in 0..5 {
@@ -365,18 +371,31 @@ mod timing {
                         drone_energy_j: None,
                     };
                     let r = match read {
-                        READ_ONCE => {
-                            run_chunk_read::<READ_ONCE>(&m, &s, 0, fixed, Objective::Energy, out)
-                        }
-                        READ_PLAIN => {
-                            run_chunk_read::<READ_PLAIN>(&m, &s, 0, fixed, Objective::Energy, out)
-                        }
+                        READ_ONCE => run_chunk_read::<READ_ONCE>(
+                            &m,
+                            &s,
+                            0,
+                            fixed,
+                            Objective::Energy,
+                            tab,
+                            out,
+                        ),
+                        READ_PLAIN => run_chunk_read::<READ_PLAIN>(
+                            &m,
+                            &s,
+                            0,
+                            fixed,
+                            Objective::Energy,
+                            tab,
+                            out,
+                        ),
                         _ => run_chunk_read::<READ_UNCHECKED>(
                             &m,
                             &s,
                             0,
                             fixed,
                             Objective::Energy,
+                            tab,
                             out,
                         ),
                     };

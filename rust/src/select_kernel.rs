@@ -1,0 +1,263 @@
+//! The per-service loop of the selection (a submodule of `select`).
+//!
+//! Services are processed in blocks of [`BLOCK`]: the inputs of a block are read (each value
+//! once) and checked into local arrays, the travel times and Beaufort classes are computed in
+//! loops the compiler vectorises, each service is then evaluated into local arrays, and every
+//! output asked for is written with one loop per output. The arithmetic of each service is the
+//! same operations in the same order as [`EnergyModel::swarm_energy`] and
+//! [`EnergyModel::check`], so the values are bit for bit those of the plain loop and of the
+//! Python reference.
+
+use std::mem::MaybeUninit;
+
+use super::{best_formation, read_service, valid, Bad, Objective, Out, Services};
+use super::{REASON_BATTERY, REASON_OK, REASON_UNSAFE_WIND};
+use crate::classes::ClassTable;
+use crate::energy::EnergyModel;
+use crate::wind::{self, UNSAFE_WIND_MPS};
+
+/// Services per block.
+const BLOCK: usize = 64;
+
+/// Inputs read once (volatile) and checked: the production kernel.
+pub(super) const READ_ONCE: u8 = 0;
+/// Checked, plain loads (timing probe only).
+#[cfg(test)]
+pub(super) const READ_PLAIN: u8 = 1;
+/// Unchecked plain loads, the former kernel (timing probe only: it trusts a prior validation).
+pub(super) const READ_UNCHECKED: u8 = 2;
+
+/// `o[from..from + v.len()] = v` when the output is asked for.
+#[inline(always)]
+fn put<T: Copy>(o: &mut Option<&mut [MaybeUninit<T>]>, from: usize, v: &[T]) {
+    if let Some(o) = o {
+        for (slot, &x) in o[from..from + v.len()].iter_mut().zip(v) {
+            slot.write(x);
+        }
+    }
+}
+
+/// The per-service loop over `out`'s services from `start`. Each input value is read once,
+/// checked, and only that value is used: the first bad service is returned (the output is then
+/// discarded).
+///
+/// `READ` is how the inputs are read: [`READ_ONCE`] in production; the timing probe also runs
+/// [`READ_PLAIN`] (checked, plain loads) and [`READ_UNCHECKED`] (the former kernel, which relied
+/// on a separate validation pass) to measure what the check costs.
+///
+/// `N` is the number of drones when known at compile time (the check is then unrolled), 0 when
+/// not (any swarm size).
+#[inline(always)]
+fn run_chunk_generic<const READ: u8, const N: usize>(
+    model: &EnergyModel,
+    s: &Services,
+    start: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+    tab: Option<&ClassTable>,
+    mut out: Out,
+) -> Option<Bad> {
+    let n_drones = model.n_drones;
+    let nd = model.n_directions as i64;
+    let speed = model.speed_mps;
+    let mut drone = out.drone_energy_j.take();
+    // the battery check is needed by every output but formation and energy
+    let need_check = out.selected.is_some()
+        | out.reason.is_some()
+        | out.worst_fraction.is_some()
+        | out.min_reserve_j.is_some()
+        | drone.is_some();
+    let mut bad = None;
+    // the model's per-drone arrays as [f64; N] (N > 0 only)
+    let arrays = (N > 0).then(|| {
+        (
+            model.available_j.first_chunk::<N>().expect("N drones"),
+            model.inv_available.first_chunk::<N>().expect("N drones"),
+            model.base_w.first_chunk::<N>().expect("N drones"),
+        )
+    });
+    let (mut l, mut w, mut dc) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0i64; BLOCK]);
+    let (mut t, mut class, mut beau) = ([0.0f64; BLOCK], [0usize; BLOCK], [0usize; BLOCK]);
+    let (mut sel, mut frm, mut rsn) = ([false; BLOCK], [0i8; BLOCK], [0u8; BLOCK]);
+    let (mut en, mut wf, mut mr) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0.0f64; BLOCK]);
+    let mut j0 = 0;
+    while j0 < out.len {
+        let m = BLOCK.min(out.len - j0);
+        for q in 0..m {
+            let k = start + j0 + q;
+            (l[q], w[q], dc[q]) = if READ == READ_ONCE {
+                read_service(s, k)
+            } else {
+                (s.length_m[k], s.wind_mps[k], s.wind_dir[k])
+            };
+        }
+        // a bad value is recorded (the first one) and replaced by a harmless one, so that the
+        // loop never indexes with an unchecked code (the output is discarded when `bad` is set)
+        if READ != READ_UNCHECKED {
+            let mut all_ok = true;
+            for q in 0..m {
+                all_ok &= valid(l[q], w[q], dc[q], nd);
+            }
+            if !all_ok {
+                for q in 0..m {
+                    if !valid(l[q], w[q], dc[q], nd) {
+                        if bad.is_none() {
+                            bad = Some(Bad {
+                                index: start + j0 + q,
+                                length_m: l[q],
+                                wind_mps: w[q],
+                                wind_dir: dc[q],
+                            });
+                        }
+                        (l[q], w[q], dc[q]) = (0.0, 0.0, 0);
+                    }
+                }
+            }
+        }
+        // vectorised: the travel times (s) and, with the class table, the classes
+        for q in 0..BLOCK {
+            t[q] = l[q] / speed;
+        }
+        if let Some(tab) = tab {
+            for q in 0..BLOCK {
+                // a direction code is < nd here (checked, or replaced), and unused for the
+                // services beyond m
+                beau[q] = wind::beaufort(w[q]) as usize;
+                class[q] = tab.class_of(beau[q], dc[q] as usize);
+            }
+        }
+        for q in 0..m {
+            let j = j0 + q;
+            let row = drone
+                .as_deref_mut()
+                .map(|d| &mut d[j * n_drones..(j + 1) * n_drones]);
+            let (wq, tq) = (w[q], t[q]);
+            if wq >= UNSAFE_WIND_MPS {
+                (sel[q], frm[q], en[q]) = (false, -1, f64::NAN);
+                (rsn[q], wf[q], mr[q]) = (REASON_UNSAFE_WIND, f64::NAN, f64::NAN);
+                if let Some(r) = row {
+                    r.fill(MaybeUninit::new(f64::NAN));
+                }
+                continue;
+            }
+            let d = dc[q] as usize;
+            let k = class[q];
+            // with the class table (paper scaling), the powers of the service's class are
+            // looked up: the same values, computed once per class (see crate::classes)
+            let sf = match tab {
+                Some(_) => model.paper_factor[beau[q]],
+                None => model.wind_factor(wq),
+            };
+            let f = match (fixed, tab, objective) {
+                (Some(f), _, _) => f,
+                (None, Some(tab), Objective::Energy) => match tab.best(k, tq) {
+                    Some(f) => f,
+                    None => best_formation(model, objective, d, tq, sf),
+                },
+                (None, _, _) => best_formation(model, objective, d, tq, sf),
+            };
+            if need_check {
+                let (ok, worst, res) = match (tab, arrays) {
+                    (Some(tab), Some((av, inv, _))) => {
+                        // the two worst drones only, when the class's proof covers t (and the
+                        // per-drone energies are not asked for)
+                        match tab.check(k, f, tq).filter(|_| row.is_none()) {
+                            Some(c) => c,
+                            None => {
+                                let y = tab.drone_power(k, f).first_chunk::<N>().expect("N");
+                                EnergyModel::check_n(av, inv, |i| y[i], tq, row)
+                            }
+                        }
+                    }
+                    (None, Some((av, inv, base))) => {
+                        let a = model.aero(f, d).first_chunk::<N>().expect("N drones");
+                        EnergyModel::check_n(av, inv, |i| base[i] + sf * a[i], tq, row)
+                    }
+                    (Some(tab), None) => {
+                        let y = tab.drone_power(k, f);
+                        model.check_powers(|i| y[i], tq, row)
+                    }
+                    (None, None) => model.check(f, d, tq, sf, row),
+                };
+                sel[q] = ok;
+                rsn[q] = if ok { REASON_OK } else { REASON_BATTERY };
+                (wf[q], mr[q]) = (worst, res);
+            }
+            frm[q] = f as i8;
+            en[q] = match tab {
+                Some(tab) => tq * tab.power(k, f),
+                None => model.swarm_energy(f, d, tq, sf),
+            };
+        }
+        put(&mut out.selected, j0, &sel[..m]);
+        put(&mut out.formation, j0, &frm[..m]);
+        put(&mut out.energy_j, j0, &en[..m]);
+        put(&mut out.reason, j0, &rsn[..m]);
+        put(&mut out.worst_fraction, j0, &wf[..m]);
+        put(&mut out.min_reserve_j, j0, &mr[..m]);
+        j0 += m;
+    }
+    bad
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_chunk_avx2<const READ: u8, const N: usize>(
+    model: &EnergyModel,
+    s: &Services,
+    start: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+    tab: Option<&ClassTable>,
+    out: Out,
+) -> Option<Bad> {
+    run_chunk_generic::<READ, N>(model, s, start, fixed, objective, tab, out)
+}
+
+/// The per-service loop, compiled for AVX2 too and chosen at run time. No FMA is enabled, so
+/// every result is bit for bit the baseline one (and the Python reference's).
+pub(super) fn run_chunk(
+    model: &EnergyModel,
+    s: &Services,
+    start: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+    tab: Option<&ClassTable>,
+    out: Out,
+) -> Option<Bad> {
+    run_chunk_read::<READ_ONCE>(model, s, start, fixed, objective, tab, out)
+}
+
+#[inline(always)]
+pub(super) fn run_chunk_read<const READ: u8>(
+    model: &EnergyModel,
+    s: &Services,
+    start: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+    tab: Option<&ClassTable>,
+    out: Out,
+) -> Option<Bad> {
+    // one instance per swarm size up to 8 (unrolled checks), and one for any size
+    macro_rules! by_size {
+        ($run:ident) => {
+            match model.n_drones {
+                1 => $run::<READ, 1>(model, s, start, fixed, objective, tab, out),
+                2 => $run::<READ, 2>(model, s, start, fixed, objective, tab, out),
+                3 => $run::<READ, 3>(model, s, start, fixed, objective, tab, out),
+                4 => $run::<READ, 4>(model, s, start, fixed, objective, tab, out),
+                5 => $run::<READ, 5>(model, s, start, fixed, objective, tab, out),
+                6 => $run::<READ, 6>(model, s, start, fixed, objective, tab, out),
+                7 => $run::<READ, 7>(model, s, start, fixed, objective, tab, out),
+                8 => $run::<READ, 8>(model, s, start, fixed, objective, tab, out),
+                _ => $run::<READ, 0>(model, s, start, fixed, objective, tab, out),
+            }
+        };
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { by_size!(run_chunk_avx2) };
+    }
+    by_size!(run_chunk_generic)
+}
