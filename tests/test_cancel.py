@@ -38,7 +38,7 @@ pairs = rng.integers(0, sky.n_nodes, (20_000, 2))
 if scenario == "select":
     n = 40_000_000   # one thread: seconds on any machine we run on (0.9 s for 20M on 2 threads in CI)
     L, W, D = np.full(n, 1000.0), np.full(n, 9.35), np.zeros(n, dtype=np.int64)
-if scenario == "aggregate":  # 120 formations make each service slow: seconds per scenario
+if scenario == "aggregate":  # 120 formations, reserve objective, no class table: seconds per scenario
     nf, s, n = 120, 40, 1_000_000
     table = sf.FormationTable(formations=tuple(f"f{i}" for i in range(nf)), directions=("front", "right", "left"),
                               drag_n=np.linspace(1.0, 2.0, nf * 15).reshape(nf, 3, 5), upwash_w=np.zeros((nf, 5)),
@@ -53,7 +53,7 @@ try:
     elif scenario == "station_graph":
         planner.prepare()
     elif scenario == "aggregate":
-        sf.selection.aggregate(L, (W, D), table=table)
+        sf.selection.aggregate(L, (W, D), table=table, objective="reserve", wind_scaling="quadratic")
     else:
         sf.select(L, W, D, return_drone_energy=True, threads=1)
     print("FINISHED", time.perf_counter() - t0, flush=True)

@@ -20,9 +20,10 @@ use crate::classes::ClassTable;
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::select::{
-    best_formation, fixed_choice_checked, read_service, valid, validate, Bad, FixedChoice, Mode,
-    Objective, Services,
+    best_formation, fixed_choice_blocks, fixed_choice_parallel, valid, validate, Bad, FixedChoice,
+    Mode, Objective, Services,
 };
+use crate::shared::read_once;
 use crate::wind::UNSAFE_WIND_MPS;
 
 /// Services per chunk of the aggregate: the unit of parallel work and of the energy summation
@@ -139,17 +140,63 @@ fn check_shapes(sc: &Scenarios) -> Result<(), CoreError> {
     Ok(())
 }
 
-/// The aggregate of one chunk: services `start..start + len` of `sv`.
+/// The travel time (s) of every service, each length read once and checked; at a bad length,
+/// the first one as it was read (the caller then reports it as [`crate::select`] would).
+fn travel_times(model: &EnergyModel, length_m: &[f64], parallel: bool) -> Result<Vec<f64>, Bad> {
+    const B: usize = 1 << 14;
+    let speed = model.speed_mps;
+    let block = |(c, out): (usize, &mut [f64])| -> Option<Bad> {
+        let mut first = None;
+        for (q, t) in out.iter_mut().enumerate() {
+            let l = read_once(length_m, c * B + q);
+            if !(0.0..f64::INFINITY).contains(&l) && first.is_none() {
+                first = Some(Bad {
+                    index: c * B + q,
+                    length_m: l,
+                    wind_mps: 0.0,
+                    wind_dir: 0,
+                });
+            }
+            *t = l / speed;
+        }
+        first
+    };
+    let mut t = vec![0.0; length_m.len()];
+    let bad = if parallel {
+        t.par_chunks_mut(B)
+            .enumerate()
+            .filter_map(block)
+            .min_by_key(|b| b.index)
+    } else {
+        t.chunks_mut(B).enumerate().find_map(block)
+    };
+    match bad {
+        None => Ok(t),
+        Some(b) => Err(b),
+    }
+}
+
+/// The aggregate of one chunk: services `start..start + len` of `sv`, whose travel times (s)
+/// are `times` (computed once for every scenario). Blocks of 64 services: the winds are read
+/// (each value once) and checked, and their classes computed, in vectorised loops; the counts
+/// and the energy sum (left to right, the documented order) follow per service.
 #[inline(always)]
 fn chunk_generic(
     model: &EnergyModel,
     sv: &Services,
-    start: usize,
-    len: usize,
+    times: &[f64],
+    (start, len): (usize, usize),
     fixed: Option<usize>,
     objective: Objective,
     tab: Option<&ClassTable>,
 ) -> Partial {
+    const B: usize = 64;
+    // with the class table and the energy objective (or Fixed): one entry per class, and the
+    // services it covers are counted per (class, flies) and summed into the formations at the end
+    let packed = tab
+        .filter(|_| fixed.is_some() || objective == Objective::Energy)
+        .map(|tab| tab.packed(fixed));
+    let mut hist = vec![[[0u64; 2]; 4]; packed.as_ref().map_or(0, |p| p.len())];
     let nd = model.n_directions as i64;
     let mut p = Partial {
         reason: [0; 3],
@@ -158,64 +205,119 @@ fn chunk_generic(
         energy_j: 0.0,
         bad: None,
     };
-    for k in start..start + len {
-        let (l, w, dc) = read_service(sv, k);
-        // as in the selection kernel: a bad value is recorded and replaced by a harmless one
-        let ok = valid(l, w, dc, nd);
-        if !ok && p.bad.is_none() {
-            p.bad = Some(Bad {
-                index: k,
-                length_m: l,
-                wind_mps: w,
-                wind_dir: dc,
-            });
+    let (mut w, mut dc) = ([0.0f64; B], [0i64; B]);
+    let (mut beau, mut class) = ([0usize; B], [0usize; B]);
+    // each service's contribution to the energy sum (0.0 when not selected), summed in a
+    // separate loop so that the one add chain is all that loop does
+    let mut add = [0.0f64; B];
+    let mut energy = 0.0f64;
+    let mut k0 = start;
+    while k0 < start + len {
+        let m = B.min(start + len - k0);
+        for q in 0..m {
+            (w[q], dc[q]) = (
+                read_once(sv.wind_mps, k0 + q),
+                read_once(sv.wind_dir, k0 + q),
+            );
         }
-        let (l, w, dc) = if ok { (l, w, dc) } else { (0.0, 0.0, 0) };
-        if w >= UNSAFE_WIND_MPS {
-            p.reason[2] += 1;
-            continue;
+        let mut all_ok = true;
+        for q in 0..m {
+            all_ok &= (w[q] >= 0.0) & (w[q] < f64::INFINITY) & (dc[q] >= 0) & (dc[q] < nd);
         }
-        let d = dc as usize;
-        let t = l / model.speed_mps;
-        let (fly, e, f) = match tab {
-            // the class table (paper scaling): the formation, the feasibility and the power of
-            // the service's class, proven once per class (see crate::classes)
-            Some(tab) => {
-                let b = crate::wind::beaufort(w) as usize;
-                let k = tab.class_of(b, d);
-                let sf = model.paper_factor[b];
-                let f = match (fixed, objective) {
-                    (Some(f), _) => f,
-                    (None, Objective::Energy) => match tab.best(k, t) {
+        if !all_ok {
+            // as in the selection kernel: the first bad value is recorded and replaced by a
+            // harmless one (the result is then discarded)
+            for q in 0..m {
+                if !valid(0.0, w[q], dc[q], nd) {
+                    if p.bad.is_none() {
+                        p.bad = Some(Bad {
+                            index: k0 + q,
+                            length_m: read_once(sv.length_m, k0 + q),
+                            wind_mps: w[q],
+                            wind_dir: dc[q],
+                        });
+                    }
+                    (w[q], dc[q]) = (0.0, 0);
+                }
+            }
+        }
+        if let Some(tab) = tab {
+            for q in 0..B {
+                beau[q] = crate::wind::beaufort(w[q]) as usize;
+                class[q] = tab.class_of(beau[q], dc[q] as usize);
+            }
+        }
+        for q in 0..m {
+            let wq = w[q];
+            add[q] = 0.0;
+            if wq >= UNSAFE_WIND_MPS {
+                p.reason[2] += 1;
+                continue;
+            }
+            let (d, t) = (dc[q] as usize, times[k0 + q]);
+            if let Some(pk) = packed.as_ref() {
+                let c = &pk[class[q]];
+                if (t >= c.lo) & (t <= c.hi) {
+                    let fly = t <= c.t_fly;
+                    hist[class[q]][q & 3][usize::from(fly)] += 1;
+                    add[q] = if fly { t * c.power } else { 0.0 };
+                    continue;
+                }
+            }
+            let (fly, e, f) = match tab {
+                // the class table (paper scaling): the formation, the feasibility and the power
+                // of the service's class, proven once per class (see crate::classes)
+                Some(tab) => {
+                    let k = class[q];
+                    let sf = model.paper_factor[beau[q]];
+                    let f = match (fixed, objective) {
+                        (Some(f), _) => f,
+                        (None, Objective::Energy) => match tab.best(k, t) {
+                            Some(f) => f,
+                            None => best_formation(model, objective, d, t, sf),
+                        },
+                        (None, Objective::Reserve) => best_formation(model, objective, d, t, sf),
+                    };
+                    let fly = match tab.flies(k, f, t) {
+                        Some(fly) => fly,
+                        None => {
+                            let y = tab.drone_power(k, f);
+                            model.check_powers(|i| y[i], t, None).0
+                        }
+                    };
+                    (fly, t * tab.power(k, f), f)
+                }
+                None => {
+                    let sf = model.wind_factor(wq);
+                    let f = match fixed {
                         Some(f) => f,
                         None => best_formation(model, objective, d, t, sf),
-                    },
-                    (None, Objective::Reserve) => best_formation(model, objective, d, t, sf),
-                };
-                let fly = match tab.flies(k, f, t) {
-                    Some(fly) => fly,
-                    None => {
-                        let y = tab.drone_power(k, f);
-                        model.check_powers(|i| y[i], t, None).0
-                    }
-                };
-                (fly, t * tab.power(k, f), f)
-            }
-            None => {
-                let sf = model.wind_factor(w);
-                let f = match fixed {
-                    Some(f) => f,
-                    None => best_formation(model, objective, d, t, sf),
-                };
-                let (fly, _, _) = model.check(f, d, t, sf, None);
-                (fly, model.swarm_energy(f, d, t, sf), f)
-            }
-        };
-        p.formation[f] += 1;
-        p.selected_formation[f] += u64::from(fly);
-        p.reason[usize::from(!fly)] += 1;
+                    };
+                    let (fly, _, _) = model.check(f, d, t, sf, None);
+                    (fly, model.swarm_energy(f, d, t, sf), f)
+                }
+            };
+            p.formation[f] += 1;
+            p.selected_formation[f] += u64::from(fly);
+            p.reason[usize::from(!fly)] += 1;
+            add[q] = if fly { e } else { 0.0 };
+        }
         // + 0.0 for an unselected service leaves the sum as it is (it is >= +0.0)
-        p.energy_j += if fly { e } else { 0.0 };
+        for &x in &add[..m] {
+            energy += x;
+        }
+        k0 += m;
+    }
+    p.energy_j = energy;
+    if let Some(pk) = packed.as_ref() {
+        for (c, h) in pk.iter().zip(&hist) {
+            let stay: u64 = h.iter().map(|x| x[0]).sum();
+            let fly: u64 = h.iter().map(|x| x[1]).sum();
+            p.formation[c.formation] += stay + fly;
+            p.selected_formation[c.formation] += fly;
+            p.reason[0] += fly;
+            p.reason[1] += stay;
+        }
     }
     p
 }
@@ -225,21 +327,21 @@ fn chunk_generic(
 unsafe fn chunk_avx2(
     model: &EnergyModel,
     sv: &Services,
-    start: usize,
-    len: usize,
+    times: &[f64],
+    range: (usize, usize),
     fixed: Option<usize>,
     objective: Objective,
     tab: Option<&ClassTable>,
 ) -> Partial {
-    chunk_generic(model, sv, start, len, fixed, objective, tab)
+    chunk_generic(model, sv, times, range, fixed, objective, tab)
 }
 
 /// [`chunk_generic`], compiled for AVX2 too (no FMA: bit for bit the baseline results).
 fn chunk(
     model: &EnergyModel,
     sv: &Services,
-    start: usize,
-    len: usize,
+    times: &[f64],
+    range: (usize, usize),
     fixed: Option<usize>,
     objective: Objective,
     tab: Option<&ClassTable>,
@@ -247,9 +349,9 @@ fn chunk(
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { chunk_avx2(model, sv, start, len, fixed, objective, tab) };
+        return unsafe { chunk_avx2(model, sv, times, range, fixed, objective, tab) };
     }
-    chunk_generic(model, sv, start, len, fixed, objective, tab)
+    chunk_generic(model, sv, times, range, fixed, objective, tab)
 }
 
 /// The aggregates of every scenario (see the module docs); the result does not depend on the
@@ -291,7 +393,12 @@ pub fn aggregate_cancellable(
                 if cancel.is_cancelled() {
                     return Ok(None);
                 }
-                fixed_choice_checked(model, &sc.services(s), opts.objective).map(Some)
+                // fewer scenarios than threads: each choice on two threads itself
+                if parallel && ns < rayon::current_num_threads() {
+                    fixed_choice_parallel(model, &sc.services(s), opts.objective).map(Some)
+                } else {
+                    fixed_choice_blocks(model, &sc.services(s), opts.objective).map(Some)
+                }
             };
             let all: Vec<Result<Option<FixedChoice>, Bad>> = if parallel {
                 (0..ns).into_par_iter().map(one).collect()
@@ -310,6 +417,15 @@ pub fn aggregate_cancellable(
         }
     };
     let tab = ClassTable::new(model);
+    // the travel times, shared by every scenario (no scenario: nothing is read)
+    let times = if ns == 0 {
+        Vec::new()
+    } else {
+        match travel_times(model, sc.length_m, parallel) {
+            Ok(t) => t,
+            Err(bad) => return Err(report(0, bad)),
+        }
+    };
     let per = n.div_ceil(AGGREGATE_CHUNK);
     let item = |i: usize| -> Option<Partial> {
         if cancel.is_cancelled() {
@@ -326,8 +442,8 @@ pub fn aggregate_cancellable(
         Some(chunk(
             model,
             &sc.services(s),
-            start,
-            len,
+            &times,
+            (start, len),
             f,
             opts.objective,
             tab.as_ref(),

@@ -61,6 +61,18 @@ pub(crate) struct ClassTable {
     inv_available: Vec<f64>,
 }
 
+/// One class's formation, feasibility and power together, for the aggregate: a service of the
+/// class with `lo <= t <= hi` flies formation `formation` (the proven one) iff `t <= t_fly`,
+/// with energy `t * power` (J).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Packed {
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
+    pub(crate) t_fly: f64,
+    pub(crate) power: f64,
+    pub(crate) formation: usize,
+}
+
 /// The drones that give the worst fraction and the worst reserve of one class and formation.
 #[derive(Debug, Clone, Default)]
 struct Worst {
@@ -301,6 +313,34 @@ impl ClassTable {
         let frac = (t * y[a]) * self.inv_available[a];
         let res = self.available[b] - t * y[b];
         Some((t <= self.t_fly[kf], frac, res))
+    }
+
+    /// Per class, what a service needs to be counted (see [`Packed`]): the formation is `fixed`,
+    /// or the Adaptive + energy formation when None.
+    pub(crate) fn packed(&self, fixed: Option<usize>) -> Vec<Packed> {
+        (0..self.best.len())
+            .map(|k| {
+                let (f, lo, hi) = match fixed {
+                    Some(f) => (f, f64::NEG_INFINITY, f64::MAX),
+                    None => self.best[k],
+                };
+                let kf = k * self.nf + f;
+                let t_fly = self.t_fly[kf];
+                // no feasibility shortcut (NaN): an empty range, every service takes the long way
+                let (lo, hi) = if t_fly.is_nan() {
+                    (f64::INFINITY, f64::NEG_INFINITY)
+                } else {
+                    (lo, hi.min(f64::MAX))
+                };
+                Packed {
+                    lo,
+                    hi,
+                    t_fly,
+                    power: self.y[kf],
+                    formation: f,
+                }
+            })
+            .collect()
     }
 
     /// Whether every drone fits, for a finite `t`, when the class has the shortcut.

@@ -320,13 +320,28 @@ pub(crate) fn fixed_choice_checked(
             per_dir[d as usize] += 1;
         }
     }
+    Ok(fixed_from_sums(
+        model, objective, total_w, total_l, count, &per_dir,
+    ))
+}
+
+/// Fixed's choice from the sums over the services with safe wind: `SelectFormation(AvgWindS,
+/// MaxWindDir)` at the mean length.
+fn fixed_from_sums(
+    model: &EnergyModel,
+    objective: Objective,
+    total_w: f64,
+    total_l: f64,
+    count: usize,
+    per_dir: &[usize],
+) -> FixedChoice {
     if count == 0 {
-        return Ok(FixedChoice {
+        return FixedChoice {
             formation: -1,
             wind_mps: f64::NAN,
             wind_dir: -1,
             length_m: f64::NAN,
-        });
+        };
     }
     let avg_w = total_w / count as f64;
     let avg_l = total_l / count as f64;
@@ -338,12 +353,215 @@ pub(crate) fn fixed_choice_checked(
     }
     let t = avg_l / model.speed_mps;
     let f = best_formation(model, objective, modal, t, model.wind_factor(avg_w));
-    Ok(FixedChoice {
+    FixedChoice {
         formation: f as i64,
         wind_mps: avg_w,
         wind_dir: modal as i64,
         length_m: avg_l,
-    })
+    }
+}
+
+/// The sums of [`fixed_choice_parallel`]: `(sum of w, sum of l, count)` over the services with
+/// safe wind, in service order, and whether every length and wind speed read was valid. Blocks
+/// of 64 services are read (each value once) and masked in vectorised loops; only the two sums
+/// run one add after the other.
+#[inline(always)]
+fn safe_sums_generic(s: &Services) -> (f64, f64, usize, bool) {
+    const B: usize = 64;
+    let n = s.length_m.len();
+    let (mut total_w, mut total_l) = (0.0f64, 0.0f64);
+    // per lane: NaN or infinity makes `x * 0` NaN, a negative value makes the minimum < 0
+    let (mut nan, mut least, mut safe_n) = ([0.0f64; B], [0.0f64; B], [0usize; B]);
+    let (mut l, mut w) = ([0.0f64; B], [0.0f64; B]);
+    let mut k0 = 0;
+    while k0 < n {
+        let m = B.min(n - k0);
+        for q in 0..m {
+            (l[q], w[q]) = (read_once(s.length_m, k0 + q), read_once(s.wind_mps, k0 + q));
+        }
+        for q in m..B {
+            (l[q], w[q]) = (0.0, UNSAFE_WIND_MPS);
+        }
+        for q in 0..B {
+            nan[q] += l[q] * 0.0 + w[q] * 0.0;
+            least[q] = least[q].min(l[q]).min(w[q]);
+            let safe = w[q] < UNSAFE_WIND_MPS;
+            safe_n[q] += usize::from(safe);
+            // an unsafe service adds +0.0, which changes no sum of values >= 0
+            (w[q], l[q]) = if safe { (w[q], l[q]) } else { (0.0, 0.0) };
+        }
+        for q in 0..m {
+            total_w += w[q];
+            total_l += l[q];
+        }
+        k0 += m;
+    }
+    let ok = nan.iter().all(|&x| x == 0.0) && least.iter().all(|&x| x >= 0.0);
+    (total_w, total_l, safe_n.iter().sum(), ok)
+}
+
+fn safe_sums(s: &Services) -> (f64, f64, usize, bool) {
+    safe_sums_generic(s)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn safe_sums_avx2(s: &Services) -> (f64, f64, usize, bool) {
+    safe_sums_generic(s)
+}
+
+/// [`fixed_choice_checked`] in one sequential pass of blocks, the same bits: the reads, checks,
+/// masks and per-direction counts of 64 services run in vectorised loops, and only the two sums
+/// add one value after the other (service order). A bad value (or more than 8 directions)
+/// leaves the decision, and the report, to [`fixed_choice_checked`].
+pub(crate) fn fixed_choice_blocks(
+    model: &EnergyModel,
+    s: &Services,
+    objective: Objective,
+) -> Result<FixedChoice, Bad> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { fixed_choice_blocks_avx2(model, s, objective) };
+    }
+    fixed_choice_blocks_generic(model, s, objective)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fixed_choice_blocks_avx2(
+    model: &EnergyModel,
+    s: &Services,
+    objective: Objective,
+) -> Result<FixedChoice, Bad> {
+    fixed_choice_blocks_generic(model, s, objective)
+}
+
+#[inline(always)]
+fn fixed_choice_blocks_generic(
+    model: &EnergyModel,
+    s: &Services,
+    objective: Objective,
+) -> Result<FixedChoice, Bad> {
+    const B: usize = 64;
+    let nd = model.n_directions;
+    if nd > 8 {
+        return fixed_choice_checked(model, s, objective);
+    }
+    let n = s.length_m.len();
+    let (mut total_w, mut total_l) = (0.0f64, 0.0f64);
+    let mut ok = true;
+    let mut per_dir = [[0u32; B]; 8];
+    let mut per_dir_total = [0usize; 8];
+    let (mut l, mut w, mut d) = ([0.0f64; B], [0.0f64; B], [0i64; B]);
+    let mut k0 = 0;
+    let mut blocks = 0u32;
+    while k0 < n {
+        let m = B.min(n - k0);
+        for q in 0..m {
+            (l[q], w[q], d[q]) = read_service(s, k0 + q);
+        }
+        for q in m..B {
+            (l[q], w[q], d[q]) = (0.0, UNSAFE_WIND_MPS, 0);
+        }
+        let mut block_ok = true;
+        for q in 0..B {
+            block_ok &= valid(l[q], w[q], d[q], nd as i64);
+        }
+        ok &= block_ok;
+        if !ok {
+            break;
+        }
+        for (dd, counts) in per_dir.iter_mut().enumerate().take(nd) {
+            for q in 0..B {
+                counts[q] += u32::from((w[q] < UNSAFE_WIND_MPS) & (d[q] == dd as i64));
+            }
+        }
+        for q in 0..B {
+            // an unsafe service adds +0.0, which changes no sum of values >= 0
+            let safe = w[q] < UNSAFE_WIND_MPS;
+            (w[q], l[q]) = if safe { (w[q], l[q]) } else { (0.0, 0.0) };
+        }
+        for q in 0..m {
+            total_w += w[q];
+            total_l += l[q];
+        }
+        k0 += m;
+        blocks += 1;
+        // the u32 lanes are emptied into the totals before they could overflow
+        if blocks == 1 << 24 || k0 >= n {
+            for (dd, counts) in per_dir.iter_mut().enumerate().take(nd) {
+                per_dir_total[dd] += counts.iter().map(|&c| c as usize).sum::<usize>();
+                *counts = [0; B];
+            }
+            blocks = 0;
+        }
+    }
+    if !ok {
+        return fixed_choice_checked(model, s, objective);
+    }
+    let count = per_dir_total.iter().sum();
+    Ok(fixed_from_sums(
+        model,
+        objective,
+        total_w,
+        total_l,
+        count,
+        &per_dir_total[..nd],
+    ))
+}
+
+/// [`fixed_choice_checked`] on two threads, the same bits: one thread adds the safe services'
+/// wind speeds and lengths in service order (the sums stay sequential, so they do not depend on
+/// the thread count; an unsafe service adds +0.0, which changes no sum of values >= 0), while
+/// the other threads count the safe services per direction. Each thread checks what it reads;
+/// on a bad value, or counts that disagree (another thread wrote into the arrays meanwhile), the
+/// one-pass [`fixed_choice_checked`] decides (and reports the bad value as it reads it).
+pub(crate) fn fixed_choice_parallel(
+    model: &EnergyModel,
+    s: &Services,
+    objective: Objective,
+) -> Result<FixedChoice, Bad> {
+    const BLOCK: usize = 1 << 16;
+    let nd = model.n_directions;
+    let n = s.length_m.len();
+    let sums = || {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { safe_sums_avx2(s) };
+        }
+        safe_sums(s)
+    };
+    let counts = || {
+        let block = |b: usize| {
+            let mut per_dir = vec![0usize; nd];
+            let mut ok = true;
+            for k in b * BLOCK..((b + 1) * BLOCK).min(n) {
+                let (w, d) = (read_once(s.wind_mps, k), read_once(s.wind_dir, k));
+                let valid_d = (d >= 0) & (d < nd as i64);
+                ok &= valid_d;
+                // a bad code is not counted (the result is then discarded)
+                per_dir[if valid_d { d as usize } else { 0 }] +=
+                    usize::from((w < UNSAFE_WIND_MPS) & valid_d);
+            }
+            (per_dir, ok)
+        };
+        (0..n.div_ceil(BLOCK)).into_par_iter().map(block).reduce(
+            || (vec![0usize; nd], true),
+            |(mut a, oka), (b, okb)| {
+                a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                (a, oka & okb)
+            },
+        )
+    };
+    let ((total_w, total_l, count, ok_sums), (per_dir, ok_counts)) = rayon::join(sums, counts);
+    if !ok_sums || !ok_counts || per_dir.iter().sum::<usize>() != count {
+        return fixed_choice_checked(model, s, objective);
+    }
+    Ok(fixed_from_sums(
+        model, objective, total_w, total_l, count, &per_dir,
+    ))
 }
 
 /// A service with a bad value, as the kernel read it.
@@ -525,7 +743,14 @@ pub(crate) fn select_out(
         }
     };
     let fixed = match opts.mode {
-        Mode::Fixed => Some(fixed_choice_checked(model, s, opts.objective).map_err(report)?),
+        Mode::Fixed => Some(
+            if parallel {
+                fixed_choice_parallel(model, s, opts.objective)
+            } else {
+                fixed_choice_blocks(model, s, opts.objective)
+            }
+            .map_err(report)?,
+        ),
         Mode::Adaptive => None,
     };
     cancel.check()?;

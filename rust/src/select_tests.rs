@@ -513,3 +513,83 @@ fn select_into_equals_select_bit_for_bit() {
     .unwrap_err();
     assert_eq!(err.arg(), "out");
 }
+
+/// The two-thread and the block-wise Fixed choices give the one-pass choice's bits (sums in service order), on
+/// random services with unsafe winds and signed zeros, and defers to it on a bad value.
+#[test]
+fn parallel_fixed_choice_equals_the_sequential_one() {
+    let m = model();
+    let mut x = 77u64;
+    let mut next = move || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for n in [0usize, 1, 5, 65_535, 65_537, 300_000] {
+        let l: Vec<f64> = (0..n)
+            .map(|k| if k % 11 == 0 { -0.0 } else { 5000.0 * next() })
+            .collect();
+        let w: Vec<f64> = (0..n).map(|_| 16.0 * next()).collect();
+        let d: Vec<i64> = (0..n).map(|_| (3.0 * next()) as i64).collect();
+        let s = Services {
+            length_m: &l,
+            wind_mps: &w,
+            wind_dir: &d,
+        };
+        for objective in [Objective::Energy, Objective::Reserve] {
+            let a = fixed_choice_checked(&m, &s, objective).unwrap();
+            for b in [
+                fixed_choice_parallel(&m, &s, objective).unwrap(),
+                fixed_choice_blocks(&m, &s, objective).unwrap(),
+            ] {
+                assert_eq!(a.formation, b.formation);
+                assert_eq!(a.wind_dir, b.wind_dir);
+                assert_eq!(a.wind_mps.to_bits(), b.wind_mps.to_bits());
+                assert_eq!(a.length_m.to_bits(), b.length_m.to_bits());
+            }
+        }
+        if n > 5 {
+            let mut bad = d.clone();
+            bad[n - 2] = 3;
+            let s = Services {
+                wind_dir: &bad,
+                ..s
+            };
+            let e = fixed_choice_parallel(&m, &s, Objective::Energy).unwrap_err();
+            assert_eq!(e.index, n - 2);
+            let e = fixed_choice_blocks(&m, &s, Objective::Energy).unwrap_err();
+            assert_eq!(e.index, n - 2);
+        }
+    }
+}
+
+/// A timing probe, not a test: `cargo test --release time_fixed_choice -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn time_fixed_choice() {
+    let m = model();
+    let n = 10_000_000;
+    let l: Vec<f64> = (0..n).map(|k| (k % 997) as f64 * 0.31).collect();
+    let w: Vec<f64> = (0..n).map(|k| (k % 139) as f64 * 0.1).collect();
+    let d: Vec<i64> = (0..n).map(|k| (k % 3) as i64).collect();
+    let s = Services {
+        length_m: &l,
+        wind_mps: &w,
+        wind_dir: &d,
+    };
+    for _ in 0..3 {
+        let t = std::time::Instant::now();
+        let a = fixed_choice_checked(&m, &s, Objective::Energy).unwrap();
+        let t1 = t.elapsed();
+        let t = std::time::Instant::now();
+        let b = fixed_choice_parallel(&m, &s, Objective::Energy).unwrap();
+        let t2 = t.elapsed();
+        assert_eq!(a, b);
+        let t = std::time::Instant::now();
+        let r = safe_sums(&s);
+        let t3 = t.elapsed();
+        std::hint::black_box(r);
+        println!("one pass {t1:?}, two threads {t2:?}, sums alone {t3:?}");
+    }
+}
