@@ -416,7 +416,7 @@ pub fn aggregate_cancellable(
             Some(out)
         }
     };
-    let tab = ClassTable::new(model);
+    let tab = model.class_table();
     // the travel times, shared by every scenario (no scenario: nothing is read)
     let times = if ns == 0 {
         Vec::new()
@@ -446,7 +446,7 @@ pub fn aggregate_cancellable(
             (start, len),
             f,
             opts.objective,
-            tab.as_ref(),
+            tab,
         ))
     };
     let parts: Vec<Option<Partial>> = if parallel {

@@ -226,6 +226,8 @@ pub struct EnergyModel {
     pub(crate) paper_factor: [f64; 7],
     /// `1 / available_i`, for the worst drone's fraction.
     pub(crate) inv_available: Vec<f64>,
+    /// The selection's per wind class table (paper scaling), built on first use and kept.
+    pub(crate) class_table: std::sync::OnceLock<Option<crate::classes::ClassTable>>,
 }
 
 /// The lowest wind speed of Beaufort class `b`.
@@ -346,7 +348,16 @@ impl EnergyModel {
                 )
             }),
             inv_available: available.iter().map(|a| 1.0 / a).collect(),
+            class_table: std::sync::OnceLock::new(),
         })
+    }
+
+    /// The per wind class table of the selection (None unless the scaling is the paper's),
+    /// built once, on first use.
+    pub(crate) fn class_table(&self) -> Option<&crate::classes::ClassTable> {
+        self.class_table
+            .get_or_init(|| crate::classes::ClassTable::new(self))
+            .as_ref()
     }
 
     /// The formation table the model was built from.

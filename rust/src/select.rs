@@ -13,7 +13,6 @@ use std::mem::MaybeUninit;
 
 use rayon::prelude::*;
 
-use crate::classes::ClassTable;
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::shared::read_once;
@@ -761,7 +760,7 @@ pub(crate) fn select_out(
         Mode::Fixed => Some(fixed_f.unwrap_or(0)),
         Mode::Adaptive => None,
     };
-    let tab = ClassTable::new(model);
+    let tab = model.class_table();
     let nd = model.n_drones;
     let step = if parallel { chunk } else { SEQ_BLOCK };
     let count = n.div_ceil(step);
@@ -788,15 +787,7 @@ pub(crate) fn select_out(
         if cancel.is_cancelled() {
             return None;
         }
-        run_chunk(
-            model,
-            s,
-            c * step,
-            fixed_arg,
-            opts.objective,
-            tab.as_ref(),
-            o,
-        )
+        run_chunk(model, s, c * step, fixed_arg, opts.objective, tab, o)
     };
     let bad = if parallel {
         chunks
