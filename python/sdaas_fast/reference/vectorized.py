@@ -55,7 +55,9 @@ def select(
     for i in range(nd):  # left to right, as the core
         aero_sum = aero_sum + aero[:, :, i]
     m = swarm.drone_mass_kg
-    base = swarm.base_power_w * ((m + np.asarray(swarm.payload_kg)) / m) ** 1.5
+    # Python's float power per drone (C pow, as the core's powf): numpy's array `**` may differ
+    # from it in the last place
+    base = np.array([swarm.base_power_w * ((m + p) / m) ** 1.5 for p in np.asarray(swarm.payload_kg, dtype=float).tolist()])
     base_sum = 0.0
     for x in base.tolist():
         base_sum += x
