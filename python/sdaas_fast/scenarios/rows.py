@@ -1,9 +1,10 @@
 """One row per scenario: what a scenario's selection and routing come to, as plain numbers.
 
 :func:`selection_rows` is the one place a sweep runs selections. It takes every wind of one
-(skyway, energy model, mode, objective) group at once and returns only the aggregates, so the
-aggregate-only path of the Rust core (S wind scenarios over one skyway in one call, no
-per-service arrays; issue 13 item 5) can replace its loop without touching the rest of the sweep.
+(skyway, energy model, mode, objective) group at once and returns only the aggregates. It runs
+``select`` per wind: a row also holds per-service extremes over the selected services (largest
+worst fraction, least reserve) and numpy's energy total, which the aggregate-only path
+(:func:`sdaas_fast.selection.aggregate`) does not compute.
 """
 
 from __future__ import annotations
