@@ -458,6 +458,9 @@ def test_swarm_per_drone_fields_name_the_field(field: str, value: Any) -> None:
 def test_swarm_derived_values_are_finite() -> None:
     with pytest.raises(InputError, match=r"^battery_mah, voltage_v: the capacity .* is not finite"):
         sf.Swarm(battery_mah=1e308, voltage_v=1e308)
+    # each positive, the product underflows to a capacity of 0 J (found by the fuzz test)
+    with pytest.raises(InputError, match=r"^battery_mah, voltage_v: the capacity .* = 0.0 J is not finite and > 0"):
+        sf.Swarm(battery_mah=5.96e-226, voltage_v=5.96e-226)
     with pytest.raises(InputError, match=r"^payload_kg\[0\]: the base flight power"):
         sf.Swarm(payload_kg=1e308)
 

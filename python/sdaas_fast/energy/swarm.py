@@ -136,9 +136,9 @@ class Swarm:
         object.__setattr__(self, "battery_level", level)
         object.__setattr__(self, "reserve", reserve)
         # derived quantities must be finite too (the inputs can each be finite and their product not)
-        if not math.isfinite(self.capacity_j):
+        if not (math.isfinite(self.capacity_j) and self.capacity_j > 0):
             raise InputError(f"battery_mah, voltage_v: the capacity battery_mah * 3.6 * voltage_v = {self.capacity_j} J "
-                             "is not finite", arg="battery_mah, voltage_v")
+                             "is not finite and > 0", arg="battery_mah, voltage_v")
         with np.errstate(over="ignore"):
             power = self.base_flight_power_w
         if not np.all(np.isfinite(power)):
