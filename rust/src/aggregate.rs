@@ -20,7 +20,7 @@ use crate::classes::ClassTable;
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::select::{
-    best_formation, fixed_choice_blocks, fixed_choice_parallel, valid, validate, Bad, FixedChoice,
+    fixed_choice_blocks, fixed_choice_parallel, formation_for, valid, validate, Bad, FixedChoice,
     Mode, Objective, Services,
 };
 use crate::shared::read_once;
@@ -270,14 +270,7 @@ fn chunk_generic(
                 Some(tab) => {
                     let k = class[q];
                     let sf = model.paper_factor[beau[q]];
-                    let f = match (fixed, objective) {
-                        (Some(f), _) => f,
-                        (None, Objective::Energy) => match tab.best(k, t) {
-                            Some(f) => f,
-                            None => best_formation(model, objective, d, t, sf),
-                        },
-                        (None, Objective::Reserve) => best_formation(model, objective, d, t, sf),
-                    };
+                    let f = formation_for(model, Some(tab), fixed, objective, (k, d), t, sf);
                     let fly = match tab.flies(k, f, t) {
                         Some(fly) => fly,
                         None => {
@@ -289,10 +282,7 @@ fn chunk_generic(
                 }
                 None => {
                     let sf = model.wind_factor(wq);
-                    let f = match fixed {
-                        Some(f) => f,
-                        None => best_formation(model, objective, d, t, sf),
-                    };
+                    let f = formation_for(model, None, fixed, objective, (0, d), t, sf);
                     let (fly, _, _) = model.check(f, d, t, sf, None);
                     (fly, model.swarm_energy(f, d, t, sf), f)
                 }

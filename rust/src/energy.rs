@@ -463,59 +463,46 @@ impl EnergyModel {
         self.check_powers(|i| self.base_w[i] + s * a[i], t, drone_out)
     }
 
-    /// [`EnergyModel::check_powers`] for a swarm of `N` drones known at compile time (the loop
-    /// unrolled, no bounds checks): `available` and `inv_available` are the model's, as arrays.
-    #[inline(always)]
-    pub(crate) fn check_n<const N: usize>(
-        available: &[f64; N],
-        inv_available: &[f64; N],
-        power: impl Fn(usize) -> f64,
-        t: f64,
-        mut drone_out: Option<&mut [std::mem::MaybeUninit<f64>]>,
-    ) -> (bool, f64, f64) {
-        let mut ok = true;
-        let mut worst_frac = f64::NEG_INFINITY;
-        let mut min_res = f64::INFINITY;
-        for i in 0..N {
-            let e = t * power(i);
-            if let Some(out) = drone_out.as_deref_mut() {
-                out[i].write(e);
-            }
-            let avail = available[i];
-            ok &= e <= avail;
-            let frac = e * inv_available[i];
-            worst_frac = if frac > worst_frac { frac } else { worst_frac };
-            let r = avail - e;
-            min_res = if r < min_res { r } else { min_res };
-        }
-        (ok, worst_frac, min_res)
-    }
-
     /// [`EnergyModel::check`] from the drones' powers `power(i)` (W): `E_i = t * power(i)`.
     #[inline(always)]
     pub(crate) fn check_powers(
         &self,
         power: impl Fn(usize) -> f64,
         t: f64,
-        mut drone_out: Option<&mut [std::mem::MaybeUninit<f64>]>,
+        drone_out: Option<&mut [std::mem::MaybeUninit<f64>]>,
     ) -> (bool, f64, f64) {
-        let mut ok = true;
-        let mut worst_frac = f64::NEG_INFINITY;
-        let mut min_res = f64::INFINITY;
-        for i in 0..self.n_drones {
-            let e = t * power(i);
-            if let Some(out) = drone_out.as_deref_mut() {
-                out[i].write(e);
-            }
-            let avail = self.available_j[i];
-            ok &= e <= avail;
-            let frac = e * self.inv_available[i];
-            worst_frac = if frac > worst_frac { frac } else { worst_frac };
-            let r = avail - e;
-            min_res = if r < min_res { r } else { min_res };
-        }
-        (ok, worst_frac, min_res)
+        check_drones(&self.available_j, &self.inv_available, power, t, drone_out)
     }
+}
+
+/// The feasibility check over drones `0..available.len()`: `(all fit, max_i E_i /
+/// available_i, min_i (available_i - E_i))` with `E_i = t * power(i)`, the per-drone energies
+/// written to `drone_out` when given. Inlined, a caller passing `[f64; N]` arrays gets the loop
+/// unrolled and without bounds checks.
+#[inline(always)]
+pub(crate) fn check_drones(
+    available: &[f64],
+    inv_available: &[f64],
+    power: impl Fn(usize) -> f64,
+    t: f64,
+    mut drone_out: Option<&mut [std::mem::MaybeUninit<f64>]>,
+) -> (bool, f64, f64) {
+    let inv_available = &inv_available[..available.len()];
+    let mut ok = true;
+    let mut worst_frac = f64::NEG_INFINITY;
+    let mut min_res = f64::INFINITY;
+    for (i, (&avail, &inv)) in available.iter().zip(inv_available).enumerate() {
+        let e = t * power(i);
+        if let Some(out) = drone_out.as_deref_mut() {
+            out[i].write(e);
+        }
+        ok &= e <= avail;
+        let frac = e * inv;
+        worst_frac = if frac > worst_frac { frac } else { worst_frac };
+        let r = avail - e;
+        min_res = if r < min_res { r } else { min_res };
+    }
+    (ok, worst_frac, min_res)
 }
 
 #[cfg(test)]

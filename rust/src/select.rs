@@ -278,6 +278,30 @@ pub fn best_formation(
     best
 }
 
+/// The formation a service flies: Fixed's `fixed`, else the best one for its wind, looked up
+/// in the class table when its proof covers the travel time `t` (Adaptive + `energy`), else
+/// computed ([`best_formation`]). `k` is the service's class (read only with a table).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // the service's values, as the kernels hold them
+pub(crate) fn formation_for(
+    model: &EnergyModel,
+    tab: Option<&crate::classes::ClassTable>,
+    fixed: Option<usize>,
+    objective: Objective,
+    (k, d): (usize, usize),
+    t: f64,
+    s: f64,
+) -> usize {
+    match (fixed, tab, objective) {
+        (Some(f), _, _) => f,
+        (None, Some(tab), Objective::Energy) => match tab.best(k, t) {
+            Some(f) => f,
+            None => best_formation(model, objective, d, t, s),
+        },
+        (None, _, _) => best_formation(model, objective, d, t, s),
+    }
+}
+
 /// Algorithm 1's first loop and `SelectFormation(AvgWindS, MaxWindDir)`, in service order.
 /// Sequential on purpose: the floating-point sums then do not depend on the thread count.
 ///

@@ -10,7 +10,7 @@
 
 use std::mem::MaybeUninit;
 
-use super::{best_formation, read_service, valid, Bad, Objective, Out, Services};
+use super::{formation_for, read_service, valid, Bad, Objective, Out, Services};
 use super::{REASON_BATTERY, REASON_OK, REASON_UNSAFE_WIND};
 use crate::classes::ClassTable;
 use crate::energy::EnergyModel;
@@ -148,14 +148,7 @@ fn run_chunk_generic<const READ: u8, const N: usize>(
                 Some(_) => model.paper_factor[beau[q]],
                 None => model.wind_factor(wq),
             };
-            let f = match (fixed, tab, objective) {
-                (Some(f), _, _) => f,
-                (None, Some(tab), Objective::Energy) => match tab.best(k, tq) {
-                    Some(f) => f,
-                    None => best_formation(model, objective, d, tq, sf),
-                },
-                (None, _, _) => best_formation(model, objective, d, tq, sf),
-            };
+            let f = formation_for(model, tab, fixed, objective, (k, d), tq, sf);
             if need_check {
                 let (ok, worst, res) = match (tab, arrays) {
                     (Some(tab), Some((av, inv, _))) => {
@@ -165,13 +158,13 @@ fn run_chunk_generic<const READ: u8, const N: usize>(
                             Some(c) => c,
                             None => {
                                 let y = tab.drone_power(k, f).first_chunk::<N>().expect("N");
-                                EnergyModel::check_n(av, inv, |i| y[i], tq, row)
+                                crate::energy::check_drones(av, inv, |i| y[i], tq, row)
                             }
                         }
                     }
                     (None, Some((av, inv, base))) => {
                         let a = model.aero(f, d).first_chunk::<N>().expect("N drones");
-                        EnergyModel::check_n(av, inv, |i| base[i] + sf * a[i], tq, row)
+                        crate::energy::check_drones(av, inv, |i| base[i] + sf * a[i], tq, row)
                     }
                     (Some(tab), None) => {
                         let y = tab.drone_power(k, f);
