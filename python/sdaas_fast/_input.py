@@ -28,6 +28,20 @@ def check_choice(arg: str, value: Any, choices: tuple[T, ...]) -> T:
     return value  # type: ignore[no-any-return]
 
 
+def check_parallel_threshold(value: Any) -> int:
+    """``parallel_threshold``: an integer >= 0 (InputError otherwise)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise InputError(f"parallel_threshold: expected an integer >= 0, got {value!r}", arg="parallel_threshold")
+    return int(value)
+
+
+def check_threads(value: Any) -> int | None:
+    """``threads``: an integer >= 1, or None for all cores (InputError otherwise)."""
+    if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1):
+        raise InputError(f"threads: expected an integer >= 1 or None, got {value!r}", arg="threads")
+    return None if value is None else int(value)
+
+
 def _array(name: str, x: Any) -> np.ndarray:
     try:
         arr = np.asarray(x)

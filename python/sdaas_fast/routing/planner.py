@@ -42,7 +42,7 @@ from .._executor import (
     task_threads,
 )
 from .._types import ComposerServices, RouteArrays
-from .._input import check_choice
+from .._input import check_choice, check_threads
 from ..energy.formation import FormationTable
 from ..energy.model import MODES, OBJECTIVES, EnergyModel, Mode, Objective, resolve
 from ..energy.swarm import Swarm
@@ -437,8 +437,7 @@ class Planner:
         check_choice("objective", objective, ROUTE_OBJECTIVES)
         check_choice("method", method, METHODS)
         limits = check_limits(epsilon, time_limit_s)
-        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
-            raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
+        check_threads(threads)
         if not (isinstance(progress, bool) or callable(progress)):
             raise TypeError(f"progress: expected True or False (or a callable), got {progress!r}")
         size = check_chunk_size(chunk_size)

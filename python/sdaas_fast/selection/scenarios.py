@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .._input import as_codes, as_float64, check_choice
+from .._input import as_codes, as_float64, check_choice, check_parallel_threshold, check_threads
 from ..energy.formation import FormationTable
 from ..energy.model import AGGREGATE_CHUNK, DEFAULT_PARALLEL_THRESHOLD, MODES, OBJECTIVES, EnergyModel, Mode, Objective
 from ..energy.swarm import Swarm
@@ -151,10 +151,8 @@ def aggregate(
     lengths = skyway_or_lengths.length_m if isinstance(skyway_or_lengths, Skyway) else skyway_or_lengths
     length = as_float64("length_m", lengths)
     speed, codes = _winds_2d(winds, len(length), m)
-    if isinstance(parallel_threshold, bool) or not isinstance(parallel_threshold, (int, np.integer)) or parallel_threshold < 0:
-        raise InputError(f"parallel_threshold: expected an integer >= 0, got {parallel_threshold!r}", arg="parallel_threshold")
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
-        raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
+    check_parallel_threshold(parallel_threshold)
+    check_threads(threads)
     a = m.select_aggregate(length, speed, codes, mode, objective, int(parallel_threshold), threads)
     return SelectionAggregate(
         n_services=len(length), mode=mode, objective=objective, wind_scaling=m.wind_scaling,

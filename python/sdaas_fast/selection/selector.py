@@ -10,7 +10,7 @@ from typing import Any, Literal, overload
 import numpy as np
 
 from .._types import OutputName
-from .._input import as_codes, as_float64, check_choice, check_lengths
+from .._input import as_codes, as_float64, check_choice, check_lengths, check_parallel_threshold, check_threads
 from ..energy.formation import FormationTable
 from ..energy.model import (
     ASSIGNMENTS,
@@ -203,11 +203,9 @@ def select(
     else:
         m = model_for(model, swarm, table, wind_scaling)
         length, speed, codes, _, _ = prepare(length_m, wind_speed, wind_dir, mode, objective, m.wind_scaling, m.swarm, m.table)
-    if isinstance(parallel_threshold, bool) or not isinstance(parallel_threshold, (int, np.integer)) or parallel_threshold < 0:
-        raise InputError(f"parallel_threshold: expected an integer >= 0, got {parallel_threshold!r}", arg="parallel_threshold")
+    check_parallel_threshold(parallel_threshold)
     check_choice("assignment", assignment, ASSIGNMENTS)
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
-        raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}", arg="threads")
+    check_threads(threads)
     if out is not None or outputs is not None:
         if assignment != "fixed":
             raise InputError(f"assignment: out= and outputs= need assignment='fixed', got {assignment!r}",

@@ -29,6 +29,24 @@ type Arrays<'a, 'py> = (
     &'a PyReadonlyArray1<'py, i64>,
 );
 
+/// The arguments every selection binding shares, checked: mode, objective, the parallel
+/// threshold (>= 0) and the thread count (1 to MAX_THREADS, or None).
+fn run_args(
+    py: Python<'_>,
+    (mode, objective): (&str, &str),
+    parallel_threshold: Int,
+    threads: Option<Int>,
+) -> PyResult<(Mode, Objective, usize, Option<usize>)> {
+    let parallel_threshold = parallel_threshold
+        .0
+        .to_count("parallel_threshold", 0, usize::MAX, false)
+        .or_raise(py)?;
+    let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
+    let mode = Mode::parse(mode).or_raise(py)?;
+    let objective = Objective::parse(objective).or_raise(py)?;
+    Ok((mode, objective, parallel_threshold, threads))
+}
+
 pub(super) fn select<'py>(
     py: Python<'py>,
     model: &EnergyModel,
@@ -38,13 +56,8 @@ pub(super) fn select<'py>(
     parallel_threshold: Int,
     threads: Option<Int>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let parallel_threshold = parallel_threshold
-        .0
-        .to_count("parallel_threshold", 0, usize::MAX, false)
-        .or_raise(py)?;
-    let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
-    let mode = Mode::parse(mode).or_raise(py)?;
-    let objective = Objective::parse(objective).or_raise(py)?;
+    let (mode, objective, parallel_threshold, threads) =
+        run_args(py, (mode, objective), parallel_threshold, threads)?;
     let assignment = Assignment::parse(assignment).or_raise(py)?;
     let dirs = slice(py, "wind_dir", wind_dir)?;
     let services = Services {
@@ -266,13 +279,8 @@ pub(super) fn select_into<'py>(
     parallel_threshold: Int,
     threads: Option<Int>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let parallel_threshold = parallel_threshold
-        .0
-        .to_count("parallel_threshold", 0, usize::MAX, false)
-        .or_raise(py)?;
-    let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
-    let mode = Mode::parse(mode).or_raise(py)?;
-    let objective = Objective::parse(objective).or_raise(py)?;
+    let (mode, objective, parallel_threshold, threads) =
+        run_args(py, (mode, objective), parallel_threshold, threads)?;
     for key in out.keys() {
         let k: String = key
             .extract()
@@ -369,13 +377,8 @@ pub(super) fn select_aggregate<'py>(
     parallel_threshold: Int,
     threads: Option<Int>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let parallel_threshold = parallel_threshold
-        .0
-        .to_count("parallel_threshold", 0, usize::MAX, false)
-        .or_raise(py)?;
-    let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
-    let mode = Mode::parse(mode).or_raise(py)?;
-    let objective = Objective::parse(objective).or_raise(py)?;
+    let (mode, objective, parallel_threshold, threads) =
+        run_args(py, (mode, objective), parallel_threshold, threads)?;
     let length = slice(py, "length_m", length_m)?;
     let n = length.len();
     let (s_shape, d_shape) = (wind_speed.shape().to_vec(), wind_dir.shape().to_vec());
