@@ -20,11 +20,15 @@ use crate::classes::ClassTable;
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::select::{
-    fixed_choice_blocks, fixed_choice_parallel, formation_for, valid, validate, Bad, FixedChoice,
-    Mode, Objective, Services,
+    fixed_choice_parallel, formation_for, valid, validate, Bad, FixedChoice, Mode, Objective,
+    Services,
 };
 use crate::shared::read_once;
 use crate::wind::UNSAFE_WIND_MPS;
+
+#[path = "aggregate_kernel.rs"]
+mod kernel;
+use kernel::{KeySet, Lane, GROUP};
 
 /// Services per chunk of the aggregate: the unit of parallel work and of the energy summation
 /// order (see the module docs). Fixed, so the totals do not depend on the input size either.
@@ -78,6 +82,44 @@ struct Partial {
     selected_formation: Vec<u64>,
     energy_j: f64,
     bad: Option<Bad>,
+}
+
+impl Partial {
+    fn new(nf: usize) -> Partial {
+        Partial {
+            reason: [0; 3],
+            formation: vec![0; nf],
+            selected_formation: vec![0; nf],
+            energy_j: 0.0,
+            bad: None,
+        }
+    }
+}
+
+/// A service with safe wind of Beaufort class `b` and direction `d`, travel time `t` (s), with
+/// the class table (paper scaling): `(flies, energy (J), formation)`. The formation, the
+/// feasibility and the power of the service's class are proven once per class (see
+/// `crate::classes`); outside a proof's range the per-drone check decides.
+#[inline(always)]
+fn full_tab(
+    model: &EnergyModel,
+    tab: &ClassTable,
+    fixed: Option<usize>,
+    objective: Objective,
+    (b, d): (usize, usize),
+    t: f64,
+) -> (bool, f64, usize) {
+    let k = tab.class_of(b, d);
+    let sf = model.paper_factor[b];
+    let f = formation_for(model, Some(tab), fixed, objective, (k, d), t, sf);
+    let fly = match tab.flies(k, f, t) {
+        Some(fly) => fly,
+        None => {
+            let y = tab.drone_power(k, f);
+            model.check_powers(|i| y[i], t, None).0
+        }
+    };
+    (fly, t * tab.power(k, f), f)
 }
 
 /// Options of one aggregate run.
@@ -198,13 +240,7 @@ fn chunk_generic(
         .map(|tab| tab.packed(fixed));
     let mut hist = vec![[[0u64; 2]; 4]; packed.as_ref().map_or(0, |p| p.len())];
     let nd = model.n_directions as i64;
-    let mut p = Partial {
-        reason: [0; 3],
-        formation: vec![0; model.n_formations],
-        selected_formation: vec![0; model.n_formations],
-        energy_j: 0.0,
-        bad: None,
-    };
+    let mut p = Partial::new(model.n_formations);
     let (mut w, mut dc) = ([0.0f64; B], [0i64; B]);
     let (mut beau, mut class) = ([0usize; B], [0usize; B]);
     // each service's contribution to the energy sum (0.0 when not selected), summed in a
@@ -265,21 +301,7 @@ fn chunk_generic(
                 }
             }
             let (fly, e, f) = match tab {
-                // the class table (paper scaling): the formation, the feasibility and the power
-                // of the service's class, proven once per class (see crate::classes)
-                Some(tab) => {
-                    let k = class[q];
-                    let sf = model.paper_factor[beau[q]];
-                    let f = formation_for(model, Some(tab), fixed, objective, (k, d), t, sf);
-                    let fly = match tab.flies(k, f, t) {
-                        Some(fly) => fly,
-                        None => {
-                            let y = tab.drone_power(k, f);
-                            model.check_powers(|i| y[i], t, None).0
-                        }
-                    };
-                    (fly, t * tab.power(k, f), f)
-                }
+                Some(tab) => full_tab(model, tab, fixed, objective, (beau[q], d), t),
                 None => {
                     let sf = model.wind_factor(wq);
                     let f = formation_for(model, None, fixed, objective, (0, d), t, sf);
@@ -379,28 +401,34 @@ pub fn aggregate_cancellable(
     let fixed: Option<Vec<FixedChoice>> = match opts.mode {
         Mode::Adaptive => None,
         Mode::Fixed => {
-            let one = |s: usize| {
+            // fewer scenarios than threads: each choice on two threads itself; otherwise the
+            // scenarios in groups, their sums side by side (see `kernel`)
+            let one_each = parallel && ns < rayon::current_num_threads();
+            let group = |i: usize| -> Option<Result<Vec<FixedChoice>, (usize, Bad)>> {
                 if cancel.is_cancelled() {
-                    return Ok(None);
+                    return None;
                 }
-                // fewer scenarios than threads: each choice on two threads itself
-                if parallel && ns < rayon::current_num_threads() {
-                    fixed_choice_parallel(model, &sc.services(s), opts.objective).map(Some)
+                Some(if one_each {
+                    fixed_choice_parallel(model, &sc.services(i), opts.objective)
+                        .map(|c| vec![c])
+                        .map_err(|b| (i, b))
                 } else {
-                    fixed_choice_blocks(model, &sc.services(s), opts.objective).map(Some)
-                }
+                    let s0 = i * GROUP;
+                    kernel::fixed_choices(model, sc, opts.objective, (s0, GROUP.min(ns - s0)))
+                })
             };
-            let all: Vec<Result<Option<FixedChoice>, Bad>> = if parallel {
-                (0..ns).into_par_iter().map(one).collect()
+            let items = if one_each { ns } else { ns.div_ceil(GROUP) };
+            let all: Vec<_> = if parallel {
+                (0..items).into_par_iter().map(group).collect()
             } else {
-                (0..ns).map(one).collect()
+                (0..items).map(group).collect()
             };
             cancel.check()?;
             let mut out = Vec::with_capacity(ns);
-            for (s, r) in all.into_iter().enumerate() {
-                match r {
-                    Ok(c) => out.push(c.expect("not cancelled")),
-                    Err(bad) => return Err(report(s, bad)),
+            for r in all {
+                match r.expect("not cancelled") {
+                    Ok(c) => out.extend(c),
+                    Err((s, bad)) => return Err(report(s, bad)),
                 }
             }
             Some(out)
@@ -416,33 +444,96 @@ pub fn aggregate_cancellable(
             Err(bad) => return Err(report(0, bad)),
         }
     };
-    let per = n.div_ceil(AGGREGATE_CHUNK);
-    let item = |i: usize| -> Option<Partial> {
-        if cancel.is_cancelled() {
-            return None;
-        }
-        let (s, c) = (i / per, i % per);
-        let start = c * AGGREGATE_CHUNK;
-        let len = AGGREGATE_CHUNK.min(n - start);
-        // Fixed with no safe service: every service is unsafe and formation 0 is never read
-        // (a racing write that makes one safe is evaluated in formation 0, not out of range)
-        let f = fixed
+    // Fixed with no safe service: every service is unsafe and formation 0 is never read (a
+    // racing write that makes one safe is evaluated in formation 0, not out of range)
+    let choice = |s: usize| {
+        fixed
             .as_ref()
-            .map(|v| usize::try_from(v[s].formation).unwrap_or(0));
-        Some(chunk(
-            model,
-            &sc.services(s),
-            &times,
-            (start, len),
-            f,
-            opts.objective,
-            tab,
-        ))
+            .map(|v| usize::try_from(v[s].formation).unwrap_or(0))
     };
-    let parts: Vec<Option<Partial>> = if parallel {
-        (0..ns * per).into_par_iter().map(item).collect()
-    } else {
-        (0..ns * per).map(item).collect()
+    // the fast path (see `kernel`): with the class table and a formation per class (Fixed's,
+    // or Adaptive + energy), one key set per formation choice
+    let fast = tab.filter(|_| fixed.is_some() || opts.objective == Objective::Energy);
+    let keysets: Option<Vec<KeySet>> = fast.and_then(|tab| {
+        let mut wanted: Vec<Option<usize>> = (0..ns).map(choice).collect();
+        wanted.sort_unstable();
+        wanted.dedup();
+        wanted
+            .into_iter()
+            .map(|f| KeySet::new(tab, f, &times, parallel))
+            .collect()
+    });
+    let per = n.div_ceil(AGGREGATE_CHUNK);
+    let range = |c: usize| {
+        (
+            c * AGGREGATE_CHUNK,
+            AGGREGATE_CHUNK.min(n - c * AGGREGATE_CHUNK),
+        )
+    };
+    let parts: Vec<Option<Partial>> = match (fast, keysets.as_ref()) {
+        (Some(tab), Some(ks)) => {
+            let keys_of = |s: usize| {
+                ks.iter()
+                    .find(|k| k.fixed == choice(s))
+                    .expect("a key set per choice")
+            };
+            let item = |i: usize| -> Option<Vec<Partial>> {
+                if cancel.is_cancelled() {
+                    return None;
+                }
+                let (g, c) = (i / per, i % per);
+                let lanes: Vec<Lane> = (g * GROUP..(g * GROUP + GROUP).min(ns))
+                    .map(|s| {
+                        let sv = sc.services(s);
+                        Lane {
+                            wind_mps: sv.wind_mps,
+                            wind_dir: sv.wind_dir,
+                            keys: keys_of(s),
+                        }
+                    })
+                    .collect();
+                let o = opts.objective;
+                Some(kernel::group_chunk(
+                    model,
+                    tab,
+                    o,
+                    sc.length_m,
+                    &lanes,
+                    &times,
+                    range(c),
+                ))
+            };
+            let n_items = ns.div_ceil(GROUP) * per;
+            let items: Vec<Option<Vec<Partial>>> = if parallel {
+                (0..n_items).into_par_iter().map(item).collect()
+            } else {
+                (0..n_items).map(item).collect()
+            };
+            // back into (scenario, chunk) order
+            let mut parts = vec![None; ns * per];
+            for (i, it) in items.into_iter().enumerate() {
+                let (g, c) = (i / per, i % per);
+                for (j, p) in it.into_iter().flatten().enumerate() {
+                    parts[(g * GROUP + j) * per + c] = Some(p);
+                }
+            }
+            parts
+        }
+        _ => {
+            let item = |i: usize| -> Option<Partial> {
+                if cancel.is_cancelled() {
+                    return None;
+                }
+                let (s, c) = (i / per, i % per);
+                let (sv, o) = (sc.services(s), opts.objective);
+                Some(chunk(model, &sv, &times, range(c), choice(s), o, tab))
+            };
+            if parallel {
+                (0..ns * per).into_par_iter().map(item).collect()
+            } else {
+                (0..ns * per).map(item).collect()
+            }
+        }
     };
     cancel.check()?;
     let mut agg = Aggregate {
@@ -508,8 +599,28 @@ mod tests {
     #[test]
     fn equals_aggregating_select() {
         let m = model();
-        let (n, ns) = (40_000, 3);
-        let (l, w, d) = winds(n, ns, 7);
+        // 7 scenarios: groups of 4 and 3 side by side; a partial last block
+        let (n, ns) = (40_003, 7);
+        let (mut l, mut w, _) = winds(n, ns, 7);
+        // a scenario whose 3 directions are all the same code (Fixed's modal direction differs)
+        let d: Vec<i64> = (0..n * ns)
+            .map(|k| ((k / n) % 3 + k % 3 * (k / n / 6)) as i64 % 3)
+            .collect();
+        // travel times outside the class proofs' ranges (the full computation decides there)
+        for (k, x) in [0.0, -0.0, 5e-324, 1e-310, 1e300, f64::MAX]
+            .into_iter()
+            .enumerate()
+        {
+            l[100 * k + 1] = x;
+        }
+        // winds on the Beaufort bounds, just below them, and on the unsafe bound
+        let edges = [0.5, 1.6, 3.4, 5.5, 8.0, 10.8, UNSAFE_WIND_MPS];
+        for s in 0..ns {
+            for (k, &x) in edges.iter().enumerate() {
+                w[s * n + 7 * k] = x;
+                w[s * n + 7 * k + 1] = f64::from_bits(x.to_bits() - 1);
+            }
+        }
         for mode in [Mode::Fixed, Mode::Adaptive] {
             for objective in [Objective::Energy, Objective::Reserve] {
                 for threshold in [0, usize::MAX] {
@@ -630,5 +741,68 @@ mod tests {
         c.cancel();
         let e = aggregate_cancellable(&m, &sc, &opts, &c).unwrap_err();
         assert_eq!(e, CoreError::Cancelled);
+    }
+    /// Timing probe (not a test): `SDAAS_TIME_PAR=0 cargo test --release --lib time_aggregate
+    /// -- --ignored --nocapture` (164,754 services x 100 scenarios; PAR: parallel threshold).
+    #[test]
+    #[ignore]
+    fn time_aggregate() {
+        let m = model();
+        let par: usize = std::env::var("SDAAS_TIME_PAR")
+            .ok()
+            .and_then(|x| x.parse().ok())
+            .unwrap_or(usize::MAX);
+        let (n, ns) = (164_754, 100);
+        let (l, w, d) = winds(n, ns, 11);
+        let sc = Scenarios {
+            length_m: &l,
+            wind_mps: &w,
+            wind_dir: &d,
+            n_scenarios: ns,
+        };
+        let modes = match std::env::var("SDAAS_TIME_MODE").as_deref() {
+            Ok("fixed") => vec![Mode::Fixed],
+            Ok("adaptive") => vec![Mode::Adaptive],
+            _ => vec![Mode::Adaptive, Mode::Fixed],
+        };
+        for mode in modes {
+            let opts = AggregateOptions {
+                mode,
+                objective: Objective::Energy,
+                parallel_threshold: par,
+            };
+            let mut best = f64::INFINITY;
+            for _ in 0..7 {
+                let t0 = std::time::Instant::now();
+                let a = aggregate(&m, &sc, &opts).unwrap();
+                best = best.min(t0.elapsed().as_secs_f64());
+                assert_eq!(a.n_scenarios, ns);
+            }
+            let per = best / (n * ns) as f64 * 1e9;
+            println!(
+                "{mode:?}: best {:.1} ms, {per:.2} ns/scenario-service",
+                best * 1e3
+            );
+        }
+        let mut best = f64::INFINITY;
+        for _ in 0..7 {
+            let t0 = std::time::Instant::now();
+            for g in 0..ns / GROUP {
+                let c = kernel::fixed_choices(&m, &sc, Objective::Energy, (g * GROUP, GROUP));
+                assert!(c.is_ok());
+            }
+            best = best.min(t0.elapsed().as_secs_f64());
+        }
+        println!("fixed choices alone: best {:.1} ms", best * 1e3);
+        let tab = m.class_table().unwrap();
+        let times: Vec<f64> = l.iter().map(|x| x / m.speed_mps).collect();
+        let mut best = f64::INFINITY;
+        for _ in 0..7 {
+            let t0 = std::time::Instant::now();
+            let k = KeySet::new(tab, Some(0), &times, false);
+            best = best.min(t0.elapsed().as_secs_f64());
+            assert!(k.is_some());
+        }
+        println!("one key set: best {:.2} ms", best * 1e3);
     }
 }

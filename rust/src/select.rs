@@ -350,7 +350,7 @@ pub(crate) fn fixed_choice_checked(
 
 /// Fixed's choice from the sums over the services with safe wind: `SelectFormation(AvgWindS,
 /// MaxWindDir)` at the mean length.
-fn fixed_from_sums(
+pub(crate) fn fixed_from_sums(
     model: &EnergyModel,
     objective: Objective,
     total_w: f64,

@@ -1,0 +1,488 @@
+//! The aggregate's fast path (a submodule of `aggregate`): scenarios in groups of [`GROUP`], and
+//! per service a word of precomputed class facts.
+//!
+//! With the class table (paper scaling) and a formation known per class (Fixed's, or the
+//! Adaptive + energy one), what decides a service is its class `k` (Beaufort class and
+//! direction, from the scenario's wind) and its travel time `t` (the same in every scenario).
+//! So the two facts of [`Packed`] that need `t` (whether the class's proof covers `t`, and
+//! whether the swarm flies) are computed once per service and class, into one `u64` per
+//! service ([`KeySet`]): bit `k` is "covered and flies", bit `32 + k` is "not covered" (the
+//! service then takes the full computation, as in [`super::chunk`]). A scenario-service is then
+//! a class, two shifts, one count and one product.
+//!
+//! **Same bits, same order.** Every count and every energy is the one of the per-service
+//! kernel. The energy total keeps the documented order of the module above (each chunk left to
+//! right): the [`GROUP`] scenarios of a work item run side by side, each with its own add chain,
+//! so that the chains overlap instead of one waiting for the other. Fixed's averaged wind is
+//! summed the same way ([`fixed_choices`]): each scenario's two sums in service order, as
+//! [`crate::select`] adds them, the sums of [`GROUP`] scenarios side by side.
+
+use rayon::prelude::*;
+
+use super::{full_tab, Partial, Scenarios};
+use crate::classes::{ClassTable, Packed};
+use crate::energy::EnergyModel;
+use crate::select::{fixed_choice_checked, fixed_from_sums, valid, Bad, FixedChoice, Objective};
+use crate::shared::read_once;
+use crate::wind::{beaufort, UNSAFE_WIND_MPS};
+
+/// Scenarios evaluated side by side in one work item.
+pub(super) const GROUP: usize = 4;
+
+/// Services per block: read and checked in vectorised loops.
+const B: usize = 64;
+
+/// The classes of one formation choice and, per service, its word of class facts (see the
+/// module docs). Class `nk` (one past the table's) is the unsafe wind: never flies, never
+/// takes the full computation.
+pub(super) struct KeySet {
+    packed: Vec<Packed>,
+    /// Per class, the swarm's power (W); 0 for the unsafe class and past it.
+    power: [f64; 32],
+    bits: Vec<u64>,
+    /// Fixed's formation, or None for Adaptive + energy.
+    pub(super) fixed: Option<usize>,
+}
+
+impl KeySet {
+    /// The key set of formation `fixed` (None: Adaptive + energy) over services of travel times
+    /// `times` (s); None when the classes do not fit in a word (more than 4 directions).
+    pub(super) fn new(
+        tab: &ClassTable,
+        fixed: Option<usize>,
+        times: &[f64],
+        parallel: bool,
+    ) -> Option<KeySet> {
+        let packed = tab.packed(fixed);
+        if packed.len() >= 32 {
+            return None;
+        }
+        let mut power = [0.0; 32];
+        for (p, c) in power.iter_mut().zip(&packed) {
+            *p = c.power;
+        }
+        let mut bits = vec![0u64; times.len()];
+        // class by class over a run of services (a vectorised loop per class)
+        let fill = |(b, t): (&mut [u64], &[f64])| {
+            for (k, c) in packed.iter().enumerate() {
+                for (b, &t) in b.iter_mut().zip(t) {
+                    let covered = (t >= c.lo) & (t <= c.hi);
+                    *b |= u64::from(covered & (t <= c.t_fly)) << k;
+                    *b |= u64::from(!covered) << (32 + k);
+                }
+            }
+        };
+        const C: usize = 1 << 14;
+        if parallel {
+            bits.par_chunks_mut(C)
+                .zip(times.par_chunks(C))
+                .for_each(fill);
+        } else {
+            bits.chunks_mut(C).zip(times.chunks(C)).for_each(fill);
+        }
+        Some(KeySet {
+            packed,
+            power,
+            bits,
+            fixed,
+        })
+    }
+}
+
+/// One scenario of a work item: its winds and the key set of its formation choice.
+pub(super) struct Lane<'a> {
+    pub(super) wind_mps: &'a [f64],
+    pub(super) wind_dir: &'a [i64],
+    pub(super) keys: &'a KeySet,
+}
+
+/// The partials of the scenarios `lanes` (at most [`GROUP`], same class count) over services
+/// `start..start + len`, whose travel times (s) are `times`.
+pub(super) fn group_chunk(
+    model: &EnergyModel,
+    tab: &ClassTable,
+    objective: Objective,
+    length_m: &[f64],
+    lanes: &[Lane],
+    times: &[f64],
+    range: (usize, usize),
+) -> Vec<Partial> {
+    macro_rules! by_size {
+        ($($g:literal)*) => {
+            match lanes.len() {
+                $($g => group_dispatch::<$g>(model, tab, objective, length_m, lanes, times, range).to_vec(),)*
+                _ => unreachable!("a group has 1 to GROUP scenarios"),
+            }
+        };
+    }
+    by_size!(1 2 3 4)
+}
+
+fn group_dispatch<const G: usize>(
+    model: &EnergyModel,
+    tab: &ClassTable,
+    objective: Objective,
+    length_m: &[f64],
+    lanes: &[Lane],
+    times: &[f64],
+    range: (usize, usize),
+) -> [Partial; G] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { group_avx2::<G>(model, tab, objective, length_m, lanes, times, range) };
+    }
+    group_generic::<G, false>(model, tab, objective, length_m, lanes, times, range)
+}
+
+/// [`group_generic`] compiled for AVX2 (no FMA: bit for bit the baseline results).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn group_avx2<const G: usize>(
+    model: &EnergyModel,
+    tab: &ClassTable,
+    objective: Objective,
+    length_m: &[f64],
+    lanes: &[Lane],
+    times: &[f64],
+    range: (usize, usize),
+) -> [Partial; G] {
+    group_generic::<G, true>(model, tab, objective, length_m, lanes, times, range)
+}
+
+#[inline(always)]
+fn group_generic<const G: usize, const AVX2: bool>(
+    model: &EnergyModel,
+    tab: &ClassTable,
+    objective: Objective,
+    length_m: &[f64],
+    lanes: &[Lane],
+    times: &[f64],
+    (start, len): (usize, usize),
+) -> [Partial; G] {
+    let nd = model.n_directions;
+    let nk = lanes[0].keys.packed.len();
+    // per scenario, 4 copies (by service index) of the counts per (class, flies); a slot is
+    // < 2 * 32, so `slot & 63` never changes it (and the index needs no bounds check)
+    let mut hist = [[[0u32; 64]; 4]; G];
+    let mut parts: [Partial; G] = std::array::from_fn(|_| Partial::new(model.n_formations));
+    let mut add = [[0.0f64; B]; G];
+    let mut energy = [0.0f64; G];
+    let (mut w, mut dc) = ([0.0f64; B], [0i64; B]);
+    let (mut key, mut slot) = ([0u32; B], [0u32; B]);
+    let mut bits = [0u64; B];
+    let mut k0 = start;
+    while k0 < start + len {
+        let m = B.min(start + len - k0);
+        let bt = k0..k0 + m;
+        let tt = &times[bt.clone()];
+        for (g, ln) in lanes.iter().enumerate().take(G) {
+            let (ws, ds) = (&ln.wind_mps[bt.clone()], &ln.wind_dir[bt.clone()]);
+            for q in 0..m {
+                (w[q], dc[q]) = (read_once(ws, q), read_once(ds, q));
+            }
+            let mut all_ok = true;
+            for q in 0..m {
+                all_ok &= (w[q] >= 0.0) & (w[q] < f64::INFINITY) & (dc[q] >= 0);
+                all_ok &= dc[q] < nd as i64;
+            }
+            if !all_ok {
+                // as in the selection kernel: the first bad value is recorded and replaced by a
+                // harmless one (the result is then discarded)
+                for q in 0..m {
+                    if !valid(0.0, w[q], dc[q], nd as i64) {
+                        if parts[g].bad.is_none() {
+                            parts[g].bad = Some(Bad {
+                                index: k0 + q,
+                                length_m: read_once(length_m, k0 + q),
+                                wind_mps: w[q],
+                                wind_dir: dc[q],
+                            });
+                        }
+                        (w[q], dc[q]) = (0.0, 0);
+                    }
+                }
+            }
+            bits[..m].copy_from_slice(&ln.keys.bits[bt.clone()]);
+            let power = &ln.keys.power;
+            // classes (`nk` for unsafe wind), flies, slots and energies: vectorised loops
+            let mut slow = 0u64;
+            for q in 0..m {
+                let k = beaufort(w[q]) as u32 * nd as u32 + dc[q] as u32;
+                key[q] = if w[q] >= UNSAFE_WIND_MPS {
+                    nk as u32
+                } else {
+                    k
+                } & 31;
+                slow |= bits[q] >> (32 + key[q]);
+            }
+            #[cfg(target_arch = "x86_64")]
+            if AVX2 {
+                // SAFETY: AVX2 is only set by `group_avx2`, which runs on CPUs that have it.
+                unsafe { fly_energy_avx2(&bits, &key, tt, power, &mut slot, &mut add[g]) };
+            } else {
+                fly_energy(&bits, &key, tt, power, &mut slot, &mut add[g]);
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            fly_energy(&bits, &key, tt, power, &mut slot, &mut add[g]);
+            let h = &mut hist[g];
+            for q in 0..m {
+                h[q & 3][slot[q] as usize & 63] += 1;
+            }
+            if slow & 1 != 0 {
+                for q in 0..m {
+                    let k = key[q] as usize;
+                    if (bits[q] >> (32 + k)) & 1 == 0 {
+                        continue;
+                    }
+                    // not covered: counted again here, with the full computation
+                    h[q & 3][slot[q] as usize & 63] -= 1;
+                    let (d, b) = (k % nd, k / nd);
+                    let (fly, e, f) = full_tab(model, tab, ln.keys.fixed, objective, (b, d), tt[q]);
+                    let p = &mut parts[g];
+                    p.formation[f] += 1;
+                    p.selected_formation[f] += u64::from(fly);
+                    p.reason[usize::from(!fly)] += 1;
+                    add[g][q] = if fly { e } else { 0.0 };
+                }
+            }
+        }
+        // the G add chains side by side, each in service order (+ 0.0 for an unselected
+        // service leaves a sum as it is: it is >= +0.0)
+        add_columns(&mut energy, &add, m);
+        k0 += m;
+    }
+    for (g, p) in parts.iter_mut().enumerate() {
+        p.energy_j = energy[g];
+        let h = &hist[g];
+        let count = |slot: usize| -> u64 { h.iter().map(|c| u64::from(c[slot])).sum() };
+        for (k, c) in lanes[g].keys.packed.iter().enumerate() {
+            let (stay, fly) = (count(2 * k), count(2 * k + 1));
+            p.formation[c.formation] += stay + fly;
+            p.selected_formation[c.formation] += fly;
+            p.reason[0] += fly;
+            p.reason[1] += stay;
+        }
+        p.reason[2] += count(2 * nk);
+    }
+    parts
+}
+
+/// `acc[g] += cols[g][q]` for `q` in `0..m`: each `g`'s adds in `q` order, the `G` add chains
+/// side by side (a function of its own, so that the sums stay in registers).
+#[inline(never)]
+#[allow(clippy::needless_range_loop)] // q outer, g inner: the chains side by side
+fn add_columns<const G: usize>(acc: &mut [f64; G], cols: &[[f64; B]; G], m: usize) {
+    let mut a = *acc;
+    for q in 0..m.min(B) {
+        for g in 0..G {
+            a[g] += cols[g][q];
+        }
+    }
+    *acc = a;
+}
+
+/// Per service `q < tt.len()` of a block: `slot[q] = 2 key + flies` (bit `key` of `bits[q]`),
+/// and `add[q]` its energy `tt[q] * power[key]` (J) when it flies, else +0.0.
+#[inline(always)]
+fn fly_energy(
+    bits: &[u64; B],
+    key: &[u32; B],
+    tt: &[f64],
+    power: &[f64; 32],
+    slot: &mut [u32; B],
+    add: &mut [f64; B],
+) {
+    for q in 0..tt.len() {
+        let k = key[q] & 31;
+        let fly = (bits[q] >> k) & 1;
+        slot[q] = 2 * k + fly as u32;
+        let e = tt[q] * power[k as usize];
+        add[q] = f64::from_bits(e.to_bits() & fly.wrapping_neg());
+    }
+}
+
+/// [`fly_energy`] in AVX2 lanes of 4, the same bits: the energy is computed for every service
+/// and masked (a branch on the random flag would be mispredicted half the time).
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fly_energy_avx2(
+    bits: &[u64; B],
+    key: &[u32; B],
+    tt: &[f64],
+    power: &[f64; 32],
+    slot: &mut [u32; B],
+    add: &mut [f64; B],
+) {
+    use std::arch::x86_64::*;
+    let m = tt.len().min(B);
+    let (one, k31) = (_mm256_set1_epi64x(1), _mm_set1_epi32(31));
+    let low = _mm256_setr_epi32(0, 2, 4, 6, 0, 0, 0, 0);
+    let mut q = 0;
+    while q + 4 <= m {
+        // SAFETY: q + 4 <= m <= B and <= tt.len(): every load and store is in bounds; the
+        // gather's indices are masked to 0..32, the length of `power`.
+        unsafe {
+            let k32 = _mm_and_si128(_mm_loadu_si128(key.as_ptr().add(q).cast()), k31);
+            let k = _mm256_cvtepu32_epi64(k32);
+            let b = _mm256_loadu_si256(bits.as_ptr().add(q).cast());
+            let fly = _mm256_and_si256(_mm256_srlv_epi64(b, k), one);
+            let s = _mm256_add_epi64(_mm256_add_epi64(k, k), fly);
+            let s = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(s, low));
+            _mm_storeu_si128(slot.as_mut_ptr().add(q).cast(), s);
+            let pw = _mm256_i32gather_pd::<8>(power.as_ptr(), k32);
+            let e = _mm256_mul_pd(_mm256_loadu_pd(tt.as_ptr().add(q)), pw);
+            let mask = _mm256_castsi256_pd(_mm256_sub_epi64(_mm256_setzero_si256(), fly));
+            _mm256_storeu_pd(add.as_mut_ptr().add(q), _mm256_and_pd(e, mask));
+        }
+        q += 4;
+    }
+    for q in q..m {
+        let k = key[q] & 31;
+        let fly = (bits[q] >> k) & 1;
+        slot[q] = 2 * k + fly as u32;
+        let e = tt[q] * power[k as usize];
+        add[q] = f64::from_bits(e.to_bits() & fly.wrapping_neg());
+    }
+}
+
+/// Fixed's choice for each scenario `s0..s0 + ng` (`ng <= GROUP`), the same bits as
+/// [`crate::select`]'s: each scenario's sums in service order, the sums of the group side by
+/// side. A bad value (or more than 8 directions) leaves the decision, and the report, to the
+/// one-pass [`fixed_choice_checked`]: the first scenario with a bad value is returned with it.
+pub(super) fn fixed_choices(
+    model: &EnergyModel,
+    sc: &Scenarios,
+    objective: Objective,
+    (s0, ng): (usize, usize),
+) -> Result<Vec<FixedChoice>, (usize, Bad)> {
+    macro_rules! by_size {
+        ($($g:literal)*) => {
+            match ng {
+                $($g => fixed_dispatch::<$g>(model, sc, s0),)*
+                _ => unreachable!("a group has 1 to GROUP scenarios"),
+            }
+        };
+    }
+    let sums = if model.n_directions <= 8 {
+        by_size!(1 2 3 4)
+    } else {
+        None
+    };
+    match sums {
+        Some(sums) => Ok(sums
+            .iter()
+            .map(|(tw, tl, count, per_dir)| {
+                let per_dir = &per_dir[..model.n_directions];
+                fixed_from_sums(model, objective, *tw, *tl, *count, per_dir)
+            })
+            .collect()),
+        None => (s0..s0 + ng)
+            .map(|s| fixed_choice_checked(model, &sc.services(s), objective).map_err(|b| (s, b)))
+            .collect(),
+    }
+}
+
+type Sums = (f64, f64, usize, [usize; 8]);
+
+fn fixed_dispatch<const G: usize>(
+    model: &EnergyModel,
+    sc: &Scenarios,
+    s0: usize,
+) -> Option<Vec<Sums>> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { fixed_avx2::<G>(model, sc, s0) };
+    }
+    fixed_generic::<G>(model, sc, s0)
+}
+
+/// [`fixed_generic`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fixed_avx2<const G: usize>(
+    model: &EnergyModel,
+    sc: &Scenarios,
+    s0: usize,
+) -> Option<Vec<Sums>> {
+    fixed_generic::<G>(model, sc, s0)
+}
+
+/// The sums of scenarios `s0..s0 + G`: `(sum of w, sum of l, count, count per direction)` over
+/// the services with safe wind; None at a bad value.
+#[inline(always)]
+fn fixed_generic<const G: usize>(
+    model: &EnergyModel,
+    sc: &Scenarios,
+    s0: usize,
+) -> Option<Vec<Sums>> {
+    let nd = model.n_directions;
+    let n = sc.length_m.len();
+    let lanes: [_; G] = std::array::from_fn(|g| sc.services(s0 + g));
+    let (mut tw, mut tl) = ([0.0f64; G], [0.0f64; G]);
+    let mut per_dir = [[[0u32; B]; 8]; G];
+    let mut total = [[0usize; 8]; G];
+    let (mut l, mut w, mut d) = ([0.0f64; B], [0.0f64; B], [0i64; B]);
+    let (mut ws, mut ls) = ([[0.0f64; B]; G], [[0.0f64; B]; G]);
+    let mut blocks = 0u32;
+    let mut k0 = 0;
+    while k0 < n {
+        let m = B.min(n - k0);
+        let ls_ = &sc.length_m[k0..k0 + m];
+        for (q, x) in l.iter_mut().enumerate().take(m) {
+            *x = read_once(ls_, q);
+        }
+        for g in 0..G {
+            let (ws_, ds_) = (
+                &lanes[g].wind_mps[k0..k0 + m],
+                &lanes[g].wind_dir[k0..k0 + m],
+            );
+            for q in 0..m {
+                (w[q], d[q]) = (read_once(ws_, q), read_once(ds_, q));
+            }
+            for q in m..B {
+                (l[q], w[q], d[q]) = (0.0, UNSAFE_WIND_MPS, 0);
+            }
+            let mut ok = true;
+            for q in 0..B {
+                ok &= valid(l[q], w[q], d[q], nd as i64);
+            }
+            if !ok {
+                return None;
+            }
+            for (dd, counts) in per_dir[g].iter_mut().enumerate().take(nd) {
+                for q in 0..B {
+                    counts[q] += u32::from((w[q] < UNSAFE_WIND_MPS) & (d[q] == dd as i64));
+                }
+            }
+            for q in 0..B {
+                // an unsafe service adds +0.0, which changes no sum of values >= 0
+                let safe = w[q] < UNSAFE_WIND_MPS;
+                (ws[g][q], ls[g][q]) = if safe { (w[q], l[q]) } else { (0.0, 0.0) };
+            }
+        }
+        add_columns(&mut tw, &ws, m);
+        add_columns(&mut tl, &ls, m);
+        k0 += m;
+        blocks += 1;
+        // the u32 lanes are emptied into the totals before they could overflow
+        if blocks == 1 << 24 || k0 >= n {
+            for g in 0..G {
+                for (dd, counts) in per_dir[g].iter_mut().enumerate().take(nd) {
+                    total[g][dd] += counts.iter().map(|&c| c as usize).sum::<usize>();
+                    *counts = [0; B];
+                }
+            }
+            blocks = 0;
+        }
+    }
+    Some(
+        (0..G)
+            .map(|g| (tw[g], tl[g], total[g].iter().sum(), total[g]))
+            .collect(),
+    )
+}
