@@ -4,7 +4,9 @@
   ``select``, ``select(out=...)`` into preallocated buffers (all outputs, and formation + energy
   only), and the aggregate-only path (one scenario);
 * over 100 wind scenarios of the 164,754 Porto services: one ``aggregate`` call against 100
-  default ``select`` calls (skipped, with the reason, when the Porto network is not found).
+  default ``select`` calls (the target's baseline) and 100 ``select(out=...)`` calls into one
+  preallocated result (a stronger one: no fresh arrays, so no page faults); skipped, with the
+  reason, when the Porto network is not found.
 
 Run: ``pytest benches/test_memspeed_bench.py --benchmark-only`` (release build); compare the
 ratios within one run. ``docs/performance_memory.md`` has the numbers.
@@ -71,7 +73,7 @@ def porto_winds() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("mode", ["adaptive", "fixed"])
-@pytest.mark.parametrize("impl", ["select_x100", "aggregate_x100"])
+@pytest.mark.parametrize("impl", ["select_x100", "select_out_x100", "aggregate_x100"])
 def test_porto_sweep_100(benchmark, porto_winds, impl: str, mode: str) -> None:  # type: ignore[no-untyped-def]
     L, W, D = porto_winds
     benchmark.group = f"Porto sweep {mode}: 100 scenarios x {len(L):,} services"
@@ -81,6 +83,14 @@ def test_porto_sweep_100(benchmark, porto_winds, impl: str, mode: str) -> None: 
         def run() -> list[float]:
             return [sf.select(L, W[i], D[i], mode=mode).total_energy_j() for i in range(W.shape[0])]  # type: ignore[arg-type]
         totals = benchmark.pedantic(run, rounds=5, iterations=1, warmup_rounds=1)
+        assert len(totals) == 100
+        return
+    if impl == "select_out_x100":  # a stronger baseline: 100 calls into one preallocated result
+        prev = sf.select(L, W[0], D[0], mode=mode)  # type: ignore[arg-type]
+
+        def run_out() -> list[float]:
+            return [sf.select(L, W[i], D[i], mode=mode, out=prev).total_energy_j() for i in range(W.shape[0])]  # type: ignore[arg-type]
+        totals = benchmark.pedantic(run_out, rounds=5, iterations=1, warmup_rounds=1)
         assert len(totals) == 100
         return
     a = benchmark.pedantic(lambda: aggregate(L, (W, D), mode=mode), rounds=5, iterations=1, warmup_rounds=1)  # type: ignore[arg-type]

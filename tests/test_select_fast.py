@@ -133,7 +133,7 @@ def test_out_keeps_the_race_guarantee_on_bad_input() -> None:
 @pytest.mark.parametrize("objective", OBJECTIVES)
 @pytest.mark.parametrize("mode", MODES)
 def test_aggregate_equals_aggregating_the_reference(mode: str, objective: str, threads: int) -> None:
-    n, s = 40_000, 4  # more than two chunks per scenario
+    n, s = 40_000, 6  # more than two chunks per scenario; a group of 4 scenarios and one of 2
     L = services(n, 5)[0]
     W, D = winds(s, n, 6)
     a = aggregate(L, (W, D), mode=mode, objective=objective, threads=threads, parallel_threshold=0)
@@ -240,7 +240,7 @@ def test_property_aggregate_equals_reference(data: st.DataObject) -> None:
     table = data.draw(tables())
     swarm = data.draw(swarms(table.n_drones))
     n = data.draw(st.integers(0, 200))
-    s = data.draw(st.integers(0, 4))
+    s = data.draw(st.integers(0, 9))  # groups of 4 scenarios side by side in the core, and a rest
     mode = data.draw(st.sampled_from(MODES))
     objective = data.draw(st.sampled_from(OBJECTIVES))
     scaling = data.draw(st.sampled_from(["paper", "quadratic"]))
@@ -262,6 +262,42 @@ def test_property_aggregate_equals_reference(data: st.DataObject) -> None:
         assert same(a.selected_energy_j, ref.selected_energy_j)
     else:
         np.testing.assert_allclose(a.selected_energy_j, ref.selected_energy_j, rtol=1e-9)
+
+
+@settings(max_examples=100, deadline=None)
+@given(data=st.data())
+def test_property_aggregate_on_edge_inputs_equals_per_scenario_select(data: st.DataObject) -> None:
+    """The aggregate's fast path (per service a word of class facts, scenarios in groups of 4)
+    on edge inputs: lengths from 0 through subnormal to huge (outside the class proofs, where
+    the full computation decides) and winds on every Beaufort bound, for up to 9 scenarios that
+    shuffle the same services' winds. Every count, Fixed's choice and the energy total (its
+    documented order, bit for bit) equal those of one ``select`` per scenario."""
+    table = data.draw(st.one_of(st.just(sf.FormationTable.paper()), tables()))
+    swarm = data.draw(swarms(table.n_drones))
+    L, W0, D0 = data.draw(edge_services(len(table.directions)))
+    s = data.draw(st.integers(1, 9))
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+    perm = [rng.permutation(len(L)) for _ in range(s)]
+    W, D = np.stack([W0[p] for p in perm]).reshape(s, len(L)), np.stack([D0[p] for p in perm]).reshape(s, len(L))
+    kw = dict(mode=data.draw(st.sampled_from(MODES)), objective=data.draw(st.sampled_from(OBJECTIVES)),
+              swarm=swarm, table=table, wind_scaling="paper")
+    try:
+        rs = [sf.select(L, W[i], D[i], **kw) for i in range(s)]  # type: ignore[arg-type]
+    except (InputError, FloatingPointError, OverflowError):
+        event("refused")
+        return
+    a = aggregate(L, (W, D), parallel_threshold=data.draw(st.sampled_from([0, 10**9])), **kw)  # type: ignore[arg-type]
+    for i, r in enumerate(rs):
+        assert a.n_selected[i] == r.n_selected
+        assert a.reason_count[i].tolist() == np.bincount(r.reason, minlength=3).tolist()
+        f = r.formation[r.formation >= 0]
+        assert a.formation_count[i].tolist() == np.bincount(f, minlength=len(table.formations)).tolist()
+        sel = np.bincount(r.formation[r.selected], minlength=len(table.formations))
+        assert a.selected_formation_count[i].tolist() == sel.tolist()
+        assert same(np.float64(a.selected_energy_j[i]), np.float64(ordered_energy_sum(r.energy_j, r.selected)))
+        if kw["mode"] == "fixed":
+            assert a.fixed_formation is not None and a.fixed_formation[i] == r.fixed_formation
+            assert same(np.float64(a.fixed_wind_speed[i]), np.float64(r.fixed_wind_speed))  # type: ignore[index]
 
 
 @st.composite

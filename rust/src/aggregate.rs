@@ -453,7 +453,9 @@ pub fn aggregate_cancellable(
     };
     // the fast path (see `kernel`): with the class table and a formation per class (Fixed's,
     // or Adaptive + energy), one key set per formation choice
+    // (fewer scenarios than a group: the words would cost more than they save)
     let fast = tab.filter(|_| fixed.is_some() || opts.objective == Objective::Energy);
+    let fast = fast.filter(|_| ns >= GROUP);
     let keysets: Option<Vec<KeySet>> = fast.and_then(|tab| {
         let mut wanted: Vec<Option<usize>> = (0..ns).map(choice).collect();
         wanted.sort_unstable();

@@ -203,7 +203,9 @@ fn group_generic<const G: usize, const AVX2: bool>(
                     }
                 }
             }
-            bits[..m].copy_from_slice(&ln.keys.bits[bt.clone()]);
+            if g == 0 || !std::ptr::eq(ln.keys, lanes[g - 1].keys) {
+                bits[..m].copy_from_slice(&ln.keys.bits[bt.clone()]);
+            }
             let power = &ln.keys.power;
             // classes (`nk` for unsafe wind), flies, slots and energies: vectorised loops
             let mut slow = 0u64;
