@@ -16,7 +16,7 @@
 
 use rayon::prelude::*;
 
-use crate::classes::ClassTable;
+use crate::classes::{ClassTable, N_CLASSES};
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::select::{
@@ -388,7 +388,6 @@ pub fn aggregate_cancellable(
     check_shapes(sc)?;
     let n = sc.length_m.len();
     let ns = sc.n_scenarios;
-    let nf = model.n_formations;
     let total = ns.saturating_mul(n);
     let parallel = total > 0 && total >= opts.parallel_threshold;
     let report = |s: usize, bad: Bad| -> CoreError {
@@ -398,6 +397,27 @@ pub fn aggregate_cancellable(
             Ok(()) => shift(bad.error(model.n_directions), s * n),
         }
     };
+    let tab = model.class_table();
+    // the travel times, shared by every scenario (no scenario: nothing is read)
+    let times = if ns == 0 {
+        Vec::new()
+    } else {
+        match travel_times(model, sc.length_m, parallel) {
+            Ok(t) => t,
+            Err(bad) => return Err(report(0, bad)),
+        }
+    };
+    // Fixed on the fast path with a group of scenarios per thread or more: a work item a group
+    let threads = if parallel {
+        rayon::current_num_threads()
+    } else {
+        1
+    };
+    if let (Mode::Fixed, Some(tab)) = (opts.mode, tab) {
+        if ns >= GROUP * threads && N_CLASSES * model.n_directions < 32 {
+            return fixed_grouped(model, tab, sc, opts, cancel, parallel, &times, &report);
+        }
+    }
     let fixed: Option<Vec<FixedChoice>> = match opts.mode {
         Mode::Adaptive => None,
         Mode::Fixed => {
@@ -432,16 +452,6 @@ pub fn aggregate_cancellable(
                 }
             }
             Some(out)
-        }
-    };
-    let tab = model.class_table();
-    // the travel times, shared by every scenario (no scenario: nothing is read)
-    let times = if ns == 0 {
-        Vec::new()
-    } else {
-        match travel_times(model, sc.length_m, parallel) {
-            Ok(t) => t,
-            Err(bad) => return Err(report(0, bad)),
         }
     };
     // Fixed with no safe service: every service is unsafe and formation 0 is never read (a
@@ -538,6 +548,20 @@ pub fn aggregate_cancellable(
         }
     };
     cancel.check()?;
+    finish(model, (ns, n), fixed, parts, &report)
+}
+
+/// The aggregate from the partials in (scenario, chunk) order: the first bad value, and the
+/// sums in the documented order.
+fn finish(
+    model: &EnergyModel,
+    (ns, n): (usize, usize),
+    fixed: Option<Vec<FixedChoice>>,
+    parts: Vec<Option<Partial>>,
+    report: &dyn Fn(usize, Bad) -> CoreError,
+) -> Result<Aggregate, CoreError> {
+    let nf = model.n_formations;
+    let per = n.div_ceil(AGGREGATE_CHUNK);
     let mut agg = Aggregate {
         n_scenarios: ns,
         n_services: n,
@@ -548,7 +572,6 @@ pub fn aggregate_cancellable(
         selected_energy_j: vec![0.0; ns],
         fixed,
     };
-    // in (scenario, chunk) order: the first bad value, and the sums in the documented order
     for (i, p) in parts.into_iter().enumerate() {
         let p = p.expect("not cancelled");
         let s = i / per;
@@ -565,6 +588,93 @@ pub fn aggregate_cancellable(
         agg.selected_energy_j[s] += p.energy_j;
     }
     Ok(agg)
+}
+
+/// Fixed on the fast path, a group of scenarios per work item: its choices (the sums side by
+/// side), then its chunks, while the group's winds are still in cache (the words of each
+/// formation are built once, by the first group that needs them).
+#[allow(clippy::too_many_arguments)]
+fn fixed_grouped(
+    model: &EnergyModel,
+    tab: &ClassTable,
+    sc: &Scenarios,
+    opts: &AggregateOptions,
+    cancel: &Cancel,
+    parallel: bool,
+    times: &[f64],
+    report: &dyn Fn(usize, Bad) -> CoreError,
+) -> Result<Aggregate, CoreError> {
+    let (n, ns) = (sc.length_m.len(), sc.n_scenarios);
+    let per = n.div_ceil(AGGREGATE_CHUNK);
+    let sets: Vec<std::sync::OnceLock<KeySet>> = (0..model.n_formations)
+        .map(|_| std::sync::OnceLock::new())
+        .collect();
+    type Item = Result<(Vec<FixedChoice>, Vec<Vec<Partial>>), (usize, Bad)>;
+    let group = |g: usize| -> Option<Item> {
+        let (s0, ng) = (g * GROUP, GROUP.min(ns - g * GROUP));
+        if cancel.is_cancelled() {
+            return None;
+        }
+        let choices = match kernel::fixed_choices(model, sc, opts.objective, (s0, ng)) {
+            Ok(c) => c,
+            Err(e) => return Some(Err(e)),
+        };
+        let lanes: Vec<Lane> = choices
+            .iter()
+            .enumerate()
+            .map(|(j, c)| {
+                // no safe service: every service is unsafe, formation 0 is never read
+                let f = usize::try_from(c.formation).unwrap_or(0);
+                let sv = sc.services(s0 + j);
+                Lane {
+                    wind_mps: sv.wind_mps,
+                    wind_dir: sv.wind_dir,
+                    keys: sets[f].get_or_init(|| {
+                        KeySet::new(tab, Some(f), times, false).expect("the classes fit a word")
+                    }),
+                }
+            })
+            .collect();
+        let mut parts = Vec::with_capacity(per);
+        for c in 0..per {
+            if cancel.is_cancelled() {
+                return None;
+            }
+            let range = (
+                c * AGGREGATE_CHUNK,
+                AGGREGATE_CHUNK.min(n - c * AGGREGATE_CHUNK),
+            );
+            let o = opts.objective;
+            parts.push(kernel::group_chunk(
+                model,
+                tab,
+                o,
+                sc.length_m,
+                &lanes,
+                times,
+                range,
+            ));
+        }
+        Some(Ok((choices, parts)))
+    };
+    let items: Vec<Option<Item>> = if parallel {
+        (0..ns.div_ceil(GROUP)).into_par_iter().map(group).collect()
+    } else {
+        (0..ns.div_ceil(GROUP)).map(group).collect()
+    };
+    cancel.check()?;
+    let mut fixed = Vec::with_capacity(ns);
+    let mut parts = vec![None; ns * per];
+    for (g, it) in items.into_iter().enumerate() {
+        let (choices, ps) = it.expect("not cancelled").map_err(|(s, b)| report(s, b))?;
+        fixed.extend(choices);
+        for (c, p) in ps.into_iter().enumerate() {
+            for (j, q) in p.into_iter().enumerate() {
+                parts[(g * GROUP + j) * per + c] = Some(q);
+            }
+        }
+    }
+    finish(model, (ns, n), Some(fixed), parts, report)
 }
 
 #[cfg(test)]
@@ -601,8 +711,9 @@ mod tests {
     #[test]
     fn equals_aggregating_select() {
         let m = model();
-        // 7 scenarios: groups of 4 and 3 side by side; a partial last block
-        let (n, ns) = (40_003, 7);
+        // 9 scenarios: groups of 4, 4 and 1 side by side (Fixed: a work item a group, from
+        // 4 scenarios a thread on); a partial last block
+        let (n, ns) = (40_003, 9);
         let (mut l, mut w, _) = winds(n, ns, 7);
         // a scenario whose 3 directions are all the same code (Fixed's modal direction differs)
         let d: Vec<i64> = (0..n * ns)
