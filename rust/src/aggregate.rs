@@ -504,16 +504,8 @@ pub fn aggregate_cancellable(
                         }
                     })
                     .collect();
-                let o = opts.objective;
-                Some(kernel::group_chunk(
-                    model,
-                    tab,
-                    o,
-                    sc.length_m,
-                    &lanes,
-                    &times,
-                    range(c),
-                ))
+                let work = kernel::Work::new(model, tab, opts.objective, sc, &lanes, &times);
+                Some(kernel::group_chunk(&work, range(c)))
             };
             let n_items = ns.div_ceil(GROUP) * per;
             let items: Vec<Option<Vec<Partial>>> = if parallel {
@@ -644,16 +636,8 @@ fn fixed_grouped(
                 c * AGGREGATE_CHUNK,
                 AGGREGATE_CHUNK.min(n - c * AGGREGATE_CHUNK),
             );
-            let o = opts.objective;
-            parts.push(kernel::group_chunk(
-                model,
-                tab,
-                o,
-                sc.length_m,
-                &lanes,
-                times,
-                range,
-            ));
+            let work = kernel::Work::new(model, tab, opts.objective, sc, &lanes, times);
+            parts.push(kernel::group_chunk(&work, range));
         }
         Some(Ok((choices, parts)))
     };

@@ -96,21 +96,45 @@ pub(super) struct Lane<'a> {
     pub(super) keys: &'a KeySet,
 }
 
-/// The partials of the scenarios `lanes` (at most [`GROUP`], same class count) over services
-/// `start..start + len`, whose travel times (s) are `times`.
-pub(super) fn group_chunk(
-    model: &EnergyModel,
-    tab: &ClassTable,
-    objective: Objective,
-    length_m: &[f64],
-    lanes: &[Lane],
-    times: &[f64],
-    range: (usize, usize),
-) -> Vec<Partial> {
+/// What a work item of [`group_chunk`] reads: the model and its class table, the objective, the
+/// lengths (m, for a bad value's report), the scenarios (at most [`GROUP`], same class count)
+/// and the travel times (s).
+#[derive(Clone, Copy)]
+pub(super) struct Work<'a> {
+    pub(super) model: &'a EnergyModel,
+    pub(super) tab: &'a ClassTable,
+    pub(super) objective: Objective,
+    pub(super) length_m: &'a [f64],
+    pub(super) lanes: &'a [Lane<'a>],
+    pub(super) times: &'a [f64],
+}
+
+impl<'a> Work<'a> {
+    pub(super) fn new(
+        model: &'a EnergyModel,
+        tab: &'a ClassTable,
+        objective: Objective,
+        sc: &Scenarios<'a>,
+        lanes: &'a [Lane<'a>],
+        times: &'a [f64],
+    ) -> Work<'a> {
+        Work {
+            model,
+            tab,
+            objective,
+            length_m: sc.length_m,
+            lanes,
+            times,
+        }
+    }
+}
+
+/// The partials of the scenarios of `w` over services `start..start + len`.
+pub(super) fn group_chunk(w: &Work, range: (usize, usize)) -> Vec<Partial> {
     macro_rules! by_size {
         ($($g:literal)*) => {
-            match lanes.len() {
-                $($g => group_dispatch::<$g>(model, tab, objective, length_m, lanes, times, range).to_vec(),)*
+            match w.lanes.len() {
+                $($g => group_dispatch::<$g>(w, range).to_vec(),)*
                 _ => unreachable!("a group has 1 to GROUP scenarios"),
             }
         };
@@ -118,48 +142,35 @@ pub(super) fn group_chunk(
     by_size!(1 2 3 4)
 }
 
-fn group_dispatch<const G: usize>(
-    model: &EnergyModel,
-    tab: &ClassTable,
-    objective: Objective,
-    length_m: &[f64],
-    lanes: &[Lane],
-    times: &[f64],
-    range: (usize, usize),
-) -> [Partial; G] {
+fn group_dispatch<const G: usize>(w: &Work, range: (usize, usize)) -> [Partial; G] {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { group_avx2::<G>(model, tab, objective, length_m, lanes, times, range) };
+        return unsafe { group_avx2::<G>(w, range) };
     }
-    group_generic::<G, false>(model, tab, objective, length_m, lanes, times, range)
+    group_generic::<G, false>(w, range)
 }
 
 /// [`group_generic`] compiled for AVX2 (no FMA: bit for bit the baseline results).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn group_avx2<const G: usize>(
-    model: &EnergyModel,
-    tab: &ClassTable,
-    objective: Objective,
-    length_m: &[f64],
-    lanes: &[Lane],
-    times: &[f64],
-    range: (usize, usize),
-) -> [Partial; G] {
-    group_generic::<G, true>(model, tab, objective, length_m, lanes, times, range)
+unsafe fn group_avx2<const G: usize>(w: &Work, range: (usize, usize)) -> [Partial; G] {
+    group_generic::<G, true>(w, range)
 }
 
 #[inline(always)]
 fn group_generic<const G: usize, const AVX2: bool>(
-    model: &EnergyModel,
-    tab: &ClassTable,
-    objective: Objective,
-    length_m: &[f64],
-    lanes: &[Lane],
-    times: &[f64],
+    work: &Work,
     (start, len): (usize, usize),
 ) -> [Partial; G] {
+    let Work {
+        model,
+        tab,
+        objective,
+        length_m,
+        lanes,
+        times,
+    } = *work;
     let nd = model.n_directions;
     let nk = lanes[0].keys.packed.len();
     // per scenario, 4 copies (by service index) of the counts per (class, flies); a slot is
@@ -218,15 +229,21 @@ fn group_generic<const G: usize, const AVX2: bool>(
                 } & 31;
                 slow |= bits[q] >> (32 + key[q]);
             }
+            let fin = FlyIn {
+                bits: &bits,
+                key: &key,
+                tt,
+                power,
+            };
             #[cfg(target_arch = "x86_64")]
             if AVX2 {
                 // SAFETY: AVX2 is only set by `group_avx2`, which runs on CPUs that have it.
-                unsafe { fly_energy_avx2(&bits, &key, tt, power, &mut slot, &mut add[g]) };
+                unsafe { fly_energy_avx2(&fin, &mut slot, &mut add[g]) };
             } else {
-                fly_energy(&bits, &key, tt, power, &mut slot, &mut add[g]);
+                fly_energy(&fin, &mut slot, &mut add[g], 0);
             }
             #[cfg(not(target_arch = "x86_64"))]
-            fly_energy(&bits, &key, tt, power, &mut slot, &mut add[g]);
+            fly_energy(&fin, &mut slot, &mut add[g], 0);
             let h = &mut hist[g];
             for q in 0..m {
                 h[q & 3][slot[q] as usize & 63] += 1;
@@ -284,22 +301,24 @@ fn add_columns<const G: usize>(acc: &mut [f64; G], cols: &[[f64; B]; G], m: usiz
     *acc = a;
 }
 
-/// Per service `q < tt.len()` of a block: `slot[q] = 2 key + flies` (bit `key` of `bits[q]`),
-/// and `add[q]` its energy `tt[q] * power[key]` (J) when it flies, else +0.0.
+/// A block's inputs of [`fly_energy`]: per service its word and class, its travel time (s), and
+/// the swarm's power (W) per class.
+struct FlyIn<'a> {
+    bits: &'a [u64; B],
+    key: &'a [u32; B],
+    tt: &'a [f64],
+    power: &'a [f64; 32],
+}
+
+/// Per service `q` in `from..tt.len()` of a block: `slot[q] = 2 key + flies` (bit `key` of
+/// `bits[q]`), and `add[q]` its energy `tt[q] * power[key]` (J) when it flies, else +0.0.
 #[inline(always)]
-fn fly_energy(
-    bits: &[u64; B],
-    key: &[u32; B],
-    tt: &[f64],
-    power: &[f64; 32],
-    slot: &mut [u32; B],
-    add: &mut [f64; B],
-) {
-    for q in 0..tt.len() {
-        let k = key[q] & 31;
-        let fly = (bits[q] >> k) & 1;
+fn fly_energy(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B], from: usize) {
+    for q in from..i.tt.len() {
+        let k = i.key[q] & 31;
+        let fly = (i.bits[q] >> k) & 1;
         slot[q] = 2 * k + fly as u32;
-        let e = tt[q] * power[k as usize];
+        let e = i.tt[q] * i.power[k as usize];
         add[q] = f64::from_bits(e.to_bits() & fly.wrapping_neg());
     }
 }
@@ -311,14 +330,13 @@ fn fly_energy(
 /// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn fly_energy_avx2(
-    bits: &[u64; B],
-    key: &[u32; B],
-    tt: &[f64],
-    power: &[f64; 32],
-    slot: &mut [u32; B],
-    add: &mut [f64; B],
-) {
+unsafe fn fly_energy_avx2(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B]) {
+    let FlyIn {
+        bits,
+        key,
+        tt,
+        power,
+    } = *i;
     use std::arch::x86_64::*;
     let m = tt.len().min(B);
     let (one, k31) = (_mm256_set1_epi64x(1), _mm_set1_epi32(31));
@@ -342,13 +360,7 @@ unsafe fn fly_energy_avx2(
         }
         q += 4;
     }
-    for q in q..m {
-        let k = key[q] & 31;
-        let fly = (bits[q] >> k) & 1;
-        slot[q] = 2 * k + fly as u32;
-        let e = tt[q] * power[k as usize];
-        add[q] = f64::from_bits(e.to_bits() & fly.wrapping_neg());
-    }
+    fly_energy(i, slot, add, q);
 }
 
 /// Fixed's choice for each scenario `s0..s0 + ng` (`ng <= GROUP`), the same bits as
