@@ -779,66 +779,78 @@ mod tests {
     #[test]
     fn bad_values_name_the_flat_index() {
         let m = model();
-        let (n, ns) = (1000, 4);
-        let (l, mut w, mut d) = winds(n, ns, 3);
-        w[2 * n + 17] = f64::NAN;
-        d[3 * n + 5] = 9;
-        let sc = Scenarios {
-            length_m: &l,
-            wind_mps: &w,
-            wind_dir: &d,
-            n_scenarios: ns,
-        };
-        for mode in [Mode::Fixed, Mode::Adaptive] {
+        // 4 scenarios: one group; 9 on 1 thread: Fixed takes a work item a group
+        for (ns, threshold) in [(4, 0), (9, usize::MAX), (9, 0)] {
+            let n = 1000;
+            let (l, mut w, mut d) = winds(n, ns, 3);
+            w[2 * n + 17] = f64::NAN;
+            d[3 * n + 5] = 9;
+            let sc = Scenarios {
+                length_m: &l,
+                wind_mps: &w,
+                wind_dir: &d,
+                n_scenarios: ns,
+            };
+            for mode in [Mode::Fixed, Mode::Adaptive] {
+                let opts = AggregateOptions {
+                    mode,
+                    objective: Objective::Energy,
+                    parallel_threshold: threshold,
+                };
+                let e = aggregate(&m, &sc, &opts).unwrap_err();
+                assert_eq!((e.arg(), e.index()), ("wind_speed", Some(2 * n + 17)));
+            }
+            let sc = Scenarios {
+                wind_mps: &w[..3 * n],
+                ..sc
+            };
             let opts = AggregateOptions {
-                mode,
+                mode: Mode::Adaptive,
                 objective: Objective::Energy,
                 parallel_threshold: 0,
             };
-            let e = aggregate(&m, &sc, &opts).unwrap_err();
-            assert_eq!((e.arg(), e.index()), ("wind_speed", Some(2 * n + 17)));
+            assert_eq!(aggregate(&m, &sc, &opts).unwrap_err().arg(), "wind_speed");
         }
-        let sc = Scenarios {
-            wind_mps: &w[..3 * n],
-            ..sc
-        };
-        let opts = AggregateOptions {
-            mode: Mode::Adaptive,
-            objective: Objective::Energy,
-            parallel_threshold: 0,
-        };
-        assert_eq!(aggregate(&m, &sc, &opts).unwrap_err().arg(), "wind_speed");
     }
 
     #[test]
     fn empty_and_cancelled() {
         let m = model();
-        let sc = Scenarios {
-            length_m: &[],
-            wind_mps: &[],
-            wind_dir: &[],
-            n_scenarios: 2,
-        };
-        let opts = AggregateOptions {
-            mode: Mode::Fixed,
-            objective: Objective::Energy,
-            parallel_threshold: 0,
-        };
-        let a = aggregate(&m, &sc, &opts).unwrap();
-        assert_eq!(a.reason_count, vec![0; 6]);
-        assert_eq!(a.fixed.unwrap()[1].formation, -1);
-        let (l, w, d) = winds(100, 1, 1);
-        let sc = Scenarios {
-            length_m: &l,
-            wind_mps: &w,
-            wind_dir: &d,
-            n_scenarios: 1,
-        };
-        let c = Cancel::new();
-        c.cancel();
-        let e = aggregate_cancellable(&m, &sc, &opts, &c).unwrap_err();
-        assert_eq!(e, CoreError::Cancelled);
+        // 9 scenarios: Fixed takes a work item a group (with 1 or 2 threads)
+        for (ns, threshold) in [(2, 0), (9, 0), (9, usize::MAX)] {
+            let (w, d) = (vec![0.0; 0], vec![0; 0]);
+            let sc = Scenarios {
+                length_m: &[],
+                wind_mps: &w,
+                wind_dir: &d,
+                n_scenarios: ns,
+            };
+            let opts = AggregateOptions {
+                mode: Mode::Fixed,
+                objective: Objective::Energy,
+                parallel_threshold: threshold,
+            };
+            let a = aggregate(&m, &sc, &opts).unwrap();
+            assert_eq!(a.reason_count, vec![0; 3 * ns]);
+            assert_eq!(a.selected_energy_j, vec![0.0; ns]);
+            assert_eq!(a.fixed.unwrap()[ns - 1].formation, -1);
+            let (l, w, d) = winds(100, ns, 1);
+            let sc = Scenarios {
+                length_m: &l,
+                wind_mps: &w,
+                wind_dir: &d,
+                n_scenarios: ns,
+            };
+            for mode in [Mode::Fixed, Mode::Adaptive] {
+                let c = Cancel::new();
+                c.cancel();
+                let opts = AggregateOptions { mode, ..opts };
+                let e = aggregate_cancellable(&m, &sc, &opts, &c).unwrap_err();
+                assert_eq!(e, CoreError::Cancelled);
+            }
+        }
     }
+
     /// Timing probe (not a test): `SDAAS_TIME_PAR=0 cargo test --release --lib time_aggregate
     /// -- --ignored --nocapture` (164,754 services x 100 scenarios; PAR: parallel threshold).
     #[test]
