@@ -140,17 +140,22 @@ def test_aggregate_equals_aggregating_the_reference(mode: str, objective: str, t
     ref = reference.aggregate(L, W, D, mode=mode, objective=objective)
     assert isinstance(a, SelectionAggregate) and len(a) == s
     for k in ("reason_count", "formation_count", "selected_formation_count", "selected_energy_j",
+              "worst_fraction_max", "min_reserve_min_j",
               "fixed_formation", "fixed_wind_speed", "fixed_wind_dir", "fixed_length_m"):
         x, y = getattr(a, k), getattr(ref, k)
         assert (x is None) == (y is None) == (mode == "adaptive" and k.startswith("fixed")), k
-        if x is not None:
+        if k == "worst_fraction_max":  # the reference divides where the core multiplies by 1/available
+            np.testing.assert_allclose(x, y, rtol=1e-12, atol=0)
+        elif x is not None:
             assert same(x, y), k
-    # and against the Rust per-service results, including numpy's own (pairwise) sum
+    # and against the Rust per-service results (bit for bit), including numpy's own (pairwise) sum
     for i in range(s):
         r = sf.select(L, W[i], D[i], mode=mode, objective=objective)
         assert a.selected_energy_j[i] == ordered_energy_sum(r.energy_j, r.selected)
         assert a.selected_energy_j[i] == pytest.approx(r.total_energy_j(), rel=1e-12)
         assert a.n_selected[i] == r.n_selected
+        assert a.worst_fraction_max[i] == r.worst_fraction[r.selected].max()
+        assert a.min_reserve_min_j[i] == r.min_reserve_j[r.selected].min()
 
 
 def test_aggregate_of_service_winds_on_a_skyway() -> None:
@@ -256,6 +261,8 @@ def test_property_aggregate_equals_reference(data: st.DataObject) -> None:
         assert (x is None) == (y is None)
         if x is not None:
             assert x.tolist() == y.tolist(), k
+    np.testing.assert_allclose(a.worst_fraction_max, ref.worst_fraction_max, rtol=1e-9)
+    np.testing.assert_allclose(a.min_reserve_min_j, ref.min_reserve_min_j, rtol=1e-9, atol=1e-6)
     # the literal reference's energies agree with the core's to rounding (test_properties); the
     # numpy version's are bit for bit the same arithmetic
     if impl == "vectorized":
@@ -295,6 +302,11 @@ def test_property_aggregate_on_edge_inputs_equals_per_scenario_select(data: st.D
         sel = np.bincount(r.formation[r.selected], minlength=len(table.formations))
         assert a.selected_formation_count[i].tolist() == sel.tolist()
         assert same(np.float64(a.selected_energy_j[i]), np.float64(ordered_energy_sum(r.energy_j, r.selected)))
+        if r.n_selected:  # the extremes over the selected services, bit for bit
+            assert same(np.float64(a.worst_fraction_max[i]), r.worst_fraction[r.selected].max())
+            assert same(np.float64(a.min_reserve_min_j[i]), r.min_reserve_j[r.selected].min())
+        else:
+            assert np.isnan(a.worst_fraction_max[i]) and np.isnan(a.min_reserve_min_j[i])
         if kw["mode"] == "fixed":
             assert a.fixed_formation is not None and a.fixed_formation[i] == r.fixed_formation
             assert same(np.float64(a.fixed_wind_speed[i]), np.float64(r.fixed_wind_speed))  # type: ignore[index]

@@ -57,7 +57,11 @@ def test_a_row_is_the_selection_it_describes(sky: sf.Skyway, frame) -> None:  # 
         c = r.counts()
         assert (row["selected"], row["battery"], row["unsafe_wind"], row["services"]) == (
             c["selected"], c["battery"], c["unsafe wind"], c["total"])
-        assert row["energy_total_j"] == r.total_energy_j()
+        # the aggregate's total, in the documented summation order; numpy's pairwise sum to 1e-12
+        assert row["energy_total_j"] == sf.selection.ordered_energy_sum(r.energy_j, r.selected)
+        assert row["energy_total_j"] == pytest.approx(r.total_energy_j(), rel=1e-12)
+        assert row["worst_fraction_max"] == r.worst_fraction[r.selected].max()
+        assert row["min_reserve_min_j"] == r.min_reserve_j[r.selected].min()
         names, counts = np.unique(r.formation_names[r.selected], return_counts=True)
         for name in r.formations:
             assert row[f"formation_{name}"] == dict(zip(names, counts, strict=True)).get(name, 0)
@@ -159,7 +163,8 @@ def test_other_bad_arguments(sky: sf.Skyway) -> None:
 def test_measured_wind_through_the_skyway_kind(sky: sf.Skyway) -> None:
     w = sky.paper_wind(seed=7)
     df = sf.sweep(w, wind=["skyway"], seeds=[0])
-    assert df["energy_total_j"].iloc[0] == sf.select(w).total_energy_j()
+    r = sf.select(w)
+    assert df["energy_total_j"].iloc[0] == sf.selection.ordered_energy_sum(r.energy_j, r.selected)
 
 
 # ----------------------------------------------------------------------------- outputs

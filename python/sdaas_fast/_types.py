@@ -78,6 +78,8 @@ class AggregateArrays(TypedDict):
     formation_count: npt.NDArray[np.int64]
     selected_formation_count: npt.NDArray[np.int64]
     selected_energy_j: npt.NDArray[np.float64]
+    worst_fraction_max: npt.NDArray[np.float64]
+    min_reserve_min_j: npt.NDArray[np.float64]
     fixed_formation: NotRequired[npt.NDArray[np.int64]]
     fixed_wind_speed: NotRequired[npt.NDArray[np.float64]]
     fixed_wind_dir: NotRequired[npt.NDArray[np.int64]]

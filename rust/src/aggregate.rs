@@ -70,6 +70,12 @@ pub struct Aggregate {
     pub selected_formation_count: Vec<u64>,
     /// `[S]`: energy of the selected services (J), in the documented summation order.
     pub selected_energy_j: Vec<f64>,
+    /// `[S]`: the largest worst-drone fraction `max_i E_i / available_i` over the selected
+    /// services; NaN when none is selected.
+    pub worst_fraction_max: Vec<f64>,
+    /// `[S]`: the least worst-drone reserve `min_i (available_i - E_i)` (J) over the selected
+    /// services; NaN when none is selected.
+    pub min_reserve_min_j: Vec<f64>,
     /// `[S]`: Fixed's choice per scenario; None for Adaptive.
     pub fixed: Option<Vec<FixedChoice>>,
 }
@@ -81,6 +87,9 @@ struct Partial {
     formation: Vec<u64>,
     selected_formation: Vec<u64>,
     energy_j: f64,
+    /// Over the selected services: the largest worst fraction, the least reserve (J).
+    worst_fraction: f64,
+    min_reserve_j: f64,
     bad: Option<Bad>,
 }
 
@@ -91,13 +100,47 @@ impl Partial {
             formation: vec![0; nf],
             selected_formation: vec![0; nf],
             energy_j: 0.0,
+            worst_fraction: f64::NEG_INFINITY,
+            min_reserve_j: f64::INFINITY,
             bad: None,
+        }
+    }
+
+    /// A selected service's worst fraction and reserve (J), into the extremes.
+    #[inline(always)]
+    fn extremes(&mut self, frac: f64, res: f64) {
+        self.worst_fraction = self.worst_fraction.max(frac);
+        self.min_reserve_j = self.min_reserve_j.min(res);
+    }
+}
+
+/// `(flies, worst fraction, least reserve (J))` of a service of class `k` in formation `f`
+/// with travel time `t` (s), as [`crate::select`] computes them: from the two worst drones when
+/// the class's proofs cover `t`, else from every drone.
+///
+/// Within a class and formation both are monotone in `t` (rounding is monotone and the powers
+/// are >= 0 where the class has its shortcuts), so over the selected services of a class the
+/// largest fraction and the least reserve are those of its largest selected `t`.
+#[inline(always)]
+fn worst_tab(
+    model: &EnergyModel,
+    tab: &ClassTable,
+    k: usize,
+    f: usize,
+    t: f64,
+) -> (bool, f64, f64) {
+    match tab.check(k, f, t) {
+        Some(c) => c,
+        None => {
+            let y = tab.drone_power(k, f);
+            model.check_powers(|i| y[i], t, None)
         }
     }
 }
 
 /// A service with safe wind of Beaufort class `b` and direction `d`, travel time `t` (s), with
-/// the class table (paper scaling): `(flies, energy (J), formation)`. The formation, the
+/// the class table (paper scaling): `(flies, energy (J), formation, worst fraction, least
+/// reserve (J))`. The formation, the
 /// feasibility and the power of the service's class are proven once per class (see
 /// `crate::classes`); outside a proof's range the per-drone check decides.
 #[inline(always)]
@@ -108,18 +151,12 @@ fn full_tab(
     objective: Objective,
     (b, d): (usize, usize),
     t: f64,
-) -> (bool, f64, usize) {
+) -> (bool, f64, usize, f64, f64) {
     let k = tab.class_of(b, d);
     let sf = model.paper_factor[b];
     let f = formation_for(model, Some(tab), fixed, objective, (k, d), t, sf);
-    let fly = match tab.flies(k, f, t) {
-        Some(fly) => fly,
-        None => {
-            let y = tab.drone_power(k, f);
-            model.check_powers(|i| y[i], t, None).0
-        }
-    };
-    (fly, t * tab.power(k, f), f)
+    let (fly, frac, res) = worst_tab(model, tab, k, f, t);
+    (fly, t * tab.power(k, f), f, frac, res)
 }
 
 /// Options of one aggregate run.
@@ -239,6 +276,8 @@ fn chunk_generic(
         .filter(|_| fixed.is_some() || objective == Objective::Energy)
         .map(|tab| tab.packed(fixed));
     let mut hist = vec![[[0u64; 2]; 4]; packed.as_ref().map_or(0, |p| p.len())];
+    // per class, the largest travel time (s) of a selected service
+    let mut t_max = vec![f64::NEG_INFINITY; hist.len()];
     let nd = model.n_directions as i64;
     let mut p = Partial::new(model.n_formations);
     let (mut w, mut dc) = ([0.0f64; B], [0i64; B]);
@@ -297,22 +336,28 @@ fn chunk_generic(
                     let fly = t <= c.t_fly;
                     hist[class[q]][q & 3][usize::from(fly)] += 1;
                     add[q] = if fly { t * c.power } else { 0.0 };
+                    if fly {
+                        t_max[class[q]] = t_max[class[q]].max(t);
+                    }
                     continue;
                 }
             }
-            let (fly, e, f) = match tab {
+            let (fly, e, f, frac, res) = match tab {
                 Some(tab) => full_tab(model, tab, fixed, objective, (beau[q], d), t),
                 None => {
                     let sf = model.wind_factor(wq);
                     let f = formation_for(model, None, fixed, objective, (0, d), t, sf);
-                    let (fly, _, _) = model.check(f, d, t, sf, None);
-                    (fly, model.swarm_energy(f, d, t, sf), f)
+                    let (fly, frac, res) = model.check(f, d, t, sf, None);
+                    (fly, model.swarm_energy(f, d, t, sf), f, frac, res)
                 }
             };
             p.formation[f] += 1;
             p.selected_formation[f] += u64::from(fly);
             p.reason[usize::from(!fly)] += 1;
             add[q] = if fly { e } else { 0.0 };
+            if fly {
+                p.extremes(frac, res);
+            }
         }
         // + 0.0 for an unselected service leaves the sum as it is (it is >= +0.0)
         for &x in &add[..m] {
@@ -321,14 +366,18 @@ fn chunk_generic(
         k0 += m;
     }
     p.energy_j = energy;
-    if let Some(pk) = packed.as_ref() {
-        for (c, h) in pk.iter().zip(&hist) {
+    if let (Some(pk), Some(tab)) = (packed.as_ref(), tab) {
+        for (k, (c, h)) in pk.iter().zip(&hist).enumerate() {
             let stay: u64 = h.iter().map(|x| x[0]).sum();
             let fly: u64 = h.iter().map(|x| x[1]).sum();
             p.formation[c.formation] += stay + fly;
             p.selected_formation[c.formation] += fly;
             p.reason[0] += fly;
             p.reason[1] += stay;
+            if fly > 0 {
+                let (_, frac, res) = worst_tab(model, tab, k, c.formation, t_max[k]);
+                p.extremes(frac, res);
+            }
         }
     }
     p
@@ -562,6 +611,8 @@ fn finish(
         formation_count: vec![0; ns * nf],
         selected_formation_count: vec![0; ns * nf],
         selected_energy_j: vec![0.0; ns],
+        worst_fraction_max: vec![f64::NEG_INFINITY; ns],
+        min_reserve_min_j: vec![f64::INFINITY; ns],
         fixed,
     };
     for (i, p) in parts.into_iter().enumerate() {
@@ -578,6 +629,13 @@ fn finish(
             agg.selected_formation_count[s * nf + f] += p.selected_formation[f];
         }
         agg.selected_energy_j[s] += p.energy_j;
+        agg.worst_fraction_max[s] = agg.worst_fraction_max[s].max(p.worst_fraction);
+        agg.min_reserve_min_j[s] = agg.min_reserve_min_j[s].min(p.min_reserve_j);
+    }
+    for s in 0..ns {
+        if agg.reason_count[s * 3] == 0 {
+            (agg.worst_fraction_max[s], agg.min_reserve_min_j[s]) = (f64::NAN, f64::NAN);
+        }
     }
     Ok(agg)
 }
@@ -677,6 +735,15 @@ mod tests {
         .unwrap()
     }
 
+    fn scenarios<'a>(l: &'a [f64], w: &'a [f64], d: &'a [i64], ns: usize) -> Scenarios<'a> {
+        Scenarios {
+            length_m: l,
+            wind_mps: w,
+            wind_dir: d,
+            n_scenarios: ns,
+        }
+    }
+
     /// Deterministic pseudo-random services (an LCG; no dependency).
     fn winds(n: usize, ns: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<i64>) {
         let mut x = seed;
@@ -746,6 +813,7 @@ mod tests {
                         let mut form = vec![0u64; m.n_formations];
                         let mut sel_form = vec![0u64; m.n_formations];
                         let mut total = 0.0;
+                        let (mut wf, mut mr) = (f64::NEG_INFINITY, f64::INFINITY);
                         for part in 0..n.div_ceil(AGGREGATE_CHUNK) {
                             let mut p = 0.0;
                             let hi = ((part + 1) * AGGREGATE_CHUNK).min(n);
@@ -757,6 +825,8 @@ mod tests {
                                 if r.selected[k] {
                                     sel_form[r.formation[k] as usize] += 1;
                                     p += r.energy_j[k];
+                                    wf = wf.max(r.worst_fraction[k]);
+                                    mr = mr.min(r.min_reserve_j[k]);
                                 }
                             }
                             total += p;
@@ -769,6 +839,9 @@ mod tests {
                             &sel_form[..]
                         );
                         assert_eq!(a.selected_energy_j[s].to_bits(), total.to_bits());
+                        assert!(reason[0] > 0);
+                        assert_eq!(a.worst_fraction_max[s].to_bits(), wf.to_bits());
+                        assert_eq!(a.min_reserve_min_j[s].to_bits(), mr.to_bits());
                         assert_eq!(a.fixed.as_ref().map(|f| f[s]), r.fixed);
                     }
                 }
@@ -785,12 +858,7 @@ mod tests {
             let (l, mut w, mut d) = winds(n, ns, 3);
             w[2 * n + 17] = f64::NAN;
             d[3 * n + 5] = 9;
-            let sc = Scenarios {
-                length_m: &l,
-                wind_mps: &w,
-                wind_dir: &d,
-                n_scenarios: ns,
-            };
+            let sc = scenarios(&l, &w, &d, ns);
             for mode in [Mode::Fixed, Mode::Adaptive] {
                 let opts = AggregateOptions {
                     mode,
@@ -835,12 +903,7 @@ mod tests {
             assert_eq!(a.selected_energy_j, vec![0.0; ns]);
             assert_eq!(a.fixed.unwrap()[ns - 1].formation, -1);
             let (l, w, d) = winds(100, ns, 1);
-            let sc = Scenarios {
-                length_m: &l,
-                wind_mps: &w,
-                wind_dir: &d,
-                n_scenarios: ns,
-            };
+            let sc = scenarios(&l, &w, &d, ns);
             for mode in [Mode::Fixed, Mode::Adaptive] {
                 let c = Cancel::new();
                 c.cancel();

@@ -19,7 +19,7 @@
 
 use rayon::prelude::*;
 
-use super::{full_tab, Partial, Scenarios};
+use super::{full_tab, worst_tab, Partial, Scenarios};
 use crate::classes::{ClassTable, Packed};
 use crate::energy::EnergyModel;
 use crate::select::{fixed_choice_checked, fixed_from_sums, valid, Bad, FixedChoice, Objective};
@@ -176,6 +176,8 @@ fn group_generic<const G: usize, const AVX2: bool>(
     // per scenario, 4 copies (by service index) of the counts per (class, flies); a slot is
     // < 2 * 32, so `slot & 63` never changes it (and the index needs no bounds check)
     let mut hist = [[[0u32; 64]; 4]; G];
+    // and per slot, the largest travel time (s) counted in it
+    let mut t_max = [[[f64::NEG_INFINITY; 64]; 4]; G];
     let mut parts: [Partial; G] = std::array::from_fn(|_| Partial::new(model.n_formations));
     let mut add = [[0.0f64; B]; G];
     let mut energy = [0.0f64; G];
@@ -244,9 +246,12 @@ fn group_generic<const G: usize, const AVX2: bool>(
             }
             #[cfg(not(target_arch = "x86_64"))]
             fly_energy(&fin, &mut slot, &mut add[g], 0);
-            let h = &mut hist[g];
+            let (h, tm) = (&mut hist[g], &mut t_max[g]);
             for q in 0..m {
-                h[q & 3][slot[q] as usize & 63] += 1;
+                let j = slot[q] as usize & 63;
+                h[q & 3][j] += 1;
+                let x = &mut tm[q & 3][j];
+                *x = if tt[q] > *x { tt[q] } else { *x };
             }
             if slow & 1 != 0 {
                 for q in 0..m {
@@ -257,12 +262,16 @@ fn group_generic<const G: usize, const AVX2: bool>(
                     // not covered: counted again here, with the full computation
                     h[q & 3][slot[q] as usize & 63] -= 1;
                     let (d, b) = (k % nd, k / nd);
-                    let (fly, e, f) = full_tab(model, tab, ln.keys.fixed, objective, (b, d), tt[q]);
+                    let (fly, e, f, frac, res) =
+                        full_tab(model, tab, ln.keys.fixed, objective, (b, d), tt[q]);
                     let p = &mut parts[g];
                     p.formation[f] += 1;
                     p.selected_formation[f] += u64::from(fly);
                     p.reason[usize::from(!fly)] += 1;
                     add[g][q] = if fly { e } else { 0.0 };
+                    if fly {
+                        p.extremes(frac, res);
+                    }
                 }
             }
         }
@@ -281,6 +290,15 @@ fn group_generic<const G: usize, const AVX2: bool>(
             p.selected_formation[c.formation] += fly;
             p.reason[0] += fly;
             p.reason[1] += stay;
+            if fly > 0 {
+                // the slot's largest t counts only services that fly and are covered (those
+                // not covered are counted again, with their own values, above)
+                let t = (0..4)
+                    .map(|c| t_max[g][c][2 * k + 1])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let (_, frac, res) = worst_tab(model, tab, k, c.formation, t);
+                p.extremes(frac, res);
+            }
         }
         p.reason[2] += count(2 * nk);
     }

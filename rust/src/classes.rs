@@ -343,8 +343,10 @@ impl ClassTable {
             .collect()
     }
 
-    /// Whether every drone fits, for a finite `t`, when the class has the shortcut.
-    #[inline(always)]
+    /// Whether every drone fits, for a finite `t`, when the class has the shortcut (the tests
+    /// hold it to the full check; the kernels use [`ClassTable::check`], which also gives the
+    /// worst drones' values).
+    #[cfg(test)]
     pub(crate) fn flies(&self, k: usize, f: usize, t: f64) -> Option<bool> {
         let tf = self.t_fly[k * self.nf + f];
         (!tf.is_nan() & (t <= f64::MAX)).then_some(t <= tf)

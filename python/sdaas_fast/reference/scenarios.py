@@ -22,19 +22,24 @@ __all__ = ["aggregate", "aggregate_results"]
 
 def aggregate_results(results: list[SelectionResult], n_formations: int) -> dict[str, np.ndarray]:
     """The aggregates of per-service results, one row per result: counts by reason, by formation
-    (safe wind) and by formation (selected), and the selected energy in the documented order."""
+    (safe wind) and by formation (selected), the selected energy in the documented order, and the
+    selected services' largest worst fraction and least reserve (NaN when none is selected)."""
     s = len(results)
     reason = np.zeros((s, 3), dtype=np.int64)
     form = np.zeros((s, n_formations), dtype=np.int64)
     sel_form = np.zeros((s, n_formations), dtype=np.int64)
     energy = np.zeros(s)
+    worst, least = np.full(s, np.nan), np.full(s, np.nan)
     for i, r in enumerate(results):
         reason[i] = np.bincount(r.reason, minlength=3)
         form[i] = np.bincount(r.formation[r.formation >= 0], minlength=n_formations)
         sel_form[i] = np.bincount(r.formation[r.selected], minlength=n_formations)
         energy[i] = ordered_energy_sum(r.energy_j, r.selected)
+        if r.selected.any():
+            worst[i] = r.worst_fraction[r.selected].max()
+            least[i] = r.min_reserve_j[r.selected].min()
     return {"reason_count": reason, "formation_count": form, "selected_formation_count": sel_form,
-            "selected_energy_j": energy}
+            "selected_energy_j": energy, "worst_fraction_max": worst, "min_reserve_min_j": least}
 
 
 def aggregate(

@@ -1,10 +1,11 @@
 """One row per scenario: what a scenario's selection and routing come to, as plain numbers.
 
 :func:`selection_rows` is the one place a sweep runs selections. It takes every wind of one
-(skyway, energy model, mode, objective) group at once and returns only the aggregates. It runs
-``select`` per wind: a row also holds per-service extremes over the selected services (largest
-worst fraction, least reserve) and numpy's energy total, which the aggregate-only path
-(:func:`sdaas_fast.selection.aggregate`) does not compute.
+(skyway, energy model, mode, objective) group at once and returns only the aggregates, from
+:func:`sdaas_fast.selection.aggregate` (one Rust call per batch of winds, no per-service
+arrays). Its energy total is the aggregate's, in the documented summation order
+(:func:`~sdaas_fast.selection.ordered_energy_sum` of a per-service result, bit for bit; numpy's
+pairwise ``energy_j[selected].sum()`` agrees to 1e-12 relative).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from ..energy.model import EnergyModel, Mode, Objective
 from ..routing.defaults import STATUS
 from ..routing.route import RouteBatch
 from ..selection.result import SelectionResult
-from ..selection.selector import select
+from ..selection.scenarios import SelectionAggregate, aggregate
 from ..skyway import Skyway
 from ..wind.service import ServiceWind
 
@@ -57,17 +58,49 @@ def selection_row(res: SelectionResult, wind: ServiceWind | None) -> dict[str, A
 
 def selection_rows(sky: Skyway, model: EnergyModel, mode: Mode, objective: Objective,
                    winds: Sequence[ServiceWind | None], threads: int | None = None) -> list[dict[str, Any]]:
-    """:func:`selection_row` of each wind over one skyway and model (None: calm)."""
-    out = []
-    for w in winds:
-        if w is None:
-            n = sky.n_services
-            res = select(sky.length_m, np.zeros(n), np.zeros(n, dtype=np.int64), mode=mode, objective=objective,
-                         model=model, threads=threads)
-        else:
-            res = select(sky.with_wind(w), mode=mode, objective=objective, model=model, threads=threads)
-        out.append(selection_row(res, w))
+    """The row of each wind over one skyway and model (None: calm), as :func:`selection_row`
+    gives it from a per-service result (but for the energy total's summation order, see the
+    module docs): :func:`~sdaas_fast.selection.aggregate` over batches of
+    :data:`ROWS_BATCH` winds."""
+    n = sky.n_services
+    out: list[dict[str, Any]] = []
+    for b0 in range(0, len(winds), ROWS_BATCH):
+        batch = winds[b0:b0 + ROWS_BATCH]
+        speed = np.zeros((len(batch), n))
+        codes = np.zeros((len(batch), n), dtype=np.int64)
+        for i, w in enumerate(batch):
+            if w is not None:  # as select(sky.with_wind(w)) reads it
+                speed[i] = w.select_speed_mps
+                codes[i] = w.codes_for(model.table)
+        a = aggregate(sky.length_m, (speed, codes), mode=mode, objective=objective, model=model, threads=threads)
+        out.extend(_aggregate_row(a, i, w, model) for i, w in enumerate(batch))
     return out
+
+
+ROWS_BATCH = 32
+"""Winds per :func:`~sdaas_fast.selection.aggregate` call of :func:`selection_rows` (bounds its
+input arrays: 16 bytes per service and wind)."""
+
+
+def _aggregate_row(a: SelectionAggregate, i: int, wind: ServiceWind | None, model: EnergyModel) -> dict[str, Any]:
+    """Row ``i`` of an aggregate, with the columns of :func:`selection_row`."""
+    reason = a.reason_count[i]
+    n_sel = int(reason[0])
+    total = float(a.selected_energy_j[i])
+    fixed = None if a.fixed_formation is None else int(a.fixed_formation[i])
+    fixed_dir = None if a.fixed_wind_dir is None else int(a.fixed_wind_dir[i])
+    row: dict[str, Any] = {
+        "services": a.n_services, "selected": n_sel, "battery": int(reason[1]), "unsafe_wind": int(reason[2]),
+        "energy_total_j": total, "energy_mean_j": total / n_sel if n_sel else float("nan"),
+        "worst_fraction_max": float(a.worst_fraction_max[i]), "min_reserve_min_j": float(a.min_reserve_min_j[i]),
+        "wind_mean_mps": float(wind.speed_mps.mean()) if wind is not None and len(wind) else 0.0,
+        "fixed_formation": None if fixed is None or fixed < 0 else a.formations[fixed],
+        "fixed_wind_speed_mps": float("nan") if a.fixed_wind_speed is None else float(a.fixed_wind_speed[i]),
+        "fixed_wind_dir": None if fixed_dir is None or fixed_dir < 0 else model.table.directions[fixed_dir],
+    }
+    for name, k in zip(a.formations, a.selected_formation_count[i].tolist(), strict=True):
+        row[f"formation_{name}"] = int(k)
+    return row
 
 
 def batch_row(b: RouteBatch) -> dict[str, Any]:

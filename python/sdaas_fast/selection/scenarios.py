@@ -52,6 +52,10 @@ class SelectionAggregate:
         selected_formation_count: (S, F) int64, selected services by formation.
         selected_energy_j: (S,) float64, energy of the selected services (J), in the documented
             summation order (:func:`ordered_energy_sum`).
+        worst_fraction_max: (S,) float64, the largest ``worst_fraction`` of a selected service
+            (``result.worst_fraction[result.selected].max()``); NaN when none is selected.
+        min_reserve_min_j: (S,) float64, the least ``min_reserve_j`` of a selected service (J);
+            NaN when none is selected.
         fixed_formation, fixed_wind_speed, fixed_wind_dir, fixed_length_m: (S,) Fixed's choice
             and the averaged wind it was chosen from, per scenario; None for Adaptive.
     """
@@ -65,6 +69,8 @@ class SelectionAggregate:
     formation_count: np.ndarray
     selected_formation_count: np.ndarray
     selected_energy_j: np.ndarray
+    worst_fraction_max: np.ndarray
+    min_reserve_min_j: np.ndarray
     fixed_formation: np.ndarray | None = None
     fixed_wind_speed: np.ndarray | None = None
     fixed_wind_dir: np.ndarray | None = None
@@ -158,6 +164,7 @@ def aggregate(
         n_services=len(length), mode=mode, objective=objective, wind_scaling=m.wind_scaling,
         formations=m.table.formations, reason_count=a["reason_count"], formation_count=a["formation_count"],
         selected_formation_count=a["selected_formation_count"], selected_energy_j=a["selected_energy_j"],
+        worst_fraction_max=a["worst_fraction_max"], min_reserve_min_j=a["min_reserve_min_j"],
         fixed_formation=a.get("fixed_formation"), fixed_wind_speed=a.get("fixed_wind_speed"),
         fixed_wind_dir=a.get("fixed_wind_dir"), fixed_length_m=a.get("fixed_length_m"),
     )

@@ -443,6 +443,8 @@ pub(super) fn select_aggregate<'py>(
         counts(a.selected_formation_count, nf)?,
     )?;
     d.set_item("selected_energy_j", a.selected_energy_j.into_pyarray(py))?;
+    d.set_item("worst_fraction_max", a.worst_fraction_max.into_pyarray(py))?;
+    d.set_item("min_reserve_min_j", a.min_reserve_min_j.into_pyarray(py))?;
     if let Some(f) = a.fixed {
         let col_i = |g: fn(&select::FixedChoice) -> i64| f.iter().map(g).collect::<Vec<_>>();
         let col_f = |g: fn(&select::FixedChoice) -> f64| f.iter().map(g).collect::<Vec<_>>();
