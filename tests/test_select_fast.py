@@ -136,8 +136,12 @@ def test_aggregate_equals_aggregating_the_reference(mode: str, objective: str, t
     n, s = 40_000, 6  # more than two chunks per scenario; a group of 4 scenarios and one of 2
     L = services(n, 5)[0]
     W, D = winds(s, n, 6)
-    a = aggregate(L, (W, D), mode=mode, objective=objective, threads=threads, parallel_threshold=0)
+    a = aggregate(L, (W, D), mode=mode, objective=objective, threads=threads, parallel_threshold=0, extremes=True)
     ref = reference.aggregate(L, W, D, mode=mode, objective=objective)
+    # without the extremes (the default): the same counts and totals, no extremes
+    b = aggregate(L, (W, D), mode=mode, objective=objective, threads=threads, parallel_threshold=0)
+    assert b.worst_fraction_max is None and b.min_reserve_min_j is None
+    assert same(b.selected_energy_j, a.selected_energy_j) and same(b.reason_count, a.reason_count)
     assert isinstance(a, SelectionAggregate) and len(a) == s
     for k in ("reason_count", "formation_count", "selected_formation_count", "selected_energy_j",
               "worst_fraction_max", "min_reserve_min_j",
@@ -253,7 +257,7 @@ def test_property_aggregate_equals_reference(data: st.DataObject) -> None:
     L = services(n, seed)[0]
     W, D = winds(s, n, seed + 1, len(table.directions))
     kw = dict(mode=mode, objective=objective, swarm=swarm, table=table, wind_scaling=scaling)
-    a = aggregate(L, (W, D), parallel_threshold=data.draw(st.sampled_from([0, 10**9])), **kw)  # type: ignore[arg-type]
+    a = aggregate(L, (W, D), parallel_threshold=data.draw(st.sampled_from([0, 10**9])), extremes=True, **kw)  # type: ignore[arg-type]
     impl = data.draw(st.sampled_from(["vectorized", "literal"]))
     ref = reference.aggregate(L, W, D, impl=impl, **kw)  # type: ignore[arg-type]
     for k in ("reason_count", "formation_count", "selected_formation_count", "fixed_formation", "fixed_wind_dir"):
@@ -293,7 +297,7 @@ def test_property_aggregate_on_edge_inputs_equals_per_scenario_select(data: st.D
     except (InputError, FloatingPointError, OverflowError):
         event("refused")
         return
-    a = aggregate(L, (W, D), parallel_threshold=data.draw(st.sampled_from([0, 10**9])), **kw)  # type: ignore[arg-type]
+    a = aggregate(L, (W, D), parallel_threshold=data.draw(st.sampled_from([0, 10**9])), extremes=True, **kw)  # type: ignore[arg-type]
     for i, r in enumerate(rs):
         assert a.n_selected[i] == r.n_selected
         assert a.reason_count[i].tolist() == np.bincount(r.reason, minlength=3).tolist()
@@ -302,9 +306,10 @@ def test_property_aggregate_on_edge_inputs_equals_per_scenario_select(data: st.D
         sel = np.bincount(r.formation[r.selected], minlength=len(table.formations))
         assert a.selected_formation_count[i].tolist() == sel.tolist()
         assert same(np.float64(a.selected_energy_j[i]), np.float64(ordered_energy_sum(r.energy_j, r.selected)))
-        if r.n_selected:  # the extremes over the selected services, bit for bit
-            assert same(np.float64(a.worst_fraction_max[i]), r.worst_fraction[r.selected].max())
-            assert same(np.float64(a.min_reserve_min_j[i]), r.min_reserve_j[r.selected].min())
+        if r.n_selected:  # the extremes over the selected services: the same values (the sign of
+            # a zero is the reduction's: numpy's max of [0.0, -0.0] is -0.0, the core's +0.0)
+            assert a.worst_fraction_max[i] == r.worst_fraction[r.selected].max()  # type: ignore[index]
+            assert a.min_reserve_min_j[i] == r.min_reserve_j[r.selected].min()  # type: ignore[index]
         else:
             assert np.isnan(a.worst_fraction_max[i]) and np.isnan(a.min_reserve_min_j[i])
         if kw["mode"] == "fixed":

@@ -199,9 +199,11 @@ class EnergyModel:
         objective: Objective,
         parallel_threshold: int = ...,
         threads: int | None = None,
+        extremes: bool = False,
     ) -> AggregateArrays:
         """Per-scenario counts by reason and formation, selected energy totals and Fixed's choice
-        over `[S, n]` winds, with no per-service arrays; a dict of numpy arrays."""
+        over `[S, n]` winds, with no per-service arrays; a dict of numpy arrays (with
+        `extremes`, also the selected services' largest worst fraction and least reserve)."""
 
 def beaufort(wind_mps: float) -> int:
     """Beaufort number (0..=6) of a wind speed (m/s); >= 10.8 m/s is 6. NaN, infinite or negative

@@ -71,10 +71,10 @@ pub struct Aggregate {
     /// `[S]`: energy of the selected services (J), in the documented summation order.
     pub selected_energy_j: Vec<f64>,
     /// `[S]`: the largest worst-drone fraction `max_i E_i / available_i` over the selected
-    /// services; NaN when none is selected.
+    /// services; NaN when none is selected. Empty unless [`AggregateOptions::extremes`].
     pub worst_fraction_max: Vec<f64>,
     /// `[S]`: the least worst-drone reserve `min_i (available_i - E_i)` (J) over the selected
-    /// services; NaN when none is selected.
+    /// services; NaN when none is selected. Empty unless [`AggregateOptions::extremes`].
     pub min_reserve_min_j: Vec<f64>,
     /// `[S]`: Fixed's choice per scenario; None for Adaptive.
     pub fixed: Option<Vec<FixedChoice>>,
@@ -166,6 +166,10 @@ pub struct AggregateOptions {
     pub objective: Objective,
     /// Run in parallel from this many values (scenarios x services) on.
     pub parallel_threshold: usize,
+    /// Also the selected services' largest worst fraction and least reserve per scenario
+    /// ([`Aggregate::worst_fraction_max`], [`Aggregate::min_reserve_min_j`]); they cost about
+    /// 15 % of the fast path's time, so they are asked for.
+    pub extremes: bool,
 }
 
 /// `e` with its index moved by `by` (wind arrays: from the scenario's row to the flat array).
@@ -464,7 +468,7 @@ pub fn aggregate_cancellable(
     };
     if let (Mode::Fixed, Some(tab)) = (opts.mode, tab) {
         if ns >= GROUP * threads && N_CLASSES * model.n_directions < 32 {
-            return fixed_grouped(model, tab, sc, opts, cancel, parallel, &times, &report);
+            return kernel::fixed_grouped(model, tab, sc, opts, cancel, parallel, &times, &report);
         }
     }
     let fixed: Option<Vec<FixedChoice>> = match opts.mode {
@@ -553,7 +557,7 @@ pub fn aggregate_cancellable(
                         }
                     })
                     .collect();
-                let work = kernel::Work::new(model, tab, opts.objective, sc, &lanes, &times);
+                let work = kernel::Work::new(model, tab, opts, sc, &lanes, &times);
                 Some(kernel::group_chunk(&work, range(c)))
             };
             let n_items = ns.div_ceil(GROUP) * per;
@@ -589,14 +593,14 @@ pub fn aggregate_cancellable(
         }
     };
     cancel.check()?;
-    finish(model, (ns, n), fixed, parts, &report)
+    finish(model, (ns, n, opts.extremes), fixed, parts, &report)
 }
 
 /// The aggregate from the partials in (scenario, chunk) order: the first bad value, and the
 /// sums in the documented order.
 fn finish(
     model: &EnergyModel,
-    (ns, n): (usize, usize),
+    (ns, n, extremes): (usize, usize, bool),
     fixed: Option<Vec<FixedChoice>>,
     parts: Vec<Option<Partial>>,
     report: &dyn Fn(usize, Bad) -> CoreError,
@@ -637,86 +641,10 @@ fn finish(
             (agg.worst_fraction_max[s], agg.min_reserve_min_j[s]) = (f64::NAN, f64::NAN);
         }
     }
-    Ok(agg)
-}
-
-/// Fixed on the fast path, a group of scenarios per work item: its choices (the sums side by
-/// side), then its chunks, while the group's winds are still in cache (the words of each
-/// formation are built once, by the first group that needs them).
-#[allow(clippy::too_many_arguments)]
-fn fixed_grouped(
-    model: &EnergyModel,
-    tab: &ClassTable,
-    sc: &Scenarios,
-    opts: &AggregateOptions,
-    cancel: &Cancel,
-    parallel: bool,
-    times: &[f64],
-    report: &dyn Fn(usize, Bad) -> CoreError,
-) -> Result<Aggregate, CoreError> {
-    let (n, ns) = (sc.length_m.len(), sc.n_scenarios);
-    let per = n.div_ceil(AGGREGATE_CHUNK);
-    let sets: Vec<std::sync::OnceLock<KeySet>> = (0..model.n_formations)
-        .map(|_| std::sync::OnceLock::new())
-        .collect();
-    type Item = Result<(Vec<FixedChoice>, Vec<Vec<Partial>>), (usize, Bad)>;
-    let group = |g: usize| -> Option<Item> {
-        let (s0, ng) = (g * GROUP, GROUP.min(ns - g * GROUP));
-        if cancel.is_cancelled() {
-            return None;
-        }
-        let choices = match kernel::fixed_choices(model, sc, opts.objective, (s0, ng)) {
-            Ok(c) => c,
-            Err(e) => return Some(Err(e)),
-        };
-        let lanes: Vec<Lane> = choices
-            .iter()
-            .enumerate()
-            .map(|(j, c)| {
-                // no safe service: every service is unsafe, formation 0 is never read
-                let f = usize::try_from(c.formation).unwrap_or(0);
-                let sv = sc.services(s0 + j);
-                Lane {
-                    wind_mps: sv.wind_mps,
-                    wind_dir: sv.wind_dir,
-                    keys: sets[f].get_or_init(|| {
-                        KeySet::new(tab, Some(f), times, false).expect("the classes fit a word")
-                    }),
-                }
-            })
-            .collect();
-        let mut parts = Vec::with_capacity(per);
-        for c in 0..per {
-            if cancel.is_cancelled() {
-                return None;
-            }
-            let range = (
-                c * AGGREGATE_CHUNK,
-                AGGREGATE_CHUNK.min(n - c * AGGREGATE_CHUNK),
-            );
-            let work = kernel::Work::new(model, tab, opts.objective, sc, &lanes, times);
-            parts.push(kernel::group_chunk(&work, range));
-        }
-        Some(Ok((choices, parts)))
-    };
-    let items: Vec<Option<Item>> = if parallel {
-        (0..ns.div_ceil(GROUP)).into_par_iter().map(group).collect()
-    } else {
-        (0..ns.div_ceil(GROUP)).map(group).collect()
-    };
-    cancel.check()?;
-    let mut fixed = Vec::with_capacity(ns);
-    let mut parts = vec![None; ns * per];
-    for (g, it) in items.into_iter().enumerate() {
-        let (choices, ps) = it.expect("not cancelled").map_err(|(s, b)| report(s, b))?;
-        fixed.extend(choices);
-        for (c, p) in ps.into_iter().enumerate() {
-            for (j, q) in p.into_iter().enumerate() {
-                parts[(g * GROUP + j) * per + c] = Some(q);
-            }
-        }
+    if !extremes {
+        (agg.worst_fraction_max, agg.min_reserve_min_j) = (Vec::new(), Vec::new());
     }
-    finish(model, (ns, n), Some(fixed), parts, report)
+    Ok(agg)
 }
 
 #[cfg(test)]
@@ -798,8 +726,22 @@ mod tests {
                         mode,
                         objective,
                         parallel_threshold: threshold,
+                        extremes: true,
                     };
                     let a = aggregate(&m, &sc, &opts).unwrap();
+                    // without the extremes: the same counts and totals, no extremes
+                    let opts_b = AggregateOptions {
+                        extremes: false,
+                        ..opts
+                    };
+                    let b = aggregate(&m, &sc, &opts_b).unwrap();
+                    assert!(b.worst_fraction_max.is_empty() && b.min_reserve_min_j.is_empty());
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&b.selected_energy_j), bits(&a.selected_energy_j));
+                    assert_eq!(
+                        (&b.reason_count, &b.formation_count, &b.fixed),
+                        (&a.reason_count, &a.formation_count, &a.fixed)
+                    );
                     for s in 0..ns {
                         let sv = sc.services(s);
                         let o = Options {
@@ -864,6 +806,7 @@ mod tests {
                     mode,
                     objective: Objective::Energy,
                     parallel_threshold: threshold,
+                    extremes: true,
                 };
                 let e = aggregate(&m, &sc, &opts).unwrap_err();
                 assert_eq!((e.arg(), e.index()), ("wind_speed", Some(2 * n + 17)));
@@ -876,6 +819,7 @@ mod tests {
                 mode: Mode::Adaptive,
                 objective: Objective::Energy,
                 parallel_threshold: 0,
+                extremes: true,
             };
             assert_eq!(aggregate(&m, &sc, &opts).unwrap_err().arg(), "wind_speed");
         }
@@ -897,6 +841,7 @@ mod tests {
                 mode: Mode::Fixed,
                 objective: Objective::Energy,
                 parallel_threshold: threshold,
+                extremes: true,
             };
             let a = aggregate(&m, &sc, &opts).unwrap();
             assert_eq!(a.reason_count, vec![0; 3 * ns]);
@@ -942,6 +887,7 @@ mod tests {
                 mode,
                 objective: Objective::Energy,
                 parallel_threshold: par,
+                extremes: true,
             };
             let mut best = f64::INFINITY;
             for _ in 0..7 {

@@ -19,9 +19,12 @@
 
 use rayon::prelude::*;
 
-use super::{full_tab, worst_tab, Partial, Scenarios};
+use super::{
+    finish, full_tab, worst_tab, Aggregate, AggregateOptions, Partial, Scenarios, AGGREGATE_CHUNK,
+};
 use crate::classes::{ClassTable, Packed};
 use crate::energy::EnergyModel;
+use crate::error::{Cancel, CoreError};
 use crate::select::{fixed_choice_checked, fixed_from_sums, valid, Bad, FixedChoice, Objective};
 use crate::shared::read_once;
 use crate::wind::{beaufort, UNSAFE_WIND_MPS};
@@ -104,6 +107,8 @@ pub(super) struct Work<'a> {
     pub(super) model: &'a EnergyModel,
     pub(super) tab: &'a ClassTable,
     pub(super) objective: Objective,
+    /// Keep the selected services' extremes (see [`super::AggregateOptions::extremes`]).
+    pub(super) extremes: bool,
     pub(super) length_m: &'a [f64],
     pub(super) lanes: &'a [Lane<'a>],
     pub(super) times: &'a [f64],
@@ -113,7 +118,7 @@ impl<'a> Work<'a> {
     pub(super) fn new(
         model: &'a EnergyModel,
         tab: &'a ClassTable,
-        objective: Objective,
+        opts: &super::AggregateOptions,
         sc: &Scenarios<'a>,
         lanes: &'a [Lane<'a>],
         times: &'a [f64],
@@ -121,7 +126,8 @@ impl<'a> Work<'a> {
         Work {
             model,
             tab,
-            objective,
+            objective: opts.objective,
+            extremes: opts.extremes,
             length_m: sc.length_m,
             lanes,
             times,
@@ -146,20 +152,31 @@ fn group_dispatch<const G: usize>(w: &Work, range: (usize, usize)) -> [Partial; 
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { group_avx2::<G>(w, range) };
+        return unsafe {
+            match w.extremes {
+                true => group_avx2::<G, true>(w, range),
+                false => group_avx2::<G, false>(w, range),
+            }
+        };
     }
-    group_generic::<G, false>(w, range)
+    match w.extremes {
+        true => group_generic::<G, false, true>(w, range),
+        false => group_generic::<G, false, false>(w, range),
+    }
 }
 
 /// [`group_generic`] compiled for AVX2 (no FMA: bit for bit the baseline results).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn group_avx2<const G: usize>(w: &Work, range: (usize, usize)) -> [Partial; G] {
-    group_generic::<G, true>(w, range)
+unsafe fn group_avx2<const G: usize, const EXT: bool>(
+    w: &Work,
+    range: (usize, usize),
+) -> [Partial; G] {
+    group_generic::<G, true, EXT>(w, range)
 }
 
 #[inline(always)]
-fn group_generic<const G: usize, const AVX2: bool>(
+fn group_generic<const G: usize, const AVX2: bool, const EXT: bool>(
     work: &Work,
     (start, len): (usize, usize),
 ) -> [Partial; G] {
@@ -170,6 +187,7 @@ fn group_generic<const G: usize, const AVX2: bool>(
         length_m,
         lanes,
         times,
+        ..
     } = *work;
     let nd = model.n_directions;
     let nk = lanes[0].keys.packed.len();
@@ -250,8 +268,10 @@ fn group_generic<const G: usize, const AVX2: bool>(
             for q in 0..m {
                 let j = slot[q] as usize & 63;
                 h[q & 3][j] += 1;
-                let x = &mut tm[q & 3][j];
-                *x = if tt[q] > *x { tt[q] } else { *x };
+                if EXT {
+                    let x = &mut tm[q & 3][j];
+                    *x = if tt[q] > *x { tt[q] } else { *x };
+                }
             }
             if slow & 1 != 0 {
                 for q in 0..m {
@@ -290,7 +310,7 @@ fn group_generic<const G: usize, const AVX2: bool>(
             p.selected_formation[c.formation] += fly;
             p.reason[0] += fly;
             p.reason[1] += stay;
-            if fly > 0 {
+            if EXT && fly > 0 {
                 // the slot's largest t counts only services that fly and are covered (those
                 // not covered are counted again, with their own values, above)
                 let t = (0..4)
@@ -517,4 +537,83 @@ fn fixed_generic<const G: usize>(
             .map(|g| (tw[g], tl[g], total[g].iter().sum(), total[g]))
             .collect(),
     )
+}
+
+/// Fixed on the fast path, a group of scenarios per work item: its choices (the sums side by
+/// side), then its chunks, while the group's winds are still in cache (the words of each
+/// formation are built once, by the first group that needs them).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn fixed_grouped(
+    model: &EnergyModel,
+    tab: &ClassTable,
+    sc: &Scenarios,
+    opts: &AggregateOptions,
+    cancel: &Cancel,
+    parallel: bool,
+    times: &[f64],
+    report: &dyn Fn(usize, Bad) -> CoreError,
+) -> Result<Aggregate, CoreError> {
+    let (n, ns) = (sc.length_m.len(), sc.n_scenarios);
+    let per = n.div_ceil(AGGREGATE_CHUNK);
+    let sets: Vec<std::sync::OnceLock<KeySet>> = (0..model.n_formations)
+        .map(|_| std::sync::OnceLock::new())
+        .collect();
+    type Item = Result<(Vec<FixedChoice>, Vec<Vec<Partial>>), (usize, Bad)>;
+    let group = |g: usize| -> Option<Item> {
+        let (s0, ng) = (g * GROUP, GROUP.min(ns - g * GROUP));
+        if cancel.is_cancelled() {
+            return None;
+        }
+        let choices = match fixed_choices(model, sc, opts.objective, (s0, ng)) {
+            Ok(c) => c,
+            Err(e) => return Some(Err(e)),
+        };
+        let lanes: Vec<Lane> = choices
+            .iter()
+            .enumerate()
+            .map(|(j, c)| {
+                // no safe service: every service is unsafe, formation 0 is never read
+                let f = usize::try_from(c.formation).unwrap_or(0);
+                let sv = sc.services(s0 + j);
+                Lane {
+                    wind_mps: sv.wind_mps,
+                    wind_dir: sv.wind_dir,
+                    keys: sets[f].get_or_init(|| {
+                        KeySet::new(tab, Some(f), times, false).expect("the classes fit a word")
+                    }),
+                }
+            })
+            .collect();
+        let mut parts = Vec::with_capacity(per);
+        for c in 0..per {
+            if cancel.is_cancelled() {
+                return None;
+            }
+            let range = (
+                c * AGGREGATE_CHUNK,
+                AGGREGATE_CHUNK.min(n - c * AGGREGATE_CHUNK),
+            );
+            let work = Work::new(model, tab, opts, sc, &lanes, times);
+            parts.push(group_chunk(&work, range));
+        }
+        Some(Ok((choices, parts)))
+    };
+    let items: Vec<Option<Item>> = if parallel {
+        (0..ns.div_ceil(GROUP)).into_par_iter().map(group).collect()
+    } else {
+        (0..ns.div_ceil(GROUP)).map(group).collect()
+    };
+    cancel.check()?;
+    let mut fixed = Vec::with_capacity(ns);
+    let mut parts = vec![None; ns * per];
+    for (g, it) in items.into_iter().enumerate() {
+        let (choices, ps) = it.expect("not cancelled").map_err(|(s, b)| report(s, b))?;
+        fixed.extend(choices);
+        for (c, p) in ps.into_iter().enumerate() {
+            for (j, q) in p.into_iter().enumerate() {
+                parts[(g * GROUP + j) * per + c] = Some(q);
+            }
+        }
+    }
+    finish(model, (ns, n, opts.extremes), Some(fixed), parts, report)
 }

@@ -190,10 +190,10 @@ class EnergyModel:
 
     def select_aggregate(self, length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, mode: Mode,
                          objective: Objective, parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
-                         threads: int | None = None) -> AggregateArrays:
+                         threads: int | None = None, extremes: bool = False) -> AggregateArrays:
         """The core's per-scenario aggregate over ``[S, n]`` wind speeds and direction codes."""
         return self._handle.select_aggregate(length_m, wind_speed, wind_dir, mode, objective,
-                                             parallel_threshold, threads)
+                                             parallel_threshold, threads, extremes)
 
     @property
     def handle(self) -> _core.EnergyModel:

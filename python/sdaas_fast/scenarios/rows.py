@@ -72,7 +72,8 @@ def selection_rows(sky: Skyway, model: EnergyModel, mode: Mode, objective: Objec
             if w is not None:  # as select(sky.with_wind(w)) reads it
                 speed[i] = w.select_speed_mps
                 codes[i] = w.codes_for(model.table)
-        a = aggregate(sky.length_m, (speed, codes), mode=mode, objective=objective, model=model, threads=threads)
+        a = aggregate(sky.length_m, (speed, codes), mode=mode, objective=objective, model=model, threads=threads,
+                      extremes=True)
         out.extend(_aggregate_row(a, i, w, model) for i, w in enumerate(batch))
     return out
 
@@ -86,13 +87,15 @@ def _aggregate_row(a: SelectionAggregate, i: int, wind: ServiceWind | None, mode
     """Row ``i`` of an aggregate, with the columns of :func:`selection_row`."""
     reason = a.reason_count[i]
     n_sel = int(reason[0])
+    worst, least = a.worst_fraction_max, a.min_reserve_min_j
+    assert worst is not None and least is not None, "selection_rows asks for the extremes"
     total = float(a.selected_energy_j[i])
     fixed = None if a.fixed_formation is None else int(a.fixed_formation[i])
     fixed_dir = None if a.fixed_wind_dir is None else int(a.fixed_wind_dir[i])
     row: dict[str, Any] = {
         "services": a.n_services, "selected": n_sel, "battery": int(reason[1]), "unsafe_wind": int(reason[2]),
         "energy_total_j": total, "energy_mean_j": total / n_sel if n_sel else float("nan"),
-        "worst_fraction_max": float(a.worst_fraction_max[i]), "min_reserve_min_j": float(a.min_reserve_min_j[i]),
+        "worst_fraction_max": float(worst[i]), "min_reserve_min_j": float(least[i]),
         "wind_mean_mps": float(wind.speed_mps.mean()) if wind is not None and len(wind) else 0.0,
         "fixed_formation": None if fixed is None or fixed < 0 else a.formations[fixed],
         "fixed_wind_speed_mps": float("nan") if a.fixed_wind_speed is None else float(a.fixed_wind_speed[i]),

@@ -53,9 +53,10 @@ class SelectionAggregate:
         selected_energy_j: (S,) float64, energy of the selected services (J), in the documented
             summation order (:func:`ordered_energy_sum`).
         worst_fraction_max: (S,) float64, the largest ``worst_fraction`` of a selected service
-            (``result.worst_fraction[result.selected].max()``); NaN when none is selected.
+            (``result.worst_fraction[result.selected].max()``); NaN when none is selected. None
+            unless asked for (``aggregate(..., extremes=True)``).
         min_reserve_min_j: (S,) float64, the least ``min_reserve_j`` of a selected service (J);
-            NaN when none is selected.
+            NaN when none is selected. None unless asked for.
         fixed_formation, fixed_wind_speed, fixed_wind_dir, fixed_length_m: (S,) Fixed's choice
             and the averaged wind it was chosen from, per scenario; None for Adaptive.
     """
@@ -69,12 +70,12 @@ class SelectionAggregate:
     formation_count: np.ndarray
     selected_formation_count: np.ndarray
     selected_energy_j: np.ndarray
-    worst_fraction_max: np.ndarray
-    min_reserve_min_j: np.ndarray
     fixed_formation: np.ndarray | None = None
     fixed_wind_speed: np.ndarray | None = None
     fixed_wind_dir: np.ndarray | None = None
     fixed_length_m: np.ndarray | None = None
+    worst_fraction_max: np.ndarray | None = None
+    min_reserve_min_j: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.reason_count.shape[0])
@@ -134,6 +135,7 @@ def aggregate(
     model: EnergyModel | None = None,
     parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
     threads: int | None = None,
+    extremes: bool = False,
 ) -> SelectionAggregate:
     """The per-scenario aggregates of :func:`~sdaas_fast.select` for S wind scenarios over one
     set of services, in one call (rayon over scenarios x chunks, GIL released, Ctrl-C stops it).
@@ -145,6 +147,8 @@ def aggregate(
             :class:`~sdaas_fast.wind.ServiceWind` (each as ``select(sky.with_wind(w))`` uses it).
         mode, objective, swarm, table, wind_scaling, model, threads: as for ``select``.
         parallel_threshold: run in parallel from this many values (scenarios x services) on.
+        extremes: also the selected services' largest worst fraction and least reserve per
+            scenario (``worst_fraction_max``, ``min_reserve_min_j``; about 15 % more time).
 
     Returns:
         A :class:`SelectionAggregate`: the counts equal those of the per-service results, the
@@ -159,12 +163,14 @@ def aggregate(
     speed, codes = _winds_2d(winds, len(length), m)
     check_parallel_threshold(parallel_threshold)
     check_threads(threads)
-    a = m.select_aggregate(length, speed, codes, mode, objective, int(parallel_threshold), threads)
+    if not isinstance(extremes, bool):
+        raise TypeError(f"extremes: expected a bool, got {type(extremes).__name__}")
+    a = m.select_aggregate(length, speed, codes, mode, objective, int(parallel_threshold), threads, extremes)
     return SelectionAggregate(
         n_services=len(length), mode=mode, objective=objective, wind_scaling=m.wind_scaling,
         formations=m.table.formations, reason_count=a["reason_count"], formation_count=a["formation_count"],
         selected_formation_count=a["selected_formation_count"], selected_energy_j=a["selected_energy_j"],
-        worst_fraction_max=a["worst_fraction_max"], min_reserve_min_j=a["min_reserve_min_j"],
+        worst_fraction_max=a.get("worst_fraction_max"), min_reserve_min_j=a.get("min_reserve_min_j"),
         fixed_formation=a.get("fixed_formation"), fixed_wind_speed=a.get("fixed_wind_speed"),
         fixed_wind_dir=a.get("fixed_wind_dir"), fixed_length_m=a.get("fixed_length_m"),
     )

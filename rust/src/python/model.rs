@@ -318,7 +318,8 @@ impl PyEnergyModel {
     /// Per-scenario counts by reason and formation, selected energy totals and Fixed's choice
     /// over `[S, n]` winds, with no per-service arrays; a dict of numpy arrays.
     #[pyo3(signature = (length_m, wind_speed, wind_dir, mode, objective,
-                        parallel_threshold=Int::from(select::DEFAULT_PARALLEL_THRESHOLD), threads=None))]
+                        parallel_threshold=Int::from(select::DEFAULT_PARALLEL_THRESHOLD), threads=None,
+                        extremes=false))]
     #[allow(clippy::too_many_arguments)]
     fn select_aggregate<'py>(
         &self,
@@ -330,6 +331,7 @@ impl PyEnergyModel {
         objective: &str,
         parallel_threshold: Int,
         threads: Option<Int>,
+        extremes: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         super::select::select_aggregate(
             py,
@@ -337,7 +339,7 @@ impl PyEnergyModel {
             &length_m,
             &wind_speed,
             &wind_dir,
-            (mode, objective),
+            (mode, objective, extremes),
             parallel_threshold,
             threads,
         )

@@ -373,7 +373,7 @@ pub(super) fn select_aggregate<'py>(
     length_m: &PyReadonlyArray1<'py, f64>,
     wind_speed: &PyReadonlyArray2<'py, f64>,
     wind_dir: &PyReadonlyArray2<'py, i64>,
-    (mode, objective): (&str, &str),
+    (mode, objective, extremes): (&str, &str, bool),
     parallel_threshold: Int,
     threads: Option<Int>,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -413,6 +413,7 @@ pub(super) fn select_aggregate<'py>(
         mode,
         objective,
         parallel_threshold,
+        extremes,
     };
     let total = sc.n_scenarios.saturating_mul(n);
     let pool = match threads {
@@ -443,8 +444,10 @@ pub(super) fn select_aggregate<'py>(
         counts(a.selected_formation_count, nf)?,
     )?;
     d.set_item("selected_energy_j", a.selected_energy_j.into_pyarray(py))?;
-    d.set_item("worst_fraction_max", a.worst_fraction_max.into_pyarray(py))?;
-    d.set_item("min_reserve_min_j", a.min_reserve_min_j.into_pyarray(py))?;
+    if extremes {
+        d.set_item("worst_fraction_max", a.worst_fraction_max.into_pyarray(py))?;
+        d.set_item("min_reserve_min_j", a.min_reserve_min_j.into_pyarray(py))?;
+    }
     if let Some(f) = a.fixed {
         let col_i = |g: fn(&select::FixedChoice) -> i64| f.iter().map(g).collect::<Vec<_>>();
         let col_f = |g: fn(&select::FixedChoice) -> f64| f.iter().map(g).collect::<Vec<_>>();
