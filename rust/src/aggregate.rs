@@ -650,18 +650,9 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::formation::FormationTable;
     use crate::select::{select, Options};
-    use crate::{Scaling, Swarm};
 
-    fn model() -> EnergyModel {
-        EnergyModel::new(
-            &FormationTable::paper(),
-            &Swarm::phantom3(5),
-            Scaling::Paper,
-        )
-        .unwrap()
-    }
+    use crate::energy::paper_model as model;
 
     fn scenarios<'a>(l: &'a [f64], w: &'a [f64], d: &'a [i64], ns: usize) -> Scenarios<'a> {
         Scenarios {

@@ -360,14 +360,7 @@ mod tests {
     use crate::formation::FormationTable;
     use crate::select::{best_formation, Objective};
 
-    fn model() -> EnergyModel {
-        EnergyModel::new(
-            &FormationTable::paper(),
-            &Swarm::phantom3(5),
-            Scaling::Paper,
-        )
-        .unwrap()
-    }
+    use crate::energy::paper_model as model;
 
     #[test]
     fn largest_fitting_is_the_boundary() {

@@ -505,6 +505,17 @@ pub(crate) fn check_drones(
     (ok, worst_frac, min_res)
 }
 
+/// The paper's model for the unit tests: Table 3, five Phantom 3 drones, the paper's scaling.
+#[cfg(test)]
+pub(crate) fn paper_model() -> EnergyModel {
+    EnergyModel::new(
+        &crate::formation::FormationTable::paper(),
+        &Swarm::phantom3(5),
+        crate::wind::Scaling::Paper,
+    )
+    .unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,18 +1,8 @@
 //! Unit tests of the selection (and its timing probe).
 
 use super::*;
-use crate::energy::Swarm;
-use crate::formation::FormationTable;
-use crate::wind::Scaling;
 
-fn model() -> EnergyModel {
-    EnergyModel::new(
-        &FormationTable::paper(),
-        &Swarm::phantom3(5),
-        Scaling::Paper,
-    )
-    .unwrap()
-}
+use crate::energy::paper_model as model;
 
 fn opts(mode: Mode, objective: Objective) -> Options {
     Options {
