@@ -97,7 +97,7 @@ impl PositionOrder {
     }
 
     #[inline]
-    fn get(&self, f: usize, d: usize) -> &[u8] {
+    pub(crate) fn get(&self, f: usize, d: usize) -> &[u8] {
         let k = (f * self.nd + d) * self.n;
         &self.order[k..k + self.n]
     }
@@ -106,6 +106,9 @@ impl PositionOrder {
 /// One service in one formation: the reserves `R[i][p]`, computed on demand.
 struct Service<'a> {
     model: &'a EnergyModel,
+    /// Each drone's energy above its reserve before the flight (J): the model's start battery
+    /// in selection, the current battery in routing.
+    avail: &'a [f64],
     aero: &'a [f64],
     order: &'a [u8],
     t: f64,
@@ -116,7 +119,7 @@ impl Service<'_> {
     /// `R[i][p] = available_i - t * (P_fr_i + s * P_a[p])`.
     #[inline(always)]
     fn r(&self, i: usize, p: usize) -> f64 {
-        self.model.available_j[i] - self.t * (self.model.base_w[i] + self.s * self.aero[p])
+        self.avail[i] - self.t * (self.model.base_w[i] + self.s * self.aero[p])
     }
 
     /// How many of the cheapest positions drone `i` may take at threshold `v` (`R >= v`, or
@@ -159,7 +162,7 @@ impl Service<'_> {
         let mut slack = [0f64; N];
         for i in 0..n {
             drones[i] = i as u8;
-            slack[i] = self.model.available_j[i] - self.t * self.model.base_w[i];
+            slack[i] = self.avail[i] - self.t * self.model.base_w[i];
         }
         let drones = &mut drones[..n];
         drones.sort_by(|&x, &y| slack[x as usize].total_cmp(&slack[y as usize]));
@@ -311,6 +314,7 @@ fn service<'a>(
     let k = (f * model.n_directions + d) * n;
     Service {
         model,
+        avail: &model.available_j,
         aero: &model.aero_w[k..k + n],
         order: orders.get(f, d),
         t,
@@ -329,6 +333,23 @@ pub(crate) fn best_assignment(
 ) -> f64 {
     let sv = service(model, orders, f, d, t, s);
     let v = value.unwrap_or_else(|| sv.value());
+    sv.lex_smallest(v, sigma);
+    v
+}
+
+/// [`best_assignment`] from the battery `avail` (J above each drone's reserve) instead of the
+/// model's start battery: the bottleneck assignment before a service in flight (routing with
+/// rotation). Returns the worst drone's reserve after the service (< 0: no assignment fits).
+pub(crate) fn best_assignment_at(
+    model: &EnergyModel,
+    orders: &PositionOrder,
+    (f, d, t, s): (usize, usize, f64, f64),
+    avail: &[f64],
+    sigma: &mut [u8],
+) -> f64 {
+    let mut sv = service(model, orders, f, d, t, s);
+    sv.avail = avail;
+    let v = sv.value();
     sv.lex_smallest(v, sigma);
     v
 }

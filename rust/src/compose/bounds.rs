@@ -367,7 +367,7 @@ impl Composer {
             let mut e = vec![0.0; n];
             for (r, &s) in self.rev.svc.iter().enumerate() {
                 let s = s as usize;
-                e.copy_from_slice(self.e(s));
+                e.copy_from_slice(self.e_bound(s));
                 e.sort_unstable_by(f64::total_cmp);
                 usable &= self.time_s[s] == 0.0 || e[0] > 0.0;
                 for i in 0..n {

@@ -25,8 +25,13 @@ impl Composer {
         t: f64,
         e: f64,
         bat: &[f64],
+        step: Step<'_>,
     ) -> Option<u32> {
         let n = self.n_drones;
+        // the arena keeps the drones' own batteries; the dominance lists the canonical form
+        // (rotation: alike drones sorted, `rotation.rs`), which is `bat` itself otherwise
+        let full = bat;
+        let bat = step.dom.unwrap_or(bat);
         // the battery sum is a necessary condition for componentwise >= (rounding is monotone,
         // and every sum is taken in the same order), so it filters before the vector compare
         let sum: f64 = bat.iter().sum();
@@ -83,10 +88,22 @@ impl Composer {
             ar.labels[list.id[k] as usize].alive = false;
             list.swap_remove(k, n);
         }
-        let id = ar.push(node as u32, pred, via, t, e, bat);
+        let id = ar.push(node as u32, pred, via, t, e, full);
+        if let Some(sg) = step.sigma {
+            ar.sigma.extend_from_slice(sg);
+        }
         list.push(sum, t, e, bat, id);
         Some(id)
     }
+}
+
+/// How a new label came to be, beyond its battery: the canonical battery vector its dominance
+/// test reads (None: the battery itself) and, in a rotating search, the assignment flown on its
+/// service (stored in the arena; `None` in the fixed assignment's searches).
+#[derive(Clone, Copy, Default)]
+pub(super) struct Step<'a> {
+    pub(super) dom: Option<&'a [f64]>,
+    pub(super) sigma: Option<&'a [u8]>,
 }
 
 /// Bit `j` set in the first mask: label `j` of the block may dominate the new label (battery
@@ -178,10 +195,11 @@ impl Lists {
         self.slot[node] as usize
     }
 
-    /// Puts the start label in (no dominance test: the lists are empty).
-    pub(super) fn push_start(&mut self, ar: &Arena, id: u32) {
+    /// Puts the start label in (no dominance test: the lists are empty); `dom`: its battery's
+    /// canonical form when it is not the battery itself (see [`Step`]).
+    pub(super) fn push_start(&mut self, ar: &Arena, id: u32, dom: Option<&[f64]>) {
         let l = &ar.labels[id as usize];
-        let bat = ar.battery(id);
+        let bat = dom.unwrap_or(ar.battery(id));
         let node = l.node as usize;
         let sum: f64 = bat.iter().sum();
         let (t, e) = (l.t, l.e);
@@ -205,6 +223,9 @@ pub(super) struct Arena {
     pub(super) n: usize,
     pub(super) labels: Vec<Label>,
     pub(super) battery: Vec<f64>,
+    /// Rotating searches: the assignment of each label's service, `n` per label (the start's
+    /// and charges' entries are the identity, unused); empty otherwise.
+    pub(super) sigma: Vec<u8>,
 }
 
 impl Arena {
@@ -213,6 +234,7 @@ impl Arena {
             n,
             labels: Vec::new(),
             battery: Vec::new(),
+            sigma: Vec::new(),
         }
     }
 
@@ -236,6 +258,13 @@ impl Arena {
         });
         self.battery.extend_from_slice(bat);
         id
+    }
+
+    /// The assignment flown on label `l`'s service (rotating searches only).
+    #[inline]
+    pub(super) fn sigma(&self, l: u32) -> Option<&[u8]> {
+        let k = l as usize * self.n;
+        self.sigma.get(k..k + self.n)
     }
 
     #[inline]

@@ -50,6 +50,9 @@ mod options;
 mod query;
 #[cfg(test)]
 mod reliability_tests;
+mod rotation;
+#[cfg(test)]
+mod rotation_tests;
 mod route;
 mod schedule;
 mod search;
@@ -66,6 +69,11 @@ pub use schedule::{
 
 /// Default cap on the labels one query may create (the search then stops, `LabelLimit`).
 pub const DEFAULT_MAX_LABELS: usize = 4_000_000;
+/// Default label budget of the search over every assignment (routing with rotation in flight).
+pub const DEFAULT_ROTATION_MAX_LABELS: usize = 200_000;
+/// Most drones for which the search over every assignment runs (it branches on up to `n!`
+/// assignments per service); larger swarms get the fixed and bottleneck phases only.
+pub const ROTATION_ALL_MAX_DRONES: usize = 6;
 /// Default memory budget of the station graph: 100 million entries (about 2 GB).
 pub const DEFAULT_STATION_GRAPH_MAX_ENTRIES: usize = 100_000_000;
 

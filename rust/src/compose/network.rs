@@ -11,6 +11,7 @@ use crate::wind::UNSAFE_WIND_MPS;
 use super::bounds::{Scratch, StationGraphCell};
 use super::labels::{CHARGE, NONE};
 use super::options::Options;
+use super::rotation::Rotation;
 use super::schedule::{schedule_with_limit, MAKESPAN_NODE_LIMIT};
 
 /// The network and its wind, as arrays of directed services (node indices `0..n_nodes`).
@@ -86,6 +87,9 @@ pub struct Composer {
     pub(super) max_pads: usize,
     /// Lower-bound legs between stations, built on first use (see `bounds.rs`).
     pub(super) station_graph: StationGraphCell,
+    /// Rotation in flight (`Assignment::Best`; None for `Fixed`): the bounds then use each
+    /// drone's cheapest position, and the searches may reassign positions (`rotation.rs`).
+    pub(super) rot: Option<Box<Rotation>>,
 }
 
 /// The per-service arrays of a [`Composer`] (borrowed).
@@ -401,8 +405,29 @@ impl Composer {
         let v: Vec<u32> = net.v.iter().map(|&x| x as u32).collect();
         let (indptr, adj) = csr(nn, &u);
         let (rindptr, radj) = csr(nn, &v);
+        let rot = match rule.assignment() {
+            crate::assign::Assignment::Fixed => None,
+            crate::assign::Assignment::Best => {
+                cancel.check()?;
+                Some(Box::new(Rotation::new(
+                    model,
+                    &formation,
+                    &time_s,
+                    net.wind_mps,
+                    net.wind_dir,
+                    &full_j,
+                    &reserve_j,
+                )))
+            }
+        };
+        // the bounds' services and weights: with rotation, every service some assignment can
+        // fly, and each drone's cheapest position (a lower bound under every assignment)
+        let (bound_fly, bound_j) = match &rot {
+            None => (&flyable, &drone_j),
+            Some(r) => (&r.flyable, &r.bound_j),
+        };
         let rev = Reverse::new(
-            nn, n, &rindptr, &radj, &u, &flyable, &time_s, &energy_j, &drone_j,
+            nn, n, &rindptr, &radj, &u, bound_fly, &time_s, &energy_j, bound_j,
         );
         let mut c = Composer {
             n_nodes: nn,
@@ -432,6 +457,7 @@ impl Composer {
             max_power_w: 0.0,
             max_pads: 0,
             station_graph: Default::default(),
+            rot,
         };
         // per drone, the least energy to reach any station (0 at a station)
         let zero: Vec<(usize, f64)> = (0..nn)
@@ -488,6 +514,16 @@ impl Composer {
     #[inline]
     pub(super) fn e(&self, s: usize) -> &[f64] {
         &self.drone_j[s * self.n_drones..(s + 1) * self.n_drones]
+    }
+
+    /// The bounds' per-drone energies of service `s` (J): [`Composer::e`], or with rotation
+    /// each drone's energy in its cheapest position.
+    #[inline]
+    pub(super) fn e_bound(&self, s: usize) -> &[f64] {
+        match &self.rot {
+            None => self.e(s),
+            Some(r) => &r.bound_j[s * self.n_drones..(s + 1) * self.n_drones],
+        }
     }
 
     #[inline]

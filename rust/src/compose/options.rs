@@ -1,10 +1,11 @@
 //! The options of composition: what a route minimises, how it is found, and [`Options`], the
 //! formation rule and search budgets, checked once at construction.
 
+use crate::assign::Assignment;
 use crate::error::CoreError;
 use crate::select::{Mode, Objective};
 
-use super::{DEFAULT_MAX_LABELS, DEFAULT_STATION_GRAPH_MAX_ENTRIES};
+use super::{DEFAULT_MAX_LABELS, DEFAULT_ROTATION_MAX_LABELS, DEFAULT_STATION_GRAPH_MAX_ENTRIES};
 
 /// What the route minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,6 +91,8 @@ pub struct Options {
     max_labels: usize,
     station_graph_max_entries: usize,
     warm_start: bool,
+    assignment: Assignment,
+    rotation_max_labels: usize,
 }
 
 impl Default for Options {
@@ -102,6 +105,8 @@ impl Default for Options {
             max_labels: DEFAULT_MAX_LABELS,
             station_graph_max_entries: DEFAULT_STATION_GRAPH_MAX_ENTRIES,
             warm_start: true,
+            assignment: Assignment::Fixed,
+            rotation_max_labels: DEFAULT_ROTATION_MAX_LABELS,
         }
     }
 }
@@ -145,7 +150,21 @@ impl Options {
             max_labels,
             station_graph_max_entries,
             warm_start: true,
+            assignment: Assignment::Fixed,
+            rotation_max_labels: DEFAULT_ROTATION_MAX_LABELS,
         })
+    }
+
+    /// The same options with drones assigned to positions by `assignment`: `Fixed` (drone `i`
+    /// flies position `i`, the paper) or `Best`, rotation in flight: before each service the
+    /// swarm may reassign positions (docs/compose.md, "Rotation in flight").
+    /// `rotation_max_labels` is the label budget of the search over every assignment (`Best`
+    /// only; 0 skips it: the route is then the better of the fixed assignment's optimum and the
+    /// bottleneck rotation's, with a proven lower bound but not proven optimal).
+    pub fn with_assignment(mut self, assignment: Assignment, rotation_max_labels: usize) -> Options {
+        self.assignment = assignment;
+        self.rotation_max_labels = rotation_max_labels;
+        self
     }
 
     /// The same options with the exact search's warm start on (the default) or off: on the
@@ -191,6 +210,12 @@ impl Options {
     }
     pub fn warm_start(&self) -> bool {
         self.warm_start
+    }
+    pub fn assignment(&self) -> Assignment {
+        self.assignment
+    }
+    pub fn rotation_max_labels(&self) -> usize {
+        self.rotation_max_labels
     }
 }
 

@@ -63,6 +63,9 @@ pub struct Route {
     pub battery_j: Vec<f64>,
     /// Each drone's battery at the source before departure (J).
     pub start_battery_j: Vec<f64>,
+    /// With rotation in flight (`Assignment::Best`): the position each drone flies on each hop,
+    /// hops x drones, row-major (`assignment[k * n + i] = sigma_k(i)`); empty for `Fixed`.
+    pub assignment: Vec<u8>,
     pub stops: Vec<Stop>,
     pub total_time_s: f64,
     pub total_energy_j: f64,
@@ -96,6 +99,7 @@ impl PartialEq for Route {
             && self.travel_s == o.travel_s
             && self.battery_j == o.battery_j
             && self.start_battery_j == o.start_battery_j
+            && self.assignment == o.assignment
             && self.stops == o.stops
             && same(self.total_time_s, o.total_time_s)
             && same(self.total_energy_j, o.total_energy_j)
@@ -118,6 +122,7 @@ impl Route {
             travel_s: vec![],
             battery_j: vec![],
             start_battery_j: vec![],
+            assignment: vec![],
             stops: vec![],
             total_time_s: f64::NAN,
             total_energy_j: f64::NAN,
@@ -169,6 +174,7 @@ impl Composer {
                 .zip(&self.reserve_j)
                 .map(|(a, r)| a + r)
                 .collect(),
+            assignment: vec![],
             stops: vec![],
             total_time_s: ar.labels[last as usize].t,
             total_energy_j: ar.labels[last as usize].e,
@@ -209,6 +215,12 @@ impl Composer {
                 r.energy_j.push(self.energy_j[s]);
                 r.travel_s.push(self.time_s[s]);
                 r.travel_time_s += self.time_s[s];
+                if self.rot.is_some() {
+                    match ar.sigma(c) {
+                        Some(sg) => r.assignment.extend_from_slice(sg),
+                        None => r.assignment.extend(0..n as u8),
+                    }
+                }
                 r.battery_j.extend(
                     ar.battery(c)
                         .iter()

@@ -6,9 +6,10 @@ use std::collections::BinaryHeap;
 use std::time::Instant;
 
 use super::bounds::{makespan_lb, Scratch};
-use super::labels::{Arena, Key2, Lists, CHARGE, NONE};
+use super::labels::{Arena, Key2, Lists, Step, CHARGE, NONE};
 use super::network::Composer;
 use super::options::{Limits, RouteObjective};
+use super::rotation::Actions;
 use super::route::{Route, Status};
 use super::TIE_REL;
 use crate::error::Cancel;
@@ -181,7 +182,7 @@ impl Composer {
                     objective,
                     &h,
                     incumbent.clone(),
-                    cap,
+                    (Actions::Identity, cap),
                     limits,
                     started,
                     cancel,
@@ -197,9 +198,20 @@ impl Composer {
         }
         let cap = self.options.max_labels();
         let mut r = self.search_loop(
-            source, target, objective, &h, incumbent, cap, limits, started, cancel,
+            source,
+            target,
+            objective,
+            &h,
+            incumbent,
+            (Actions::Identity, cap),
+            limits,
+            started,
+            cancel,
         );
         r.labels += warm_labels;
+        if self.rot.is_some() && weight == 1.0 {
+            return self.rotate(source, target, objective, &h, r, limits, started, cancel);
+        }
         r
     }
 
@@ -213,13 +225,22 @@ impl Composer {
         objective: RouteObjective,
         h: &Bounds,
         mut incumbent: Option<Route>,
-        cap: usize,
+        (actions, cap): (Actions, usize),
         limits: &Limits,
         started: Instant,
         cancel: &Cancel,
     ) -> Route {
         let n = self.n_drones;
         let weight = h.weight;
+        // a rotating search (rotation.rs): labels carry their assignment, alike drones are one
+        // state, and the search ends at the first target label or as soon as the incumbent is
+        // within the tie tolerance of the least open key (every assignment variant of an
+        // optimal route has the same key: settling those ties would enumerate them)
+        let rotating = actions != Actions::Identity;
+        let identity: Vec<u8> = (0..n as u8).collect();
+        let mut canon_buf: Vec<f64> = Vec::with_capacity(n);
+        let mut sigmas: Vec<u8> = Vec::new();
+        let mut outs: Vec<f64> = Vec::new();
         let primary = |r: &Route| match objective {
             RouteObjective::Time => r.total_time_s,
             RouteObjective::Energy => r.total_energy_j,
@@ -237,7 +258,14 @@ impl Composer {
                 .map(|(a, b)| Key2(a, b, l))
         };
         let l0 = ar.push(source as u32, NONE, NONE, 0.0, 0.0, &self.start_j);
-        lists.push_start(&ar, l0);
+        match (&self.rot, rotating) {
+            (Some(rot), true) => {
+                ar.sigma.extend_from_slice(&identity);
+                let dom = rot.canon(&self.start_j, &mut canon_buf).to_vec();
+                lists.push_start(&ar, l0, Some(&dom));
+            }
+            _ => lists.push_start(&ar, l0, None),
+        }
         match key(&ar, l0) {
             Some(k) => heap.push(k),
             None => return self.failure(source, target, 1),
@@ -293,7 +321,12 @@ impl Composer {
                 if k0 > bound {
                     return finish(&ar, f);
                 }
-            } else if k0 > ub {
+            } else if k0 > ub
+                || (rotating
+                    && incumbent
+                        .as_ref()
+                        .is_some_and(|r| k0 * (1.0 + TIE_REL) >= primary(r)))
+            {
                 if let Some(mut r) = incumbent.take() {
                     // every other completion costs more (proven when its stops' node times are)
                     r.lower_bound = proven(k0, &r);
@@ -307,6 +340,9 @@ impl Composer {
                 continue;
             }
             let node = lab.node as usize;
+            if node == target && rotating {
+                return finish(&ar, l);
+            }
             if node == target {
                 let (p, q) = match objective {
                     RouteObjective::Time => (lab.t, lab.e),
@@ -343,6 +379,13 @@ impl Composer {
                         .lower_bound(h, objective, node, lab.t + ct, lab.e, &full)
                         .is_some_and(|(a, _)| a <= ub)
                     {
+                        let step = match (&self.rot, rotating) {
+                            (Some(rot), true) => Step {
+                                dom: Some(rot.canon(&full, &mut canon_buf)),
+                                sigma: Some(&identity),
+                            },
+                            _ => Step::default(),
+                        };
                         if let Some(c) = self.insert(
                             &mut ar,
                             &mut lists,
@@ -353,38 +396,77 @@ impl Composer {
                             lab.t + ct,
                             lab.e,
                             &full,
+                            step,
                         ) {
                             heap.extend(key(&ar, c));
                         }
                     }
                 }
             }
+            let cur = ar.battery(l).to_vec();
             for &s in &self.adj[self.indptr[node]..self.indptr[node + 1]] {
                 let su = s as usize;
                 let y = self.v[su] as usize;
-                if !self.flyable[su] || !h.h_t[y].is_finite() {
+                if !h.h_t[y].is_finite() {
                     continue;
                 }
-                let e = self.e(su);
-                let bat = ar.battery(l);
-                let mut ok = true;
-                for i in 0..n {
-                    ok &= e[i] <= bat[i];
-                    nb[i] = bat[i] - e[i];
-                }
-                if !ok {
-                    continue;
+                // the successors' batteries (and assignments) in `outs` (`sigmas`), n each
+                sigmas.clear();
+                outs.clear();
+                match (actions, &self.rot) {
+                    (Actions::Identity, _) | (_, None) => {
+                        if !self.flyable[su] {
+                            continue;
+                        }
+                        let e = self.e(su);
+                        let mut ok = true;
+                        for i in 0..n {
+                            ok &= e[i] <= cur[i];
+                            nb[i] = cur[i] - e[i];
+                        }
+                        if !ok {
+                            continue;
+                        }
+                        outs.extend_from_slice(&nb);
+                    }
+                    (Actions::Bottleneck, Some(rot)) => {
+                        if !rot.flyable[su] {
+                            continue;
+                        }
+                        sigmas.resize(n, 0);
+                        if !rot.bottleneck(su, &self.time_s, &self.formation, &cur, &mut sigmas, &mut nb) {
+                            continue;
+                        }
+                        outs.extend_from_slice(&nb);
+                    }
+                    (Actions::All, Some(rot)) => {
+                        if !rot.flyable[su] {
+                            continue;
+                        }
+                        rot.all(su, &self.time_s, &self.formation, &cur, &mut sigmas, &mut outs);
+                    }
                 }
                 let t = lab.t + self.time_s[su];
                 let en = lab.e + self.energy_j[su];
-                if !self
-                    .lower_bound(h, objective, y, t, en, &nb)
-                    .is_some_and(|(a, _)| a <= ub)
-                {
-                    continue;
-                }
-                if let Some(c) = self.insert(&mut ar, &mut lists, objective, y, l, s, t, en, &nb) {
-                    heap.extend(key(&ar, c));
+                for (j, nb) in outs.chunks_exact(n).enumerate() {
+                    if !self
+                        .lower_bound(h, objective, y, t, en, nb)
+                        .is_some_and(|(a, _)| a <= ub)
+                    {
+                        continue;
+                    }
+                    let step = match (&self.rot, rotating) {
+                        (Some(rot), true) => Step {
+                            dom: Some(rot.canon(nb, &mut canon_buf)),
+                            sigma: Some(&sigmas[j * n..(j + 1) * n]),
+                        },
+                        _ => Step::default(),
+                    };
+                    if let Some(c) =
+                        self.insert(&mut ar, &mut lists, objective, y, l, s, t, en, nb, step)
+                    {
+                        heap.extend(key(&ar, c));
+                    }
                 }
             }
         }
@@ -400,6 +482,95 @@ impl Composer {
             return r;
         }
         self.failure(source, target, ar.labels.len())
+    }
+}
+
+/// Rotation in flight: the phases after the fixed assignment's search.
+impl Composer {
+    /// With `Assignment::Best` (docs/compose.md, "Rotation in flight"): `fixed` is the fixed
+    /// assignment's exact route (or its failure). Then (1) the search under the bottleneck
+    /// rotation (before each service the assignment that maximises the worst drone's reserve
+    /// after it), with the better route so far as its incumbent; (2) if the better of the two is
+    /// not already proven by the source's lower bound (valid under every assignment), the search
+    /// over every assignment, within `rotation_max_labels`, which proves the optimum or returns
+    /// the incumbent with its proven bound. The answer is never worse than `fixed`.
+    #[allow(clippy::too_many_arguments)]
+    fn rotate(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+        h: &Bounds,
+        fixed: Route,
+        limits: &Limits,
+        started: Instant,
+        cancel: &Cancel,
+    ) -> Route {
+        let primary = |r: &Route| match objective {
+            RouteObjective::Time => r.total_time_s,
+            RouteObjective::Energy => r.total_energy_j,
+        };
+        // the source's key: a lower bound of every route under every assignment
+        let lb0 = self
+            .lower_bound(h, objective, source, 0.0, 0.0, &self.start_j)
+            .map_or(f64::INFINITY, |k| k.0);
+        let mut labels = fixed.labels;
+        let mut best = (fixed.status == Status::Ok).then(|| fixed.clone());
+        let proven = |r: &Route| primary(r) <= lb0 * (1.0 + TIE_REL);
+        let done = |mut r: Route, labels: usize| {
+            r.labels = labels;
+            if proven(&r) {
+                r.lower_bound = lb0.min(primary(&r));
+                r.optimal = r.stops.iter().all(|s| s.exact);
+            }
+            r
+        };
+        if best.as_ref().is_some_and(proven) || cancel.is_cancelled() {
+            return done(best.unwrap_or(fixed), labels);
+        }
+        let g = self.search_loop(
+            source,
+            target,
+            objective,
+            h,
+            best.clone(),
+            (Actions::Bottleneck, self.options.max_labels()),
+            limits,
+            started,
+            cancel,
+        );
+        labels += g.labels;
+        if g.status == Status::Ok && best.as_ref().is_none_or(|b| primary(&g) < primary(b)) {
+            best = Some(g.clone());
+        }
+        // the phases' own claims hold only over their action sets: not proven yet
+        if let Some(b) = best.as_mut() {
+            b.optimal = false;
+            b.lower_bound = lb0.min(primary(b));
+        }
+        if best.as_ref().is_some_and(proven) {
+            return done(best.unwrap(), labels);
+        }
+        let budget = self.options.rotation_max_labels();
+        if self.n_drones > super::ROTATION_ALL_MAX_DRONES || budget == 0 {
+            return match best {
+                Some(b) => done(b, labels),
+                None => Route::failed(g.status, labels),
+            };
+        }
+        let mut a = self.search_loop(
+            source,
+            target,
+            objective,
+            h,
+            best,
+            (Actions::All, budget),
+            limits,
+            started,
+            cancel,
+        );
+        a.labels += labels;
+        a
     }
 }
 
