@@ -54,6 +54,10 @@ DEFAULT_PARALLEL_THRESHOLD: Final[int]
 AGGREGATE_CHUNK: Final[int]
 """Services per chunk of `select_aggregate`'s energy summation order (16384)."""
 DEFAULT_MAX_LABELS: Final[int]
+DEFAULT_ROTATION_MAX_LABELS: Final[int]
+"""Label budget of the routing search over every assignment (``assignment="best"``)."""
+ROTATION_ALL_MAX_DRONES: Final[int]
+"""Largest swarm for which routing with rotation searches over every assignment (6)."""
 DEFAULT_STATION_GRAPH_MAX_ENTRIES: Final[int]
 MAX_THREADS: Final[int]
 """Largest ``threads`` accepted (256); more raises InputError(arg="threads")."""
@@ -220,6 +224,8 @@ class ComposeOptions:
         fixed_formation: int | None = None,
         max_labels: int = ...,
         station_graph_max_entries: int = ...,
+        assignment: Assignment = "fixed",
+        rotation_max_labels: int = ...,
     ) -> ComposeOptions: ...
     @property
     def mode(self) -> Mode: ...
@@ -231,6 +237,10 @@ class ComposeOptions:
     def max_labels(self) -> int: ...
     @property
     def station_graph_max_entries(self) -> int: ...
+    @property
+    def assignment(self) -> Assignment: ...
+    @property
+    def rotation_max_labels(self) -> int: ...
 
 @final
 class Composer:

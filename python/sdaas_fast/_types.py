@@ -112,6 +112,8 @@ class RouteArrays(TypedDict):
     travel_s: npt.NDArray[np.float64]
     battery_j: npt.NDArray[np.float64]
     start_battery_j: npt.NDArray[np.float64]
+    assignment: npt.NDArray[np.int8] | None
+    """With rotation in flight: the position each drone flew on each hop (hops x drones)."""
     stops: list[StopArrays]
     total_time_s: float
     total_energy_j: float

@@ -21,7 +21,16 @@ import numpy as np
 from .._atomic import write_text
 from ..errors import InputError, warn
 from ..io.stations import read_stations
-from ..routing import DEFAULT_CHARGE_POWER_W, DEFAULT_PADS, DEFAULT_STATION_SHARE, METHODS, Planner, Route, Stations
+from ..routing import (
+    DEFAULT_CHARGE_POWER_W,
+    DEFAULT_PADS,
+    DEFAULT_ROTATION_MAX_LABELS,
+    DEFAULT_STATION_SHARE,
+    METHODS,
+    Planner,
+    Route,
+    Stations,
+)
 from ..skyway import Skyway
 from ..skyway.places import DEFAULT_MAX_SNAP_M
 from .common import (
@@ -96,6 +105,13 @@ def configure(p: argparse.ArgumentParser) -> None:
     g.add_argument("--formation-objective", choices=("energy", "reserve"), default="energy",
                    help="the selection objective that picks each service's formation (default energy)")
     g.add_argument("--method", choices=METHODS, default="exact", help="exact (default) or a Dijkstra baseline")
+    g.add_argument("--assignment", choices=("fixed", "best"), default="fixed",
+                   help="who flies which formation position (Table 3: the drag differs by position). fixed: drone i "
+                        "flies position i (default, the paper); best: rotation in flight, the swarm may reassign "
+                        "positions before every service (never slower than fixed)")
+    g.add_argument("--rotation-max-labels", type=int, default=DEFAULT_ROTATION_MAX_LABELS, metavar="N",
+                   help="--assignment best: label budget of the search over every assignment that proves the "
+                        f"route optimal (default {DEFAULT_ROTATION_MAX_LABELS:,}; 0 skips it)")
     model_args(g)
     swarm_args(p)
     g = p.add_argument_group("output")
@@ -166,7 +182,8 @@ def summary(r: Route, source: Any, target: Any) -> dict[str, Any]:
             "nodes": r.nodes, "formation": list(r.formation), "total_time_s": r.total_time_s,
             "total_energy_j": r.total_energy_j, "travel_time_s": r.travel_time_s, "node_time_s": r.node_time_s,
             "distance_m": r.distance_m, "optimal": r.optimal, "objective": r.objective, "mode": r.mode,
-            "method": r.method,
+            "method": r.method, "assignment": None if r.assignment is None else r.assignment.tolist(),
+            "lower_bound": r.lower_bound, "gap": r.gap,
             "stops": [{"node": s.node, "charge_s": s.charge_s, "wait_s": s.wait_s, "pads": s.pads,
                        "charge_power_w": s.charge_power_w} for s in r.stops]}
 
@@ -202,7 +219,8 @@ def run(args: argparse.Namespace) -> int:
     st = _stations(sky, a)
     planner = Planner(sky, swarm=swarm, table=table, mode=a.mode, stations=st, formation=a.formation,
                       formation_objective=a.formation_objective, wind_scaling=a.wind_scaling,
-                      max_snap_m=math.inf if a.max_snap == math.inf else a.max_snap)
+                      max_snap_m=math.inf if a.max_snap == math.inf else a.max_snap, assignment=a.assignment,
+                      rotation_max_labels=a.rotation_max_labels)
     # the first exact query on a network builds the station graph (seconds on Porto)
     with _Stage("routing", progress):
         r = planner.route(source, target, objective=a.objective, method=a.method)
@@ -214,7 +232,8 @@ def run(args: argparse.Namespace) -> int:
                  for arg, given, d, node in (("source", source, r.source_snap_m, r.source),
                                              ("target", target, r.target_snap_m, r.target)) if d is not None]
         sys.stdout.write(f"{sky.name or 'skyway'}: {sky.n_nodes} nodes, {st.n_stations} stations; "
-                         f"{r.source!r} -> {r.target!r}, objective {a.objective}, mode {a.mode}, method {a.method}\n")
+                         f"{r.source!r} -> {r.target!r}, objective {a.objective}, mode {a.mode}, method {a.method}, "
+                         f"assignment {a.assignment}\n")
         for line in snaps:
             sys.stdout.write(line + "\n")
         sys.stdout.write(r.table() + "\n")

@@ -87,8 +87,11 @@ def brute_force(
     formation_objective: str = "energy",
     wind_scaling: Scaling = "paper",
     formation: str | None = None,
+    assignment: str = "fixed",
 ) -> ReferenceRoute:
-    """The optimal route by enumeration (same arguments as :func:`sdaas_fast.compose`)."""
+    """The optimal route by enumeration (same arguments as :func:`sdaas_fast.compose`). With
+    ``assignment="best"`` (rotation in flight) every hop is tried under every permutation of
+    drones to positions (``itertools.permutations``, so keep swarms small)."""
     swarm, table = resolve(swarm, table)
     st = resolve_stations(skyway, stations)
     speed, codes = service_wind(skyway, wind, table)
@@ -111,6 +114,10 @@ def brute_force(
             sel = reference.select(lengths, speeds, dirs, mode="fixed", objective=formation_objective,  # type: ignore[arg-type]
                                    swarm=swarm, table=table, wind_scaling=wind_scaling)
             fixed = int(sel.fixed_formation) if sel.fixed_formation is not None else -1
+    # per service the energy of each drone in each position: options[k] lists the per-drone
+    # energy vectors of every assignment (one, the identity, under "fixed")
+    perms = list(itertools.permutations(range(n))) if assignment == "best" else [tuple(range(n))]
+    options: list[list[list[float]]] = []
     drone_e: list[list[float] | None] = []
     swarm_e: list[float] = []
     travel: list[float] = []
@@ -119,6 +126,7 @@ def brute_force(
         travel.append(t)
         w = speeds[k]
         if w >= UNSAFE_WIND_MPS or (mode == "fixed" and fixed < 0):
+            options.append([])
             drone_e.append(None)
             swarm_e.append(math.nan)
             continue
@@ -127,6 +135,10 @@ def brute_force(
         f = fixed if mode == "fixed" else model.select_formation(formation_objective, d, t, s)
         drone_e.append(model.drone_energies(f, d, t, s))
         swarm_e.append(model.swarm_energy(f, d, t, s))
+        # every assignment's energies, each distinct vector once (positions of equal power give
+        # equal vectors: the same outcomes, enumerated once)
+        vectors = {tuple(t * (model.base[i] + s * model.aero[f][d][p[i]]) for i in range(n)): None for p in perms}
+        options.append([list(x) for x in vectors])
 
     capacity = swarm.battery_mah * 3.6 * swarm.voltage_v
     level = np.asarray(swarm.battery_level, dtype=np.float64).tolist()
@@ -156,13 +168,13 @@ def brute_force(
             walk(x, list(full), t + node_time, e, {x}, used | {x}, nodes, [*stops, len(nodes) - 1])
         for k in out_services[x]:
             y = vs[k]
-            energies = drone_e[k]
-            if energies is None or y in in_segment:
+            if drone_e[k] is None or y in in_segment:
                 continue
-            if any(energies[i] > battery[i] for i in range(n)):
-                continue  # some drone would go below its reserve
-            after = [battery[i] - energies[i] for i in range(n)]
-            walk(y, after, t + travel[k], e + swarm_e[k], in_segment | {y}, used, [*nodes, y], stops)
+            for energies in options[k]:
+                if any(energies[i] > battery[i] for i in range(n)):
+                    continue  # some drone would go below its reserve
+                after = [battery[i] - energies[i] for i in range(n)]
+                walk(y, after, t + travel[k], e + swarm_e[k], in_segment | {y}, used, [*nodes, y], stops)
 
     walk(src, start, 0.0, 0.0, {src}, set(), [src], [])
     if not found:

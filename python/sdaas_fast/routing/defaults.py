@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from typing import Literal
 
-__all__ = ["DEFAULT_CHARGE_POWER_W", "DEFAULT_MAX_LABELS", "DEFAULT_PADS", "DEFAULT_STATION_GRAPH_MAX_ENTRIES",
+__all__ = ["DEFAULT_CHARGE_POWER_W", "DEFAULT_MAX_LABELS", "DEFAULT_PADS", "DEFAULT_ROTATION_MAX_LABELS",
+           "DEFAULT_STATION_GRAPH_MAX_ENTRIES",
            "DEFAULT_STATION_SHARE", "METHODS", "REASONS", "ROUTE_OBJECTIVES", "STATUS", "Method", "RouteObjective"]
 
 DEFAULT_CHARGE_POWER_W = 100.0
@@ -17,6 +18,11 @@ DEFAULT_STATION_SHARE = 0.1
 """Share of nodes that are stations in :meth:`Stations.random`."""
 DEFAULT_MAX_LABELS = 4_000_000
 """Cap on the labels one query may create; beyond it the query stops with status 'label limit'."""
+DEFAULT_ROTATION_MAX_LABELS = 10_000
+"""Label budget of the search over every assignment when routing with rotation in flight
+(``assignment="best"``): within it the route is proven optimal over every assignment, beyond it
+the route is the better of the fixed assignment's and the bottleneck rotation's, with its proven
+gap (docs/compose.md, "Rotation in flight")."""
 DEFAULT_STATION_GRAPH_MAX_ENTRIES = 100_000_000
 """Memory budget of the station graph behind the exact search's stop-aware bounds, in (station,
 node in reach) entries of about 20 bytes (so about 2 GB); Porto needs far less. Over it the

@@ -44,7 +44,7 @@ from .._executor import (
 from .._types import ComposerServices, RouteArrays
 from .._input import check_choice, check_threads
 from ..energy.formation import FormationTable
-from ..energy.model import MODES, OBJECTIVES, EnergyModel, Mode, Objective, resolve
+from ..energy.model import ASSIGNMENTS, MODES, OBJECTIVES, Assignment, EnergyModel, Mode, Objective, resolve
 from ..energy.swarm import Swarm
 from ..errors import InputError
 from ..skyway import Skyway
@@ -53,6 +53,7 @@ from ..wind.scaling import SCALINGS, Scaling
 from ..wind.service import ServiceWind
 from .defaults import (
     DEFAULT_MAX_LABELS,
+    DEFAULT_ROTATION_MAX_LABELS,
     DEFAULT_STATION_GRAPH_MAX_ENTRIES,
     METHODS,
     REASONS,
@@ -141,7 +142,9 @@ def _checked_args(skyway: Skyway, *, swarm: Swarm | None = None, table: Formatio
                   wind_scaling: Scaling = "paper", formation: str | None = None,
                   max_labels: int = DEFAULT_MAX_LABELS,
                   station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES,
-                  model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M) -> tuple[dict[str, Any], int | None, np.ndarray, np.ndarray]:
+                  model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M,
+                  assignment: Assignment = "fixed",
+                  rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS) -> tuple[dict[str, Any], int | None, np.ndarray, np.ndarray]:
     """The arguments of a :class:`Planner`, checked and resolved (energy model, stations,
     formation index), without building anything compiled."""
     if not isinstance(skyway, Skyway):
@@ -149,6 +152,11 @@ def _checked_args(skyway: Skyway, *, swarm: Swarm | None = None, table: Formatio
     check_choice("mode", mode, MODES)
     check_choice("formation_objective", formation_objective, OBJECTIVES)
     check_choice("wind_scaling", wind_scaling, SCALINGS)
+    check_choice("assignment", assignment, ASSIGNMENTS)
+    if (isinstance(rotation_max_labels, bool) or not isinstance(rotation_max_labels, (int, np.integer))
+            or rotation_max_labels < 0):
+        raise InputError(f"rotation_max_labels: expected an integer >= 0, got {rotation_max_labels!r}",
+                         arg="rotation_max_labels")
     if isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1:
         raise InputError(f"max_labels: expected an integer >= 1, got {max_labels!r}", arg="max_labels")
     if (isinstance(station_graph_max_entries, bool) or not isinstance(station_graph_max_entries, (int, np.integer))
@@ -175,7 +183,8 @@ def _checked_args(skyway: Skyway, *, swarm: Swarm | None = None, table: Formatio
     args = {
         "skyway": skyway, "wind": wind, "stations": st, "model": model, "mode": mode,
         "formation_objective": formation_objective, "formation": formation, "max_labels": int(max_labels),
-        "station_graph_max_entries": int(station_graph_max_entries)}
+        "station_graph_max_entries": int(station_graph_max_entries),
+        "assignment": assignment, "rotation_max_labels": int(rotation_max_labels)}
     return args, fixed, speed, codes
 
 
@@ -185,7 +194,8 @@ def _token_of(a: dict[str, Any]) -> str:
     wind = None if w is None else (w.speed_mps, w.direction, w.head_mps, w.cross_mps)
     return content_token("Planner", a["skyway"].token(), wind, a["stations"].token(), a["model"].token(),
                          a["mode"], a["formation_objective"], a["formation"], a["max_labels"],
-                         a["station_graph_max_entries"])
+                         a["station_graph_max_entries"], a.get("assignment", "fixed"),
+                         a.get("rotation_max_labels", DEFAULT_ROTATION_MAX_LABELS))
 
 
 def cached_planner(skyway: Skyway, *, max_snap_m: float = DEFAULT_MAX_SNAP_M, **kwargs: Any) -> Planner:
@@ -227,11 +237,14 @@ class Planner:
                  wind_scaling: Scaling = "paper", formation: str | None = None,
                  max_labels: int = DEFAULT_MAX_LABELS,
                  station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES,
-                 model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M) -> None:
+                 model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M,
+                 assignment: Assignment = "fixed",
+                 rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS) -> None:
         self._setup(_checked_args(
             skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
             formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
-            max_labels=max_labels, station_graph_max_entries=station_graph_max_entries, model=model), max_snap_m)
+            max_labels=max_labels, station_graph_max_entries=station_graph_max_entries, model=model,
+            assignment=assignment, rotation_max_labels=rotation_max_labels), max_snap_m)
 
     def _setup(self, checked: tuple[dict[str, Any], int | None, np.ndarray, np.ndarray], max_snap_m: float) -> None:
         a, fixed, speed, codes = checked
@@ -251,8 +264,10 @@ class Planner:
         self.wind_scaling: Scaling = model.wind_scaling
         self.capacity_j = float(swarm.capacity_j)
         self.max_snap_m = check_max_snap(max_snap_m)
+        self.assignment: Assignment = a.get("assignment", "fixed")
         self.options = _core.ComposeOptions(mode, formation_objective, fixed, int(max_labels),
-                                            int(station_graph_max_entries))
+                                            int(station_graph_max_entries), self.assignment,
+                                            int(a.get("rotation_max_labels", DEFAULT_ROTATION_MAX_LABELS)))
         self._core = _core.Composer(
             model.handle, skyway.n_nodes,
             np.ascontiguousarray(skyway.u, dtype=np.int64), np.ascontiguousarray(skyway.v, dtype=np.int64),
@@ -331,6 +346,7 @@ class Planner:
             node_time_s=float(d["node_time_s"]), labels=int(d["labels"]), optimal=bool(d["optimal"]), length_m=np.asarray(sky.length_m)[svc],
             lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx], source_snap_m=snap_m[0], target_snap_m=snap_m[1],
             lower_bound=float(d["lower_bound"]), elapsed_s=float(d["elapsed_s"]),
+            assignment=d["assignment"],
         )
 
     def prepare(self) -> int:
@@ -589,6 +605,8 @@ def compose(
     max_snap_m: float = DEFAULT_MAX_SNAP_M,
     epsilon: float = 0.0,
     time_limit_s: float | None = None,
+    assignment: Assignment = "fixed",
+    rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS,
 ) -> Route:
     """The best delivery route of the swarm from ``source`` to ``target`` (node ids or places).
 
@@ -624,6 +642,14 @@ def compose(
         time_limit_s: stop the exact search after this long (s) and return the best route
             known, not proven optimal, with its proven ``route.lower_bound`` and ``route.gap``
             (status 'time limit' when none is known).
+        assignment: who flies which position (Table 3: the drag differs by position).
+            ``"fixed"`` (default, the paper): drone ``i`` flies position ``i``. ``"best"``:
+            rotation in flight, the swarm may reassign positions before every service
+            (``route.assignment`` says who flew where); never slower than ``"fixed"``, proven
+            optimal over every assignment when the search over them finishes within
+            ``rotation_max_labels`` (docs/compose.md, "Rotation in flight").
+        rotation_max_labels: label budget of that search (``assignment="best"`` only; default
+            :data:`DEFAULT_ROTATION_MAX_LABELS`; 0 skips it).
 
     Returns:
         A :class:`Route`; ``route.feasible`` is False with ``route.reason`` when there is none.
@@ -635,7 +661,8 @@ def compose(
     """
     p = cached_planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
                        formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
-                       max_labels=max_labels, model=model, max_snap_m=max_snap_m)
+                       max_labels=max_labels, model=model, max_snap_m=max_snap_m,
+                       assignment=assignment, rotation_max_labels=rotation_max_labels)
     return p.route(source, target, objective=objective, method=method, epsilon=epsilon, time_limit_s=time_limit_s)
 
 
@@ -662,6 +689,8 @@ def compose_many(
     chunk_size: int | None = None,
     epsilon: float = 0.0,
     time_limit_s: float | None = None,
+    assignment: Assignment = "fixed",
+    rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS,
 ) -> RouteBatch:
     """:func:`compose` for many (source, target) pairs of node ids or places, run in parallel in
     Rust (rayon, GIL released). Results do not depend on ``threads``. Returns a
@@ -673,6 +702,7 @@ def compose_many(
     summary arrays only (faster on large batches) use ``Planner(...).route_many(pairs, full=False)``."""
     p = cached_planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
                        formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
-                       max_labels=max_labels, model=model, max_snap_m=max_snap_m)
+                       max_labels=max_labels, model=model, max_snap_m=max_snap_m,
+                       assignment=assignment, rotation_max_labels=rotation_max_labels)
     return p.route_many(pairs, objective=objective, method=method, full=True, threads=threads, progress=progress,
                         client=client, chunk_size=chunk_size, epsilon=epsilon, time_limit_s=time_limit_s)

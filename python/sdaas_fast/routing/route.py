@@ -84,6 +84,10 @@ class Route:
             the baselines and without a route. ``gap`` is ``(value - lower_bound) / value``, 0
             when optimal; ``lower_bound_s`` the bound of a ``time`` route (NaN otherwise).
         elapsed_s: the query's wall-clock time in the core (s).
+        assignment: with ``assignment="best"`` (rotation in flight), (hops, drones) int8: the
+            position each drone flew on each hop (``assignment[k, i]``; positions index the
+            formation table's drones, Table 3's "Drone 1".."Drone 5"); None with ``"fixed"``
+            (drone ``i`` flies position ``i`` throughout).
         source_snap_m, target_snap_m: when the source (target) was given as a place
             ``(lat, lon)``, the distance (m) from it to the node it was snapped to; None for a
             node id.
@@ -120,6 +124,7 @@ class Route:
     target_snap_m: float | None = None
     lower_bound: float = float("nan")
     elapsed_s: float = float("nan")
+    assignment: np.ndarray | None = None
 
     @property
     def value(self) -> float:

@@ -161,7 +161,11 @@ impl Options {
     /// `rotation_max_labels` is the label budget of the search over every assignment (`Best`
     /// only; 0 skips it: the route is then the better of the fixed assignment's optimum and the
     /// bottleneck rotation's, with a proven lower bound but not proven optimal).
-    pub fn with_assignment(mut self, assignment: Assignment, rotation_max_labels: usize) -> Options {
+    pub fn with_assignment(
+        mut self,
+        assignment: Assignment,
+        rotation_max_labels: usize,
+    ) -> Options {
         self.assignment = assignment;
         self.rotation_max_labels = rotation_max_labels;
         self

@@ -161,9 +161,7 @@ impl Rotation {
         let sv = self.service(k, time_s, formation[k]);
         let aero = self.model.aero(sv.0, sv.1);
         // e[i * n + p]
-        let e: Vec<f64> = (0..n * n)
-            .map(|x| self.energy(x / n, x % n, sv))
-            .collect();
+        let e: Vec<f64> = (0..n * n).map(|x| self.energy(x / n, x % n, sv)).collect();
         let mut sigma = vec![0u8; n];
         #[allow(clippy::too_many_arguments)]
         fn dfs(

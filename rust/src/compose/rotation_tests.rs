@@ -32,14 +32,28 @@ fn random_model(rng: &mut Rng, n: usize, alike: bool) -> EnergyModel {
     let drag: Vec<f64> = (0..nf * nd * n)
         .map(|_| 40.0 + rng.below(4) as f64 * 40.0)
         .collect();
-    let upwash: Vec<f64> = (0..nf * n).map(|_| rng.below(3) as f64 * 50.0 - 50.0).collect();
+    let upwash: Vec<f64> = (0..nf * n)
+        .map(|_| rng.below(3) as f64 * 50.0 - 50.0)
+        .collect();
     let table = FormationTable::from_flat(nf, nd, n, &drag, &upwash, 9.35, 15.6).unwrap();
     let payload: Vec<f64> = (0..n)
-        .map(|_| if alike { 0.5 } else { rng.below(3) as f64 * 0.4 })
+        .map(|_| {
+            if alike {
+                0.5
+            } else {
+                rng.below(3) as f64 * 0.4
+            }
+        })
         .collect();
     let level: Vec<f64> = (0..n).map(|_| 0.3 + 0.7 * rng.unit()).collect();
     let reserve: Vec<f64> = (0..n)
-        .map(|i| if alike { 0.05 } else { 0.2 * level[i] * rng.unit() })
+        .map(|i| {
+            if alike {
+                0.05
+            } else {
+                0.2 * level[i] * rng.unit()
+            }
+        })
         .collect();
     let swarm = Swarm::new(15.6, 4480.0, 15.2, 1.28, 177.64, &payload, &level, &reserve).unwrap();
     EnergyModel::new(&table, &swarm, Scaling::Paper).unwrap()
@@ -77,7 +91,11 @@ impl Case {
                     c.v.extend([b as i64, a as i64]);
                     c.l.extend([len, len]);
                     for _ in 0..2 {
-                        c.w.push(if rng.below(10) == 0 { 14.0 } else { 7.0 + rng.below(68) as f64 / 10.0 });
+                        c.w.push(if rng.below(10) == 0 {
+                            14.0
+                        } else {
+                            7.0 + rng.below(68) as f64 / 10.0
+                        });
                         c.d.push(rng.below(nd) as i64);
                     }
                 }
@@ -183,7 +201,19 @@ fn brute(
             let mut seg2 = vec![false; c.n_nodes];
             seg2[x] = true;
             let full = c.full_j.clone();
-            dfs(m, c, case, perms, x, tgt, full, (t + ct, e), &mut seg2, used, found);
+            dfs(
+                m,
+                c,
+                case,
+                perms,
+                x,
+                tgt,
+                full,
+                (t + ct, e),
+                &mut seg2,
+                used,
+                found,
+            );
             used[x] = false;
         }
         for s in 0..case.u.len() {
@@ -221,7 +251,19 @@ fn brute(
         }
     };
     let start = c.start_j.clone();
-    dfs(m, c, case, &perms, src, tgt, start, (0.0, 0.0), &mut seg, &mut used, &mut found);
+    dfs(
+        m,
+        c,
+        case,
+        &perms,
+        src,
+        tgt,
+        start,
+        (0.0, 0.0),
+        &mut seg,
+        &mut used,
+        &mut found,
+    );
     best
 }
 
@@ -253,7 +295,11 @@ fn replay(m: &EnergyModel, c: &Composer, case: &Case, r: &Route) {
         for i in 0..n {
             bat[i] -= energy(m, c, case, s, i, sigma[i] as usize);
             assert!(bat[i] >= 0.0, "drone {i} below its reserve on hop {k}");
-            assert_eq!(bat[i] + c.reserve_j[i], r.battery_j[k * n + i], "hop {k} drone {i}");
+            assert_eq!(
+                bat[i] + c.reserve_j[i],
+                r.battery_j[k * n + i],
+                "hop {k} drone {i}"
+            );
         }
     }
 }
@@ -290,7 +336,10 @@ fn rotation_equals_brute_force_over_every_assignment() {
                         (v - p).abs() <= 1e-9 * p.abs().max(1.0),
                         "case {case_no} {obj:?}: {v} vs brute {p}"
                     );
-                    assert!(r.optimal || r.stops.iter().any(|s| !s.exact), "case {case_no}");
+                    assert!(
+                        r.optimal || r.stops.iter().any(|s| !s.exact),
+                        "case {case_no}"
+                    );
                     assert!(r.lower_bound <= v && r.lower_bound >= v * (1.0 - 1e-9));
                     replay(&m, &best, &case, &r);
                     checked += 1;
@@ -298,7 +347,11 @@ fn rotation_equals_brute_force_over_every_assignment() {
                 }
             }
             if f.status == Status::Ok {
-                assert_eq!(r.status, Status::Ok, "case {case_no}: fixed flies, best not");
+                assert_eq!(
+                    r.status,
+                    Status::Ok,
+                    "case {case_no}: fixed flies, best not"
+                );
                 let (v, fv) = (primary(&r, obj), primary(&f, obj));
                 assert!(v <= fv * (1.0 + 1e-12), "case {case_no}: {v} > fixed {fv}");
                 gained += (v < fv * (1.0 - 1e-9)) as usize;

@@ -328,8 +328,14 @@ impl Composer {
                         .is_some_and(|r| k0 * (1.0 + TIE_REL) >= primary(r)))
             {
                 if let Some(mut r) = incumbent.take() {
-                    // every other completion costs more (proven when its stops' node times are)
-                    r.lower_bound = proven(k0, &r);
+                    // every other completion costs more (proven when its stops' node times are);
+                    // a rotating search's stop within the tie tolerance proves the value itself
+                    // (ties count as equal)
+                    r.lower_bound = if rotating && k0 <= primary(&r) {
+                        primary(&r)
+                    } else {
+                        proven(k0, &r)
+                    };
                     r.optimal = weight == 1.0 && r.stops.iter().all(|s| s.exact);
                     r.labels = ar.labels.len();
                     return r;
@@ -434,7 +440,14 @@ impl Composer {
                             continue;
                         }
                         sigmas.resize(n, 0);
-                        if !rot.bottleneck(su, &self.time_s, &self.formation, &cur, &mut sigmas, &mut nb) {
+                        if !rot.bottleneck(
+                            su,
+                            &self.time_s,
+                            &self.formation,
+                            &cur,
+                            &mut sigmas,
+                            &mut nb,
+                        ) {
                             continue;
                         }
                         outs.extend_from_slice(&nb);
@@ -443,7 +456,14 @@ impl Composer {
                         if !rot.flyable[su] {
                             continue;
                         }
-                        rot.all(su, &self.time_s, &self.formation, &cur, &mut sigmas, &mut outs);
+                        rot.all(
+                            su,
+                            &self.time_s,
+                            &self.formation,
+                            &cur,
+                            &mut sigmas,
+                            &mut outs,
+                        );
                     }
                 }
                 let t = lab.t + self.time_s[su];
@@ -520,7 +540,8 @@ impl Composer {
         let done = |mut r: Route, labels: usize| {
             r.labels = labels;
             if proven(&r) {
-                r.lower_bound = lb0.min(primary(&r));
+                // within the tie tolerance of the source's bound: the value is the optimum
+                r.lower_bound = primary(&r);
                 r.optimal = r.stops.iter().all(|s| s.exact);
             }
             r

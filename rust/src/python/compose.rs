@@ -14,7 +14,14 @@ use crate::compose::{
 };
 use crate::error::threads_arg;
 
-fn route_dict<'py>(py: Python<'py>, r: Route, n_drones: usize) -> PyResult<Bound<'py, PyDict>> {
+/// `rotating`: the planner reassigns positions (`assignment="best"`): the route then carries
+/// its assignment (hops x drones, possibly 0 hops), else `assignment` is None.
+fn route_dict<'py>(
+    py: Python<'py>,
+    r: Route,
+    n_drones: usize,
+    rotating: bool,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("status", r.status as u8)?;
     d.set_item("optimal", r.optimal)?;
@@ -43,6 +50,12 @@ fn route_dict<'py>(py: Python<'py>, r: Route, n_drones: usize) -> PyResult<Bound
         r.battery_j.into_pyarray(py).reshape([hops, n_drones])?,
     )?;
     d.set_item("start_battery_j", r.start_battery_j.into_pyarray(py))?;
+    if !rotating {
+        d.set_item("assignment", py.None())?;
+    } else {
+        let a: Vec<i8> = r.assignment.iter().map(|&p| p as i8).collect();
+        d.set_item("assignment", a.into_pyarray(py).reshape([hops, n_drones])?)?;
+    }
     let stops = PyList::empty(py);
     for s in r.stops {
         let sd = PyDict::new(py);
@@ -87,7 +100,10 @@ impl PyComposeOptions {
     #[new]
     #[pyo3(signature = (mode="adaptive", formation_objective="energy", fixed_formation=None,
                         max_labels=Int::from(compose::DEFAULT_MAX_LABELS),
-                        station_graph_max_entries=Int::from(compose::DEFAULT_STATION_GRAPH_MAX_ENTRIES)))]
+                        station_graph_max_entries=Int::from(compose::DEFAULT_STATION_GRAPH_MAX_ENTRIES),
+                        assignment="fixed",
+                        rotation_max_labels=Int::from(compose::DEFAULT_ROTATION_MAX_LABELS)))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         mode: &str,
@@ -95,7 +111,14 @@ impl PyComposeOptions {
         fixed_formation: Option<Int>,
         max_labels: Int,
         station_graph_max_entries: Int,
+        assignment: &str,
+        rotation_max_labels: Int,
     ) -> PyResult<Self> {
+        let assign = crate::assign::Assignment::parse(assignment).or_raise(py)?;
+        let rotation_max_labels = rotation_max_labels
+            .0
+            .to_count("rotation_max_labels", 0, usize::MAX, false)
+            .or_raise(py)?;
         let fixed_formation = fixed_formation
             .map(|f| f.0.to_count("fixed_formation", 0, usize::MAX, true))
             .transpose()
@@ -115,7 +138,8 @@ impl PyComposeOptions {
             max_labels,
             station_graph_max_entries,
         )
-        .or_raise(py)?;
+        .or_raise(py)?
+        .with_assignment(assign, rotation_max_labels);
         Ok(PyComposeOptions { inner })
     }
 
@@ -138,6 +162,14 @@ impl PyComposeOptions {
     #[getter]
     fn station_graph_max_entries(&self) -> usize {
         self.inner.station_graph_max_entries()
+    }
+    #[getter]
+    fn assignment(&self) -> &'static str {
+        self.inner.assignment().name()
+    }
+    #[getter]
+    fn rotation_max_labels(&self) -> usize {
+        self.inner.rotation_max_labels()
     }
 }
 
@@ -264,7 +296,8 @@ impl PyComposer {
             })?
         }
         .or_raise(py)?;
-        route_dict(py, r, c.n_drones())
+        let rotating = c.options().assignment() == crate::assign::Assignment::Best;
+        route_dict(py, r, c.n_drones(), rotating)
     }
 
     /// Many routes in parallel (rayon, GIL released). Returns a dict of per-request arrays
@@ -318,7 +351,8 @@ impl PyComposer {
         if full {
             let routes = PyList::empty(py);
             for r in res {
-                routes.append(route_dict(py, r, c.n_drones())?)?;
+                let rotating = c.options().assignment() == crate::assign::Assignment::Best;
+                routes.append(route_dict(py, r, c.n_drones(), rotating)?)?;
             }
             out.set_item("routes", routes)?;
         }

@@ -188,6 +188,11 @@ mod _core {
         )?;
         m.add("DEFAULT_MAX_LABELS", compose::DEFAULT_MAX_LABELS)?;
         m.add(
+            "DEFAULT_ROTATION_MAX_LABELS",
+            compose::DEFAULT_ROTATION_MAX_LABELS,
+        )?;
+        m.add("ROTATION_ALL_MAX_DRONES", compose::ROTATION_ALL_MAX_DRONES)?;
+        m.add(
             "DEFAULT_STATION_GRAPH_MAX_ENTRIES",
             compose::DEFAULT_STATION_GRAPH_MAX_ENTRIES,
         )?;
