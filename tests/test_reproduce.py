@@ -15,9 +15,9 @@ pytest.importorskip("matplotlib")
 from sdaas_fast import datasets  # noqa: E402
 from sdaas_fast.experiments.reproduce import Settings, connected_subnetwork, reproduce  # noqa: E402
 
-FIGURES = ["beaufort", "energy_by_distance", "energy_by_wind", "scaling", "assignment"]
+FIGURES = ["beaufort", "energy_by_distance", "energy_by_wind", "scaling", "assignment", "rotation"]
 CSVS = ["table3", "table4", "beaufort", "energy_by_distance", "energy_by_wind", "scaling", "fixed_vs_adaptive_sensitivity",
-        "assignment"]
+        "assignment", "rotation"]
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -49,6 +49,12 @@ def test_reproduce_command_end_to_end(tmp_path: Path) -> None:
     gains = [float(r["gain_points"]) for r in _rows(out / "assignment.csv")]
     assert len(gains) == 15 and min(gains) >= 0 and max(gains) > 5
     assert "## 7. Who flies where" in report and "largest for" in report
+    # rotation in flight: never fewer deliveries without a charge, more on the far ones
+    rot = _rows(out / "rotation.csv")
+    assert sum(int(r["requests"]) for r in rot) == 60
+    assert all(float(r["no_charge_share_best"]) >= float(r["no_charge_share_fixed"]) for r in rot)
+    assert sum(float(r["no_charge_share_best"]) - float(r["no_charge_share_fixed"]) for r in rot) > 0.5
+    assert "## 8. Rotation in flight" in report and "slower on 0 (" in report
     scaling = _rows(out / "scaling.csv")
     assert {r["implementation"] for r in scaling} >= {"rust", "numpy", "reference", "numpy-copy-inputs"}
     assert {r["network"] for r in scaling} >= {"copenhagen-2732", "copenhagen-full"}

@@ -16,6 +16,9 @@ as CSV, and ``report.md`` which puts them together with a sentence on each:
 6. ``assignment.png/.csv``: who flies where (issue 14): a heterogeneous swarm on delivery round
    trips, the share of services feasible with drone i in position i and with the best assignment,
    by formation and wind direction.
+7. ``rotation.png/.csv``: rotation in flight (issue 14): the same swarm routed from the depot with
+   drone i in position i throughout and reassigning positions before every service: the share of
+   deliveries flown without a charge by distance, and the delivery times with stations.
 
 Everything except the execution times is deterministic for a given seed.
 """
@@ -49,6 +52,7 @@ from ..selection import SelectionResult, select
 from ..skyway import Skyway
 from ..wind.scaling import BEAUFORT_LOWER_MPS, BEAUFORT_UPPER_MPS, beaufort, wind_factor
 from ..wind.synth import paper_wind
+from . import rotation
 from .plotting import pyplot as _plt
 from .plotting import savefig
 
@@ -77,6 +81,8 @@ class Settings:
     reference_budget_s: float = REFERENCE_BUDGET_S
     porto: Path | None = None
     progress: bool = True
+    rotation_requests: int = 300
+    """Deliveries of the rotation-in-flight section (8), from the depot to seeded targets."""
     cities: Sequence[str] = ("london-2732",)
     """More shipped networks on which sections 3 and 5 (energy, map) run too, each into its own
     sub-folder (``london/``) so that the main CSVs stay those of 0.1.0; the report sets them side
@@ -85,7 +91,7 @@ class Settings:
     @classmethod
     def quick(cls, **kw: Any) -> Settings:
         base: dict[str, Any] = dict(subnetwork_sizes=(100, 400), porto_sizes=(), synthetic_sizes=(1_000, 10_000),
-                                    repeats=2, reference_budget_s=2.0)
+                                    repeats=2, reference_budget_s=2.0, rotation_requests=60)
         base.update(kw)
         return cls(**base)
 
@@ -724,6 +730,59 @@ position with much more drag than the cheapest one.
 
 
 # ----------------------------------------------------------------------------- main
+def _rotation(out: Path, sky: Skyway, rep: _Report, st: Settings) -> dict[str, Any]:
+    plt = _plt()
+    swarm = Swarm(**ASSIGNMENT_SWARM)  # type: ignore[arg-type]
+    r = rotation.run(sky, swarm, n_requests=st.rotation_requests, seed=st.seed)
+    bands = rotation.bins(r)
+    _write_csv(out / "rotation.csv", ["distance_from_m", "distance_to_m", "requests", "no_charge_share_fixed",
+                                      "no_charge_share_best"], [list(b) for b in bands])
+    f, b = r.time_s["fixed"], r.time_s["best"]
+    both = np.isfinite(f) & np.isfinite(b)
+    faster = int(np.sum(b[both] < f[both] * (1 - 1e-9)))
+    slower = int(np.sum(b[both] > f[both] * (1 + 1e-12)))
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+    mid = [(lo + hi) / 2000 for lo, hi, *_ in bands]
+    ax1.plot(mid, [100 * x[3] for x in bands], "o-", label="fixed (drone i in position i)")
+    ax1.plot(mid, [100 * x[4] for x in bands], "s-", label="best (rotation in flight)")
+    ax1.set_xlabel("distance from the depot (km)")
+    ax1.set_ylabel("deliveries flown without a charge (%)")
+    ax1.grid(True, alpha=0.3)
+    ax1.legend(fontsize=8)
+    for a, mark in (("fixed", "-"), ("best", "--")):
+        v = np.sort(r.time_s[a][np.isfinite(r.time_s[a])]) / 60
+        ax2.step(v, np.arange(1, len(v) + 1) / len(r.targets) * 100, mark, where="post", label=a)
+    ax2.set_xscale("log")
+    ax2.set_xlabel("delivery time with charging (min)")
+    ax2.set_ylabel("deliveries done within (%)")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize=8)
+    fig.suptitle(f"{sky.name}: rotation in flight, heterogeneous swarm from the depot ({r.stations} stations)")
+    fig.tight_layout()
+    savefig(fig, out / "rotation.png", dpi=130)
+    plt.close(fig)
+    nf, nb = float(np.mean(r.no_charge["fixed"])), float(np.mean(r.no_charge["best"]))
+    rep.add(f"""
+## 8. Rotation in flight: reassigning positions on delivery routes
+
+![rotation](rotation.png)
+
+`rotation.csv`: the swarm of section 7 flies from the depot to {len(r.targets)} seeded nodes of
+{sky.name} in its wind, routed exactly (`Planner(..., assignment=...)`), once with drone i in
+position i throughout (`fixed`, the paper) and once free to reassign positions before every
+service (`best`, rotation in flight). Without charging stations it reaches
+{100 * nf:.0f} % of them with `fixed` and {100 * nb:.0f} % with `best`: the weakest drone stops
+leading into the wind. With {r.stations} stations (10 %, 2 pads of 100 W), the mean delivery
+time over the {int(both.sum())} deliveries both can make is {np.mean(f[both]) / 60:.1f} min with
+`fixed` and {np.mean(b[both]) / 60:.1f} min with `best`; `best` is faster on {faster} and
+slower on {slower} (it is never slower by construction). {100 * float(np.mean(r.optimal_best)):.0f} % of
+the `best` routes are proven optimal over every assignment within the default search budget; the
+others carry their proven gap (median {100 * float(np.nanmedian(r.gap_best)):.2f} %, largest
+{100 * float(np.nanmax(r.gap_best)) if np.isfinite(r.gap_best).any() else 0.0:.1f} %).
+""")
+    return {"faster": faster, "slower": slower, "no_charge": (nf, nb)}
+
+
 def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
     """Runs the evaluation and writes every figure, CSV and ``report.md`` into ``out``.
     Returns the path of the report."""
@@ -731,7 +790,7 @@ def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
     _plt()  # fail early, with the install hint, when matplotlib is missing
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
-    n_steps = (5 + len(st.subnetwork_sizes) + 2 + len(st.synthetic_sizes) + (len(st.porto_sizes) + 1 if st.porto else 0)
+    n_steps = (6 + len(st.subnetwork_sizes) + 2 + len(st.synthetic_sizes) + (len(st.porto_sizes) + 1 if st.porto else 0)
                + len(st.cities))
     prog = _Progress(n_steps, st.progress)
     rep = _Report()
@@ -758,6 +817,8 @@ def reproduce(out: str | Path, settings: Settings | None = None) -> Path:
             _side_by_side(rep, piece, summary, others)
         with prog.step("assignment"):
             _assignment(outdir, piece, rep)
+        with prog.step("rotation"):
+            _rotation(outdir, piece, rep, st)
     finally:
         prog.close()
     e = summary["energy"]

@@ -15,6 +15,11 @@ pub(super) enum Actions {
     Identity,
     /// The bottleneck assignment from the current battery (the selection's `best`, in flight).
     Bottleneck,
+    /// The bottleneck assignment of each drone's margin towards the target: its battery after
+    /// the service less the least energy it needs from there (`Bounds::target_j`, its cheapest
+    /// position on every service), so the drone with the least margin takes the cheapest
+    /// position; the plain bottleneck when that assignment does not fit.
+    Lookahead,
     /// Every assignment (exact; branches on up to `n!` per service).
     All,
 }
@@ -38,6 +43,8 @@ pub(super) struct Rotation {
     /// `groups`. Empty when no two drones are interchangeable.
     perm: Vec<usize>,
     groups: Vec<(usize, usize)>,
+    /// `base_prefix[k]`: the sum of the `k` least base powers (W).
+    base_prefix: Vec<f64>,
 }
 
 impl Rotation {
@@ -63,6 +70,15 @@ impl Rotation {
             bound_j: vec![f64::NAN; ns * n],
             perm: vec![],
             groups: vec![],
+            base_prefix: {
+                let mut b = model.base_w.clone();
+                b.sort_unstable_by(f64::total_cmp);
+                let mut p = vec![0.0];
+                for x in b {
+                    p.push(p.last().unwrap() + x);
+                }
+                p
+            },
             orders,
         };
         let mut sigma = vec![0u8; n];
@@ -120,6 +136,19 @@ impl Rotation {
         t * (self.model.base_w[i] + s * self.model.aero(f, d)[p])
     }
 
+    /// A lower bound of the energy any `k` drones together spend on service `s` (J), whatever the
+    /// assignment: `t (the k least base powers + s(w) the k cheapest positions' powers)`. Rounded
+    /// differently from the drones' own energies; the bounds that use it leave a slack.
+    pub(super) fn subset_weight(&self, s: usize, k: usize, time_s: &[f64], formation: &[i8]) -> f64 {
+        let (f, d, t, w) = self.service(s, time_s, formation[s]);
+        let aero = self.model.aero(f, d);
+        let cheap: f64 = self.orders.get(f, d)[..k]
+            .iter()
+            .map(|&p| aero[p as usize])
+            .sum();
+        t * (self.base_prefix[k] + w * cheap)
+    }
+
     /// The bottleneck assignment of service `k` from battery `bat` (J above the reserves):
     /// writes it to `sigma` and the battery after the service to `nb`; false when no assignment
     /// keeps every drone above its reserve.
@@ -140,6 +169,31 @@ impl Rotation {
             nb[i] = bat[i] - self.energy(i, sigma[i] as usize, sv);
         }
         true
+    }
+
+    /// The bottleneck assignment of service `k` for the margins `avail` (J; any values), written
+    /// to `sigma`; then the battery after the service from `bat` in `nb`. False when it does
+    /// not keep every drone above its reserve.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn bottleneck_by(
+        &self,
+        k: usize,
+        time_s: &[f64],
+        formation: &[i8],
+        avail: &[f64],
+        bat: &[f64],
+        sigma: &mut [u8],
+        nb: &mut [f64],
+    ) -> bool {
+        let sv = self.service(k, time_s, formation[k]);
+        best_assignment_at(&self.model, &self.orders, sv, avail, sigma);
+        let mut ok = true;
+        for i in 0..bat.len() {
+            let e = self.energy(i, sigma[i] as usize, sv);
+            ok &= e <= bat[i];
+            nb[i] = bat[i] - e;
+        }
+        ok
     }
 
     /// Every assignment of service `k` that keeps each drone above its reserve from `bat`, once

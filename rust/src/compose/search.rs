@@ -39,6 +39,13 @@ pub(super) struct Bounds {
     stop: RefCell<Vec<[f64; 4]>>,
     /// The weight of the bound in the key (`1 + epsilon`; 1 for the exact search).
     weight: f64,
+    /// With rotation: per node and `k = 1..=n`, a lower bound of the energy any `k` drones
+    /// together spend to reach the target (J), `subset_j[x * n + k - 1]`: on each service at least
+    /// `t (the k least base powers + s(w) the k cheapest positions)`, whatever the assignment
+    /// (`Rotation::subset_weight`). The `k` drones with the least battery must cover it, which
+    /// the per-drone bounds miss when each assumes its cheapest position (`k = n` is the
+    /// swarm's energy, the same under every assignment); empty without rotation.
+    subset_j: Vec<f64>,
 }
 
 impl Composer {
@@ -136,13 +143,29 @@ impl Composer {
             stop: RefCell::new(vec![]),
             h_t,
             weight,
+            subset_j: match &self.rot {
+                None => vec![],
+                Some(rot) => {
+                    let mut d = vec![f64::INFINITY; self.n_nodes * n];
+                    for k in 1..=n {
+                        let w = |r: usize| {
+                            rot.subset_weight(self.rev.svc[r] as usize, k, &self.time_s, &self.formation)
+                        };
+                        for (x, v) in self.reverse_multi(&tgt0, w).into_iter().enumerate() {
+                            d[x * n + k - 1] = v;
+                        }
+                    }
+                    d
+                }
+            },
         };
         // the stop-aware bounds of the station graph (time objective; bounds.rs and
         // docs/compose.md, "Bounds"); not used when the start battery could fly every drone's own
         // least-energy path to the target: the route rarely charges then, and the other bounds
         // stay admissible
-        let must_charge =
-            (0..n).any(|i| self.start_j[i] + 1e-9 * self.full_j[i] < h.target_j[source * n + i]);
+        let must_charge = (0..n)
+            .any(|i| self.start_j[i] + 1e-9 * self.full_j[i] < h.target_j[source * n + i])
+            || self.subset_deficit(&h, source, &self.start_j).0;
         let h = match objective {
             RouteObjective::Time
                 if self.stop_bounds
@@ -241,6 +264,7 @@ impl Composer {
         let mut canon_buf: Vec<f64> = Vec::with_capacity(n);
         let mut sigmas: Vec<u8> = Vec::new();
         let mut outs: Vec<f64> = Vec::new();
+        let mut margin: Vec<f64> = Vec::with_capacity(n);
         let primary = |r: &Route| match objective {
             RouteObjective::Time => r.total_time_s,
             RouteObjective::Energy => r.total_energy_j,
@@ -452,6 +476,23 @@ impl Composer {
                         }
                         outs.extend_from_slice(&nb);
                     }
+                    (Actions::Lookahead, Some(rot)) => {
+                        if !rot.flyable[su] {
+                            continue;
+                        }
+                        sigmas.resize(n, 0);
+                        margin.clear();
+                        margin.extend((0..n).map(|i| {
+                            cur[i] - h.target_j[y * n + i].min(self.full_j[i] * (1.0 + 1e-9))
+                        }));
+                        let (t_s, fm) = (&self.time_s[..], &self.formation[..]);
+                        if !rot.bottleneck_by(su, t_s, fm, &margin, &cur, &mut sigmas, &mut nb)
+                            && !rot.bottleneck(su, t_s, fm, &cur, &mut sigmas, &mut nb)
+                        {
+                            continue;
+                        }
+                        outs.extend_from_slice(&nb);
+                    }
                     (Actions::All, Some(rot)) => {
                         if !rot.flyable[su] {
                             continue;
@@ -549,20 +590,26 @@ impl Composer {
         if best.as_ref().is_some_and(proven) || cancel.is_cancelled() {
             return done(best.unwrap_or(fixed), labels);
         }
-        let g = self.search_loop(
-            source,
-            target,
-            objective,
-            h,
-            best.clone(),
-            (Actions::Bottleneck, self.options.max_labels()),
-            limits,
-            started,
-            cancel,
-        );
-        labels += g.labels;
-        if g.status == Status::Ok && best.as_ref().is_none_or(|b| primary(&g) < primary(b)) {
-            best = Some(g.clone());
+        let mut g = fixed.clone();
+        for actions in [Actions::Lookahead, Actions::Bottleneck] {
+            g = self.search_loop(
+                source,
+                target,
+                objective,
+                h,
+                best.clone(),
+                (actions, self.options.max_labels()),
+                limits,
+                started,
+                cancel,
+            );
+            labels += g.labels;
+            if g.status == Status::Ok && best.as_ref().is_none_or(|b| primary(&g) < primary(b)) {
+                best = Some(g.clone());
+            }
+            if best.as_ref().is_some_and(proven) {
+                break;
+            }
         }
         // the phases' own claims hold only over their action sets: not proven yet
         if let Some(b) = best.as_mut() {
@@ -597,6 +644,44 @@ impl Composer {
 
 /// The key of a label (its lower bound), apart from the search that orders by it.
 impl Composer {
+    /// With rotation (`Bounds::subset_j`): whether some `k` drones (those with the least
+    /// battery) lack energy to reach the target from `x` with `bat` (J above the reserves), so
+    /// that every completion charges; and a lower bound of the node time over all the stops
+    /// (s): those drones must take in their deficit on at most `min(k, k_max)` pads of at most
+    /// `P_max`. `(false, 0)` without rotation.
+    #[inline]
+    fn subset_deficit(&self, h: &Bounds, x: usize, bat: &[f64]) -> (bool, f64) {
+        if h.subset_j.is_empty() {
+            return (false, 0.0);
+        }
+        let n = self.n_drones;
+        let mut b = [0.0f64; 16];
+        let mut bv: Vec<f64>;
+        let b: &mut [f64] = if n <= 16 {
+            b[..n].copy_from_slice(bat);
+            &mut b[..n]
+        } else {
+            bv = bat.to_vec();
+            &mut bv[..]
+        };
+        b.sort_unstable_by(f64::total_cmp);
+        // loose enough that the sums' rounding never cuts a feasible label
+        let slack = 1e-9 * self.full_j.iter().sum::<f64>();
+        let (mut short, mut lb, mut have) = (false, 0.0f64, 0.0);
+        for k in 1..=n {
+            have += b[k - 1];
+            let need = h.subset_j[x * n + k - 1];
+            if have + slack < need {
+                short = true;
+                if self.max_pads > 0 && need.is_finite() {
+                    let pads = k.min(self.max_pads) as f64;
+                    lb = lb.max((need - have - slack) / (pads * self.max_power_w));
+                }
+            }
+        }
+        (short, lb)
+    }
+
     /// The A* key of a label: a lower bound on the (primary, secondary) cost of any completion
     /// to the target, or None when no completion exists (see docs/compose.md, "Bounds").
     ///
@@ -621,7 +706,8 @@ impl Composer {
         let n = self.n_drones;
         let tj = &h.target_j[x * n..(x + 1) * n];
         let eps = |i: usize| 1e-9 * self.full_j[i];
-        let needs = (0..n).any(|i| bat[i] + eps(i) < tj[i]);
+        let (short, subset_lb) = self.subset_deficit(h, x, bat);
+        let needs = short || (0..n).any(|i| bat[i] + eps(i) < tj[i]);
         let (bt, be) = if needs {
             let sj = &self.station_j[x * n..(x + 1) * n];
             if (0..n).any(|i| bat[i] + eps(i) < sj[i]) || !h.g_t[x].is_finite() {
@@ -652,7 +738,7 @@ impl Composer {
             }
             let k = self.max_pads as f64;
             let first = makespan_lb(jb, self.max_pads);
-            let mut bt = h.g_t[x] + first.max(dmax.max(dsum / k));
+            let mut bt = h.g_t[x] + first.max(dmax.max(dsum / k)).max(subset_lb);
             // (3) the stop-aware bounds: a first stop S' in reach, then at least h_S(S'); at a
             //     station, at least h_S of a full departure there (bounds.rs)
             if !h.hs.is_empty() {
