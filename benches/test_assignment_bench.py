@@ -40,3 +40,43 @@ def test_assignment_1m(benchmark, assignment: str, mode: str, objective: str, sw
     else:
         assert r.assignment is None
     assert np.isfinite(r.energy_j[r.selected]).all()
+
+
+# ------------------------------------------------------------------ rotation in flight (routing)
+ROUTE_SWARM = sf.Swarm(battery_level=[0.5, 0.625, 0.75, 0.875, 1.0], payload_kg=[0.5, 0.0, 0.25, 0.5, 0.0])
+"""The swarm of ``sdaas reproduce`` section 8 (``ASSIGNMENT_SWARM``)."""
+N_ROUTES = 100
+
+
+@pytest.fixture(scope="module")
+def depot_requests():  # type: ignore[no-untyped-def]
+    from sdaas_fast._geo import haversine_m
+
+    sky = sf.datasets.copenhagen("2732").paper_wind(seed=2020)
+    lat0, lon0 = float(np.median(sky.lat)), float(np.median(sky.lon))
+    depot = int(np.argmin(haversine_m(sky.lat, sky.lon, lat0, lon0)))
+    rng = np.random.default_rng(2020)
+    tgt = rng.choice(np.delete(np.arange(sky.n_nodes), depot), size=N_ROUTES, replace=False)
+    pairs = np.stack([np.full(N_ROUTES, depot), tgt], axis=1).astype(np.int64)
+    return sky, sf.routing.Stations.random(sky, seed=2020), pairs
+
+
+@pytest.mark.parametrize("variant", ["fixed", "best", "best-no-exhaustive"])
+def test_rotation_routes(benchmark, depot_requests, variant: str) -> None:  # type: ignore[no-untyped-def]
+    """100 depot deliveries on Copenhagen-2732 (paper wind, 10 % stations), exact routes:
+    ``fixed`` beside ``best`` (default budget of the search over every assignment) and ``best``
+    with ``rotation_max_labels=0``. Extra info: mean delivery time, proven-optimal share."""
+    sky, st, pairs = depot_requests
+    a = "fixed" if variant == "fixed" else "best"
+    budget = 0 if variant == "best-no-exhaustive" else sf.routing.DEFAULT_ROTATION_MAX_LABELS
+    p = sf.routing.Planner(sky, swarm=ROUTE_SWARM, stations=st, assignment=a, rotation_max_labels=budget)
+    p.prepare()
+    benchmark.group = f"rotation routes copenhagen-2732 n={N_ROUTES}"
+    b = benchmark.pedantic(lambda: p.route_many(pairs, by_index=True, full=False, progress=False),
+                           rounds=3, iterations=1, warmup_rounds=0)
+    ok = np.asarray(b.feasible)
+    benchmark.extra_info["feasible"] = int(ok.sum())
+    benchmark.extra_info["mean_time_s"] = float(np.mean(np.asarray(b.total_time_s)[ok]))
+    benchmark.extra_info["optimal_share"] = float(np.mean(np.asarray(b.optimal)[ok]))
+    benchmark.extra_info["labels_mean"] = float(np.mean(np.asarray(b.labels)))
+    assert ok.any()

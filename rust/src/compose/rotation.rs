@@ -82,8 +82,7 @@ impl Rotation {
             orders,
         };
         let mut sigma = vec![0u8; n];
-        for k in 0..ns {
-            let f = formation[k];
+        for (k, &f) in formation.iter().enumerate() {
             if f < 0 {
                 continue;
             }
@@ -108,9 +107,9 @@ impl Rotation {
                 continue;
             }
             let a = rot.perm.len();
-            for j in i..n {
-                if class[j] == usize::MAX && same(i, j) {
-                    class[j] = i;
+            for (j, c) in class.iter_mut().enumerate().skip(i) {
+                if *c == usize::MAX && same(i, j) {
+                    *c = i;
                     rot.perm.push(j);
                 }
             }
@@ -139,7 +138,13 @@ impl Rotation {
     /// A lower bound of the energy any `k` drones together spend on service `s` (J), whatever the
     /// assignment: `t (the k least base powers + s(w) the k cheapest positions' powers)`. Rounded
     /// differently from the drones' own energies; the bounds that use it leave a slack.
-    pub(super) fn subset_weight(&self, s: usize, k: usize, time_s: &[f64], formation: &[i8]) -> f64 {
+    pub(super) fn subset_weight(
+        &self,
+        s: usize,
+        k: usize,
+        time_s: &[f64],
+        formation: &[i8],
+    ) -> f64 {
         let (f, d, t, w) = self.service(s, time_s, formation[s]);
         let aero = self.model.aero(f, d);
         let cheap: f64 = self.orders.get(f, d)[..k]

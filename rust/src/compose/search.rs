@@ -149,7 +149,12 @@ impl Composer {
                     let mut d = vec![f64::INFINITY; self.n_nodes * n];
                     for k in 1..=n {
                         let w = |r: usize| {
-                            rot.subset_weight(self.rev.svc[r] as usize, k, &self.time_s, &self.formation)
+                            rot.subset_weight(
+                                self.rev.svc[r] as usize,
+                                k,
+                                &self.time_s,
+                                &self.formation,
+                            )
                         };
                         for (x, v) in self.reverse_multi(&tgt0, w).into_iter().enumerate() {
                             d[x * n + k - 1] = v;
@@ -237,7 +242,10 @@ impl Composer {
         }
         r
     }
+}
 
+/// The label-setting loop itself.
+impl Composer {
     /// The label-setting loop of [`Composer::exact_search_limited`] over the bounds `h` (whose
     /// `weight` orders the keys), with `incumbent` the best route known and `cap` the label cap.
     #[allow(clippy::too_many_arguments)]
