@@ -46,8 +46,33 @@ pub fn select_assigned(
             selection: super::select_cancellable(model, s, opts, cancel)?,
             assignment: None,
         }),
+        Assignment::Best if alike(model) => {
+            // every drone the same (battery above the reserve, base power): every assignment
+            // gives the same reserves, so the identity (the lexicographically smallest) is the
+            // best one, and the selection is the fixed kernel's, bit for bit (tested against the
+            // general path)
+            let selection = super::select_cancellable(model, s, opts, cancel)?;
+            let n = model.n_drones;
+            let mut a = vec![0i8; selection.formation.len() * n];
+            for (row, &f) in a.chunks_mut(n).zip(&selection.formation) {
+                for (i, x) in row.iter_mut().enumerate() {
+                    *x = if f < 0 { -1 } else { i as i8 };
+                }
+            }
+            Ok(AssignedSelection {
+                selection,
+                assignment: Some(a),
+            })
+        }
         Assignment::Best => select_best(model, s, opts, cancel),
     }
+}
+
+/// Whether all drones are alike for the assignment: the same energy above the reserve and the
+/// same base power (so the same reserve in every position).
+fn alike(model: &EnergyModel) -> bool {
+    let (a, b) = (&model.available_j, &model.base_w);
+    a.iter().all(|&x| x == a[0]) && b.iter().all(|&x| x == b[0])
 }
 
 /// Output slices for one contiguous run of services.
@@ -263,4 +288,92 @@ fn select_best(
         selection: sel,
         assignment: Some(assignment),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::energy::Swarm;
+    use crate::formation::FormationTable;
+    use crate::wind::Scaling;
+
+    /// Alike drones take the fixed kernel with identity rows: bit for bit the general path.
+    #[test]
+    fn alike_drones_equal_the_general_path() {
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let n = 3000;
+        let l: Vec<f64> = (0..n).map(|_| (rnd() % 9000) as f64).collect();
+        let w: Vec<f64> = (0..n).map(|_| (rnd() % 150) as f64 / 10.0).collect();
+        let d: Vec<i64> = (0..n).map(|_| (rnd() % 3) as i64).collect();
+        let s = Services {
+            length_m: &l,
+            wind_mps: &w,
+            wind_dir: &d,
+        };
+        for (level, reserve, payload) in [(1.0, 0.0, 0.0), (0.7, 0.1, 0.3), (0.45, 0.05, 0.5)] {
+            let sw = Swarm::new(
+                15.6,
+                4480.0,
+                15.2,
+                1.28,
+                177.64,
+                &[payload; 5],
+                &[level; 5],
+                &[reserve; 5],
+            )
+            .unwrap();
+            let m = EnergyModel::new(&FormationTable::paper(), &sw, Scaling::Paper).unwrap();
+            assert!(alike(&m));
+            for mode in [Mode::Adaptive, Mode::Fixed] {
+                for objective in [Objective::Energy, Objective::Reserve] {
+                    for threshold in [1, usize::MAX] {
+                        let o = Options {
+                            mode,
+                            objective,
+                            drone_energy: true,
+                            parallel_threshold: threshold,
+                        };
+                        let c = Cancel::new();
+                        let fast = select_assigned(&m, &s, &o, Assignment::Best, &c).unwrap();
+                        let general = select_best(&m, &s, &o, &c).unwrap();
+                        let (a, b) = (&fast.selection, &general.selection);
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(a.selected, b.selected);
+                        assert_eq!(a.formation, b.formation);
+                        assert_eq!(a.reason, b.reason);
+                        assert_eq!(bits(&a.energy_j), bits(&b.energy_j));
+                        assert_eq!(bits(&a.worst_fraction), bits(&b.worst_fraction));
+                        assert_eq!(bits(&a.min_reserve_j), bits(&b.min_reserve_j));
+                        assert_eq!(
+                            bits(a.drone_energy_j.as_ref().unwrap()),
+                            bits(b.drone_energy_j.as_ref().unwrap())
+                        );
+                        assert_eq!(fast.assignment, general.assignment);
+                        assert_eq!(a.fixed, b.fixed);
+                        assert!(a.selected.iter().any(|&x| x) && a.selected.iter().any(|&x| !x));
+                    }
+                }
+            }
+        }
+        // one drone different: the general path
+        let sw = Swarm::new(
+            15.6,
+            4480.0,
+            15.2,
+            1.28,
+            177.64,
+            &[0.0; 5],
+            &[1.0, 1.0, 0.9, 1.0, 1.0],
+            &[0.0; 5],
+        )
+        .unwrap();
+        let m = EnergyModel::new(&FormationTable::paper(), &sw, Scaling::Paper).unwrap();
+        assert!(!alike(&m));
+    }
 }

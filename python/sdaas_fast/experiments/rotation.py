@@ -50,10 +50,10 @@ def run(sky: Skyway, swarm: Swarm, *, n_requests: int = 300, seed: int = 0,
     time_s: dict[str, np.ndarray] = {}
     optimal = gap = np.zeros(0)
     for a in ("fixed", "best"):
-        p0 = Planner(sky, swarm=swarm, stations=none, assignment=a)  # type: ignore[arg-type]
+        p0 = Planner(sky, swarm=swarm, stations=none, assignment=a)
         b0 = p0.route_many(pairs, by_index=True, full=False, progress=progress)
         no_charge[a] = np.asarray(b0.feasible)
-        p1 = Planner(sky, swarm=swarm, stations=st, assignment=a)  # type: ignore[arg-type]
+        p1 = Planner(sky, swarm=swarm, stations=st, assignment=a)
         b1 = p1.route_many(pairs, by_index=True, full=False, progress=progress)
         ok = np.asarray(b1.feasible)
         time_s[a] = np.where(ok, np.asarray(b1.total_time_s), math.nan)
