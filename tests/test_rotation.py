@@ -197,3 +197,11 @@ def test_options_are_checked_and_the_planner_pickles() -> None:
     a, b = p.route(ids[0], ids[500]), q.route(ids[0], ids[500])
     assert a.nodes == b.nodes and a.total_time_s == b.total_time_s
     np.testing.assert_array_equal(a.assignment, b.assignment)
+
+
+def test_default_budget_is_the_core_s() -> None:
+    from sdaas_fast import _core
+
+    assert sf.routing.DEFAULT_ROTATION_MAX_LABELS == _core.DEFAULT_ROTATION_MAX_LABELS == 2_000
+    assert _core.ROTATION_ALL_MAX_DRONES == 6
+    assert Planner(sf.datasets.copenhagen()).options.rotation_max_labels == _core.DEFAULT_ROTATION_MAX_LABELS

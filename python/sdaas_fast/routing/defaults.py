@@ -18,7 +18,7 @@ DEFAULT_STATION_SHARE = 0.1
 """Share of nodes that are stations in :meth:`Stations.random`."""
 DEFAULT_MAX_LABELS = 4_000_000
 """Cap on the labels one query may create; beyond it the query stops with status 'label limit'."""
-DEFAULT_ROTATION_MAX_LABELS = 10_000
+DEFAULT_ROTATION_MAX_LABELS = 2_000
 """Label budget of the search over every assignment when routing with rotation in flight
 (``assignment="best"``): within it the route is proven optimal over every assignment, beyond it
 the route is the better of the fixed assignment's and the bottleneck rotation's, with its proven

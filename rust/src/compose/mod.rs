@@ -70,7 +70,7 @@ pub use schedule::{
 /// Default cap on the labels one query may create (the search then stops, `LabelLimit`).
 pub const DEFAULT_MAX_LABELS: usize = 4_000_000;
 /// Default label budget of the search over every assignment (routing with rotation in flight).
-pub const DEFAULT_ROTATION_MAX_LABELS: usize = 10_000;
+pub const DEFAULT_ROTATION_MAX_LABELS: usize = 2_000;
 /// Most drones for which the search over every assignment runs (it branches on up to `n!`
 /// assignments per service); larger swarms get the fixed and bottleneck phases only.
 pub const ROTATION_ALL_MAX_DRONES: usize = 6;
