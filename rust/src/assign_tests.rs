@@ -3,23 +3,7 @@ use crate::energy::Swarm;
 use crate::formation::FormationTable;
 use crate::wind::Scaling;
 
-/// xorshift64*: deterministic test data without a dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
+use crate::testutil::Rng;
 
 fn random_model(rng: &mut Rng, n: usize) -> EnergyModel {
     let (nf, nd) = (1 + rng.below(3), 1 + rng.below(3));

@@ -26,6 +26,8 @@ pub mod error;
 pub mod formation;
 pub mod select;
 mod shared;
+#[cfg(test)]
+mod testutil;
 pub mod wind;
 
 #[cfg(feature = "python")]

@@ -300,17 +300,11 @@ mod tests {
     /// Alike drones take the fixed kernel with identity rows: bit for bit the general path.
     #[test]
     fn alike_drones_equal_the_general_path() {
-        let mut seed = 7u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut rng = crate::testutil::Rng(7);
         let n = 3000;
-        let l: Vec<f64> = (0..n).map(|_| (rnd() % 9000) as f64).collect();
-        let w: Vec<f64> = (0..n).map(|_| (rnd() % 150) as f64 / 10.0).collect();
-        let d: Vec<i64> = (0..n).map(|_| (rnd() % 3) as i64).collect();
+        let l: Vec<f64> = (0..n).map(|_| rng.below(9000) as f64).collect();
+        let w: Vec<f64> = (0..n).map(|_| rng.below(150) as f64 / 10.0).collect();
+        let d: Vec<i64> = (0..n).map(|_| rng.below(3) as i64).collect();
         let s = Services {
             length_m: &l,
             wind_mps: &w,

@@ -8,22 +8,7 @@ use crate::formation::FormationTable;
 use crate::select::{Mode, Objective};
 use crate::wind::Scaling;
 
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use crate::testutil::Rng;
 
 /// A random table of `n` drones (some positions of equal power), and a swarm whose drones are
 /// alike (same payload and reserve) when `alike`.

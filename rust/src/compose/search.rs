@@ -467,36 +467,21 @@ impl Composer {
                         }
                         outs.extend_from_slice(&nb);
                     }
-                    (Actions::Bottleneck, Some(rot)) => {
+                    (Actions::Bottleneck | Actions::Lookahead, Some(rot)) => {
                         if !rot.flyable[su] {
                             continue;
                         }
                         sigmas.resize(n, 0);
-                        if !rot.bottleneck(
-                            su,
-                            &self.time_s,
-                            &self.formation,
-                            &cur,
-                            &mut sigmas,
-                            &mut nb,
-                        ) {
-                            continue;
-                        }
-                        outs.extend_from_slice(&nb);
-                    }
-                    (Actions::Lookahead, Some(rot)) => {
-                        if !rot.flyable[su] {
-                            continue;
-                        }
-                        sigmas.resize(n, 0);
-                        margin.clear();
-                        margin.extend((0..n).map(|i| {
-                            cur[i] - h.target_j[y * n + i].min(self.full_j[i] * (1.0 + 1e-9))
-                        }));
                         let (t_s, fm) = (&self.time_s[..], &self.formation[..]);
-                        if !rot.bottleneck_by(su, t_s, fm, &margin, &cur, &mut sigmas, &mut nb)
-                            && !rot.bottleneck(su, t_s, fm, &cur, &mut sigmas, &mut nb)
-                        {
+                        // look-ahead: each drone's margin towards the target first
+                        let ahead = actions == Actions::Lookahead && {
+                            margin.clear();
+                            margin.extend((0..n).map(|i| {
+                                cur[i] - h.target_j[y * n + i].min(self.full_j[i] * (1.0 + 1e-9))
+                            }));
+                            rot.bottleneck_by(su, t_s, fm, &margin, &cur, &mut sigmas, &mut nb)
+                        };
+                        if !ahead && !rot.bottleneck(su, t_s, fm, &cur, &mut sigmas, &mut nb) {
                             continue;
                         }
                         outs.extend_from_slice(&nb);
