@@ -41,3 +41,22 @@ def test_route_errors_are_one_line() -> None:
     assert p.returncode == 2 and "invalid choice" in p.stderr
     p = sdaas("route", "--help")
     assert p.returncode == 0 and "LAT,LON" in p.stdout
+
+
+def test_route_with_rotation_in_flight() -> None:
+    """``--assignment best``: a heterogeneous swarm (the weakest drone first) reassigns positions,
+    the JSON lists each hop's assignment, and the route is never slower than ``fixed``."""
+    args = ("route", "0", "1500", "--json", "--battery-level", "0.5,0.625,0.75,0.875,1", "--payload", "0.5,0,0.25,0.5,0")
+    fixed = json.loads(sdaas(*args).stdout)
+    p = sdaas(*args, "--assignment", "best")
+    assert p.returncode == 0, p.stderr
+    best = json.loads(p.stdout)
+    assert fixed["assignment"] is None
+    assert len(best["assignment"]) == len(best["nodes"]) - 1
+    assert all(sorted(row) == [0, 1, 2, 3, 4] for row in best["assignment"])
+    assert best["total_time_s"] <= fixed["total_time_s"] * (1 + 1e-12)
+    assert best["lower_bound"] <= best["total_time_s"] * (1 + 1e-12)
+    p = sdaas("route", "0", "1", "--assignment", "best", "--rotation-max-labels", "-1")
+    assert p.returncode == 2 and "rotation_max_labels" in p.stderr and "Traceback" not in p.stderr
+    p = sdaas("route", "--help")
+    assert "--assignment" in p.stdout and "rotation in flight" in p.stdout
