@@ -135,6 +135,14 @@ impl Route {
         }
     }
 
+    /// The route's value in `objective`: its total time (s) or total energy (J).
+    pub fn value(&self, objective: super::RouteObjective) -> f64 {
+        match objective {
+            super::RouteObjective::Time => self.total_time_s,
+            super::RouteObjective::Energy => self.total_energy_j,
+        }
+    }
+
     /// The relative gap `(value - lower_bound) / value` in the objective (0: proven optimal;
     /// NaN without a bound).
     pub fn gap(&self, value: f64) -> f64 {

@@ -107,10 +107,7 @@ impl Composer {
         // label whose lower bound exceeds it is pruned (sound), the search ends as soon as every
         // remaining key exceeds it (the incumbent is then optimal), and at the label cap the
         // incumbent is returned, marked not proven optimal.
-        let primary = |r: &Route| match objective {
-            RouteObjective::Time => r.total_time_s,
-            RouteObjective::Energy => r.total_energy_j,
-        };
+        let primary = |r: &Route| r.value(objective);
         let mut incumbent = [
             self.dijkstra_then_check(source, target),
             self.dijkstra_node_time(source, target),
@@ -273,10 +270,7 @@ impl Composer {
         let mut sigmas: Vec<u8> = Vec::new();
         let mut outs: Vec<f64> = Vec::new();
         let mut margin: Vec<f64> = Vec::with_capacity(n);
-        let primary = |r: &Route| match objective {
-            RouteObjective::Time => r.total_time_s,
-            RouteObjective::Energy => r.total_energy_j,
-        };
+        let primary = |r: &Route| r.value(objective);
         // loose enough that a summation-order difference never prunes a route as good
         let ub = incumbent
             .as_ref()
@@ -560,10 +554,7 @@ impl Composer {
         started: Instant,
         cancel: &Cancel,
     ) -> Route {
-        let primary = |r: &Route| match objective {
-            RouteObjective::Time => r.total_time_s,
-            RouteObjective::Energy => r.total_energy_j,
-        };
+        let primary = |r: &Route| r.value(objective);
         // the source's key: a lower bound of every route under every assignment
         let lb0 = self
             .lower_bound(h, objective, source, 0.0, 0.0, &self.start_j)
