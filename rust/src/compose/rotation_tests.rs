@@ -381,3 +381,51 @@ fn rotation_without_the_exhaustive_phase_is_bounded_both_ways() {
     }
     assert!(checked >= 40, "only {checked}");
 }
+
+/// With `epsilon`, every bound the rotating planner reports holds for the optimum over every
+/// assignment (the brute force), and a route the search over every assignment finished is within
+/// `1 + epsilon` of it.
+#[test]
+fn rotation_with_epsilon_keeps_its_promise() {
+    let mut rng = Rng(0xe951);
+    let mut checked = 0;
+    for case_no in 0..120 {
+        let n = 2 + rng.below(2);
+        let m = random_model(&mut rng, n, case_no % 3 == 0);
+        let case = Case::random(&mut rng, m.n_directions);
+        let best = case.composer(&m, Mode::Adaptive, Assignment::Best, 1_000_000);
+        let (src, tgt) = (rng.below(case.n), rng.below(case.n));
+        let obj = RouteObjective::Time;
+        let eps = 0.05;
+        let lim = super::Limits::new(eps, None).unwrap();
+        let r = best
+            .route_limited(
+                src,
+                tgt,
+                obj,
+                Method::Exact,
+                &lim,
+                &crate::error::Cancel::new(),
+            )
+            .unwrap();
+        match brute(&m, &best, &case, src, tgt, obj) {
+            None => assert_ne!(r.status, Status::Ok, "case {case_no}"),
+            Some((p, _)) => {
+                assert_eq!(r.status, Status::Ok, "case {case_no}");
+                assert!(
+                    r.lower_bound <= p * (1.0 + 1e-9),
+                    "case {case_no}: bound {} > {p}",
+                    r.lower_bound
+                );
+                assert!(r.total_time_s >= p * (1.0 - 1e-9), "case {case_no}");
+                assert!(
+                    r.total_time_s <= p * (1.0 + eps) * (1.0 + 1e-9),
+                    "case {case_no}"
+                );
+                replay(&m, &best, &case, &r);
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 50, "only {checked}");
+}

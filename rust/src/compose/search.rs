@@ -234,7 +234,7 @@ impl Composer {
             cancel,
         );
         r.labels += warm_labels;
-        if self.rot.is_some() && weight == 1.0 {
+        if self.rot.is_some() {
             return self.rotate(source, target, objective, &h, r, limits, started, cancel);
         }
         r
@@ -357,7 +357,7 @@ impl Composer {
                     // every other completion costs more (proven when its stops' node times are);
                     // a rotating search's stop within the tie tolerance proves the value itself
                     // (ties count as equal)
-                    r.lower_bound = if rotating && k0 <= primary(&r) {
+                    r.lower_bound = if rotating && weight == 1.0 && k0 <= primary(&r) {
                         primary(&r)
                     } else {
                         proven(k0, &r)
@@ -536,12 +536,12 @@ impl Composer {
 /// Rotation in flight: the phases after the fixed assignment's search.
 impl Composer {
     /// With `Assignment::Best` (docs/compose.md, "Rotation in flight"): `fixed` is the fixed
-    /// assignment's exact route (or its failure). Then (1) the search under the bottleneck
-    /// rotation (before each service the assignment that maximises the worst drone's reserve
-    /// after it), with the better route so far as its incumbent; (2) if the better of the two is
-    /// not already proven by the source's lower bound (valid under every assignment), the search
-    /// over every assignment, within `rotation_max_labels`, which proves the optimum or returns
-    /// the incumbent with its proven bound. The answer is never worse than `fixed`.
+    /// assignment's route from the search over `h` (or its failure). Then the searches under the
+    /// look-ahead and the plain bottleneck rotations, each with the best route so far as its
+    /// incumbent; then, unless the source's lower bound (valid under every assignment) already
+    /// proves the best route, the search over every assignment within `rotation_max_labels`,
+    /// which proves the optimum (within `1 + epsilon` with a weight) or returns the incumbent
+    /// with its proven bound. The answer is never worse than `fixed`.
     #[allow(clippy::too_many_arguments)]
     fn rotate(
         &self,
@@ -555,10 +555,11 @@ impl Composer {
         cancel: &Cancel,
     ) -> Route {
         let primary = |r: &Route| r.value(objective);
-        // the source's key: a lower bound of every route under every assignment
+        // the source's key (over the weight, with epsilon): a lower bound of every route under
+        // every assignment
         let lb0 = self
             .lower_bound(h, objective, source, 0.0, 0.0, &self.start_j)
-            .map_or(f64::INFINITY, |k| k.0);
+            .map_or(f64::INFINITY, |k| k.0 / h.weight);
         let mut labels = fixed.labels;
         let mut best = (fixed.status == Status::Ok).then(|| fixed.clone());
         let proven = |r: &Route| primary(r) <= lb0 * (1.0 + TIE_REL);
