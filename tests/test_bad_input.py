@@ -245,3 +245,12 @@ def test_garbage_in_clear_error_out(length: list, wind: list, dirs: list, mode: 
         assert not isinstance(got, str)
         np.testing.assert_array_equal(got.formation, want.formation)
         np.testing.assert_allclose(got.energy_j, want.energy_j, rtol=1e-9)
+
+
+def test_node_ids_of_more_than_one_dimension_are_an_input_error() -> None:
+    """Found by tests/test_fuzz.py::test_fuzz_from_arrays: a 2-D int64 ``node_ids`` reached numpy's
+    searchsorted ("object too deep for desired array")."""
+    for shape in [(0, 0), (1, 1), (2, 1)]:
+        with pytest.raises(sf.InputError, match="node_ids: expected a 1-D array") as e:
+            sf.Skyway.from_arrays([0], [0], None, pads=np.zeros(1), node_ids=np.zeros(shape, dtype=np.int64))
+        assert e.value.arg == "node_ids"

@@ -400,6 +400,8 @@ def from_arrays(
             ids = np.array(sorted(set(ids_arr.tolist())), dtype=ids_arr.dtype) if m else np.zeros(0, np.int64)
         nid = ids
     else:
+        if isinstance(node_ids, np.ndarray) and node_ids.ndim != 1:
+            raise InputError(f"node_ids: expected a 1-D array of node ids, got shape {node_ids.shape}", arg="node_ids")
         nid = node_ids if isinstance(node_ids, np.ndarray) and node_ids.dtype in (np.int64, object) else ids_array(
             list(np.asarray(node_ids).tolist()) if not isinstance(node_ids, list) else node_ids, "node_ids")
     n = nid.shape[0]
