@@ -80,6 +80,8 @@ pub(crate) struct PositionOrder {
     nd: usize,
     /// `order[(f * nd + d) * n + q]`: the `q`-th cheapest position.
     order: Vec<u8>,
+    /// `rank[(f * nd + d) * n + p]`: position `p`'s place in `order`.
+    rank: Vec<u8>,
 }
 
 impl PositionOrder {
@@ -93,13 +95,93 @@ impl PositionOrder {
             o.sort_by(|&x, &y| a[x as usize].total_cmp(&a[y as usize]));
             order.extend(o);
         }
-        PositionOrder { n, nd, order }
+        let mut rank = vec![0u8; order.len()];
+        for (k, o) in order.chunks(n.max(1)).enumerate() {
+            for (q, &p) in o.iter().enumerate() {
+                rank[k * n + p as usize] = q as u8;
+            }
+        }
+        PositionOrder { n, nd, order, rank }
     }
 
     #[inline]
     pub(crate) fn get(&self, f: usize, d: usize) -> &[u8] {
         let k = (f * self.nd + d) * self.n;
         &self.order[k..k + self.n]
+    }
+
+    #[inline]
+    fn rank(&self, f: usize, d: usize) -> &[u8] {
+        let k = (f * self.nd + d) * self.n;
+        &self.rank[k..k + self.n]
+    }
+}
+
+/// The drones ordered by slack `available_i - t P_fr_i`, ascending (ties by index): the
+/// candidate's order in [`Service::value_from`]. It does not depend on the formation, so one
+/// order serves every formation of a service. Any order would give a correct value (the proof
+/// there does not use it); this one makes the proof succeed outside rounding corners.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SlackOrder {
+    /// `drones[q]`: the `q`-th weakest drone.
+    drones: [u8; N],
+    /// `place[i]`: drone `i`'s place in `drones`.
+    place: [u8; N],
+}
+
+impl SlackOrder {
+    /// Branch-free counting sort (`n^2` comparisons): which drone is weakest changes from one
+    /// service to the next, so a comparison sort's branches would be mispredicted.
+    #[inline]
+    pub(crate) fn new(avail: &[f64], base: &[f64], t: f64) -> SlackOrder {
+        let n = avail.len();
+        let mut slack = [0f64; N];
+        for i in 0..n {
+            slack[i] = avail[i] - t * base[i];
+        }
+        let mut o = SlackOrder {
+            drones: [0; N],
+            place: [0; N],
+        };
+        for i in 0..n {
+            let x = slack[i];
+            let mut r = 0u8;
+            for (j, &y) in slack[..n].iter().enumerate() {
+                r += ((y < x) | ((y == x) & (j < i))) as u8;
+            }
+            o.place[i] = r;
+            o.drones[r as usize] = i as u8;
+        }
+        o
+    }
+}
+
+/// Slots of a [`LexCache`] (a power of two).
+const LEX_SLOTS: usize = 1 << 12;
+
+/// Most drones whose threshold counts pack into a [`LexCache`] key (4 bits each).
+const LEX_MAX_DRONES: usize = 8;
+
+/// Remembers [`Service::lex_smallest`]'s answers. That answer depends only on the (formation,
+/// direction) and on how many of the cheapest positions each drone may take (`k_i`), and few
+/// such vectors occur in a run, so a direct-mapped cache of them replaces the Hall-condition
+/// search on most services. One per chunk of services (no sharing between threads).
+pub(crate) struct LexCache {
+    keys: Vec<u64>,
+    sigmas: Vec<[u8; LEX_MAX_DRONES]>,
+}
+
+impl LexCache {
+    pub(crate) fn new() -> LexCache {
+        LexCache {
+            keys: vec![u64::MAX; LEX_SLOTS],
+            sigmas: vec![[0; LEX_MAX_DRONES]; LEX_SLOTS],
+        }
+    }
+
+    #[inline]
+    fn slot(key: u64) -> usize {
+        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - LEX_SLOTS.trailing_zeros())) as usize
     }
 }
 
@@ -111,6 +193,10 @@ struct Service<'a> {
     avail: &'a [f64],
     aero: &'a [f64],
     order: &'a [u8],
+    /// `rank[p]`: position `p`'s place in `order`.
+    rank: &'a [u8],
+    /// `f * n_directions + d` (the [`LexCache`] key's first part).
+    fd: usize,
     t: f64,
     s: f64,
 }
@@ -154,23 +240,49 @@ impl Service<'_> {
         ks.iter().enumerate().all(|(m, &k)| k as usize > m)
     }
 
-    /// The best worst-drone reserve `v*` (exact on the computed values).
-    fn value(&self) -> f64 {
+    /// The best worst-drone reserve `v*` (exact on the computed values), from the candidate
+    /// that gives the `q`-th weakest drone of `o` the `q`-th cheapest position.
+    ///
+    /// **The quick proof.** Let the candidate's minimum `v0` be at place `q*`. The `q* + 1`
+    /// drones `o.drones[..=q*]` cannot all take one of the `q*` cheapest positions, so under
+    /// every assignment one of them, `j`, flies a position at least as dear as `order[q*]`, and
+    /// `R[j][sigma(j)] <= R[j][order[q*]]` (monotonicity, exact in floating point). So if
+    /// `R[j][order[q*]] <= v0` for each of them, no assignment has every `R > v0` and `v0` is
+    /// optimal. This holds for any order of the drones; when it fails (a rounding corner) the
+    /// exact staircase test decides ([`Self::value_exact`]).
+    #[inline]
+    fn value_from(&self, o: &SlackOrder) -> f64 {
         let n = self.order.len();
-        // 1. weakest drone to the cheapest position
-        let mut drones = [0u8; N];
-        let mut slack = [0f64; N];
-        for i in 0..n {
-            drones[i] = i as u8;
-            slack[i] = self.avail[i] - self.t * self.model.base_w[i];
-        }
-        let drones = &mut drones[..n];
-        drones.sort_by(|&x, &y| slack[x as usize].total_cmp(&slack[y as usize]));
         let mut v0 = f64::INFINITY;
-        for (q, &i) in drones.iter().enumerate() {
-            let r = self.r(i as usize, self.order[q] as usize);
-            v0 = if r < v0 { r } else { v0 };
+        let mut q_star = 0;
+        for q in 0..n {
+            let r = self.r(o.drones[q] as usize, self.order[q] as usize);
+            let lower = r < v0;
+            q_star = if lower { q } else { q_star };
+            v0 = if lower { r } else { v0 };
         }
+        let p_star = self.order[q_star] as usize;
+        let mut proven = true;
+        for j in 0..n {
+            proven &= (o.place[j] as usize > q_star) | (self.r(j, p_star) <= v0);
+        }
+        if proven {
+            v0
+        } else {
+            self.value_exact(v0)
+        }
+    }
+
+    /// [`Self::value_from`] with the service's own slack order.
+    fn value(&self) -> f64 {
+        self.value_from(&SlackOrder::new(self.avail, &self.model.base_w, self.t))
+    }
+
+    /// The best worst-drone reserve from a candidate's value `v0`: `v0` unless some assignment
+    /// has every `R > v0` (the staircase test), else a binary search over the distinct values
+    /// above `v0`.
+    fn value_exact(&self, v0: f64) -> f64 {
+        let n = self.order.len();
         // 2. nothing strictly better: v0 is optimal
         if !self.feasible(v0, true) {
             return v0;
@@ -197,47 +309,70 @@ impl Service<'_> {
     }
 
     /// The lexicographically smallest assignment with every `R >= v`, written to `sigma`
-    /// (`v` must be feasible).
-    fn lex_smallest(&self, v: f64, sigma: &mut [u8]) {
+    /// (`v` must be feasible). It depends only on `(f, d)` and the threshold counts `k_i`, so
+    /// `cache` (when given, and `n <= 8`) remembers it by them.
+    fn lex_smallest(&self, v: f64, sigma: &mut [u8], cache: Option<&mut LexCache>) {
         let n = self.order.len();
-        if (0..n).all(|i| self.r(i, i) >= v) {
+        // k_i = #{p : R[i][p] >= v}, which is the length of the prefix of `order` drone i may
+        // take (monotonicity); counted without branches
+        let mut ks = [0u8; N];
+        for (i, k) in ks.iter_mut().enumerate().take(n) {
+            let mut c = 0u8;
+            for &a in self.aero {
+                c += (self.avail[i] - self.t * (self.model.base_w[i] + self.s * a) >= v) as u8;
+            }
+            *k = c;
+        }
+        // the identity qualifies iff each drone's own position is among its k_i cheapest
+        if (0..n).all(|i| self.rank[i] < ks[i]) {
             for (i, p) in sigma.iter_mut().enumerate() {
                 *p = i as u8;
             }
             return;
         }
-        let mut rank = [0u8; N];
-        for (q, &p) in self.order.iter().enumerate() {
-            rank[p as usize] = q as u8;
+        let Some(cache) = cache.filter(|_| n <= LEX_MAX_DRONES) else {
+            return staircase_lex(n, self.rank, &ks[..n], sigma);
+        };
+        let packed = ks[..n].iter().fold(0u64, |acc, &k| acc << 4 | u64::from(k));
+        let key = (self.fd as u64) << 32 | packed;
+        let slot = LexCache::slot(key);
+        if cache.keys[slot] == key {
+            sigma.copy_from_slice(&cache.sigmas[slot][..n]);
+            return;
         }
-        let mut ks = [0u8; N];
-        for (i, k) in ks.iter_mut().enumerate().take(n) {
-            *k = self.k(i, v, false) as u8;
-        }
-        // drones by k ascending: the Hall check's order
-        let mut by_k = [0u8; N];
-        for (i, b) in by_k.iter_mut().enumerate().take(n) {
-            *b = i as u8;
-        }
-        let by_k = &mut by_k[..n];
-        by_k.sort_by_key(|&i| ks[i as usize]);
-        let mut used: u64 = 0;
-        for i in 0..n {
-            let mut chosen = None;
-            for p in 0..n {
-                if used >> p & 1 == 1 || rank[p] >= ks[i] {
-                    continue;
-                }
-                if rest_feasible(n, &rank, &ks, by_k, i + 1, used | 1 << p) {
-                    chosen = Some(p);
-                    break;
-                }
+        staircase_lex(n, self.rank, &ks[..n], sigma);
+        cache.keys[slot] = key;
+        cache.sigmas[slot][..n].copy_from_slice(sigma);
+    }
+}
+
+/// The lexicographically smallest perfect matching of the staircase: drone `i` may take the
+/// positions of rank below `ks[i]`; drone by drone, the lowest position that leaves a perfect
+/// matching for the rest (Hall's condition on the staircase).
+fn staircase_lex(n: usize, rank: &[u8], ks: &[u8], sigma: &mut [u8]) {
+    // drones by k ascending: the Hall check's order
+    let mut by_k = [0u8; N];
+    for (i, b) in by_k.iter_mut().enumerate().take(n) {
+        *b = i as u8;
+    }
+    let by_k = &mut by_k[..n];
+    by_k.sort_by_key(|&i| ks[i as usize]);
+    let mut used: u64 = 0;
+    for i in 0..n {
+        let mut chosen = None;
+        for p in 0..n {
+            if used >> p & 1 == 1 || rank[p] >= ks[i] {
+                continue;
             }
-            // v is feasible, so some position always leaves a matching for the rest
-            let p = chosen.expect("a feasible threshold has a matching");
-            sigma[i] = p as u8;
-            used |= 1 << p;
+            if rest_feasible(n, rank, ks, by_k, i + 1, used | 1 << p) {
+                chosen = Some(p);
+                break;
+            }
         }
+        // the threshold is feasible, so some position always leaves a matching for the rest
+        let p = chosen.expect("a feasible threshold has a matching");
+        sigma[i] = p as u8;
+        used |= 1 << p;
     }
 }
 
@@ -267,17 +402,16 @@ fn rest_feasible(n: usize, rank: &[u8], ks: &[u8], by_k: &[u8], first: usize, us
     true
 }
 
-/// The best worst-drone reserve of formation `f` for one service, without the assignment.
+/// The best worst-drone reserve of formation `f` for one service, without the assignment;
+/// `o` is the service's [`SlackOrder`] (shared by its formations).
 #[inline]
 pub(crate) fn best_value(
     model: &EnergyModel,
     orders: &PositionOrder,
-    f: usize,
-    d: usize,
-    t: f64,
-    s: f64,
+    (f, d, t, s): (usize, usize, f64, f64),
+    o: &SlackOrder,
 ) -> f64 {
-    service(model, orders, f, d, t, s).value()
+    service(model, orders, f, d, t, s).value_from(o)
 }
 
 /// An upper bound of [`best_value`]: every drone in the cheapest position.
@@ -317,23 +451,27 @@ fn service<'a>(
         avail: &model.available_j,
         aero: &model.aero_w[k..k + n],
         order: orders.get(f, d),
+        rank: orders.rank(f, d),
+        fd: f * model.n_directions + d,
         t,
         s,
     }
 }
 
 /// The best assignment of formation `f` for one service, written to `sigma` (one entry per
-/// drone); returns its worst-drone reserve. `value` is [`best_value`] when already known.
+/// drone); returns its worst-drone reserve. `value` is [`best_value`] when already known;
+/// `cache` remembers assignments across the services of one thread.
 pub(crate) fn best_assignment(
     model: &EnergyModel,
     orders: &PositionOrder,
     (f, d, t, s): (usize, usize, f64, f64),
     value: Option<f64>,
     sigma: &mut [u8],
+    cache: Option<&mut LexCache>,
 ) -> f64 {
     let sv = service(model, orders, f, d, t, s);
     let v = value.unwrap_or_else(|| sv.value());
-    sv.lex_smallest(v, sigma);
+    sv.lex_smallest(v, sigma, cache);
     v
 }
 
@@ -350,7 +488,7 @@ pub(crate) fn best_assignment_at(
     let mut sv = service(model, orders, f, d, t, s);
     sv.avail = avail;
     let v = sv.value();
-    sv.lex_smallest(v, sigma);
+    sv.lex_smallest(v, sigma, None);
     v
 }
 
@@ -391,10 +529,16 @@ pub(crate) fn check_assigned(
 pub fn bottleneck(model: &EnergyModel, f: usize, d: usize, t: f64, s: f64) -> (Vec<u8>, f64) {
     let orders = PositionOrder::new(model);
     let mut sigma = vec![0u8; model.n_drones];
-    let v = best_assignment(model, &orders, (f, d, t, s), None, &mut sigma);
+    let v = best_assignment(model, &orders, (f, d, t, s), None, &mut sigma, None);
     (sigma, v)
 }
 
+#[path = "assign_fast.rs"]
+pub(crate) mod fast;
+
+#[path = "assign_classes.rs"]
+pub(crate) mod classes;
+
 #[cfg(test)]
 #[path = "assign_tests.rs"]
-mod tests;
+pub(crate) mod tests;

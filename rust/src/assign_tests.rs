@@ -5,7 +5,7 @@ use crate::wind::Scaling;
 
 use crate::testutil::Rng;
 
-fn random_model(rng: &mut Rng, n: usize) -> EnergyModel {
+pub(crate) fn random_model(rng: &mut Rng, n: usize) -> EnergyModel {
     let (nf, nd) = (1 + rng.below(3), 1 + rng.below(3));
     // coarse values give exact ties too
     let coarse = rng.below(2) == 0;
@@ -127,7 +127,7 @@ fn general(m: &EnergyModel, f: usize, d: usize, t: f64, s: f64) -> (Vec<u8>, f64
     (fixed.iter().map(|&p| p as u8).collect(), v)
 }
 
-fn random_service(rng: &mut Rng, m: &EnergyModel) -> (usize, usize, f64, f64) {
+pub(crate) fn random_service(rng: &mut Rng, m: &EnergyModel) -> (usize, usize, f64, f64) {
     let f = rng.below(m.n_formations);
     let d = rng.below(m.n_directions);
     let t = match rng.below(4) {

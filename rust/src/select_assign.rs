@@ -19,6 +19,8 @@ use super::{
     best_formation, check_lengths, fixed_choice_checked, read_service, valid, validate, Bad, Mode,
     Objective, Options, Selection, Services, REASON_BATTERY, REASON_OK, REASON_UNSAFE_WIND,
 };
+use crate::assign::classes::{AssignClasses, Solved};
+use crate::assign::fast::{Fast, Swarm};
 use crate::assign::{self, Assignment, PositionOrder};
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
@@ -97,13 +99,15 @@ fn best_formation_assigned(
     t: f64,
     s: f64,
 ) -> (usize, f64) {
+    let drones = assign::SlackOrder::new(&model.available_j, &model.base_w, t);
+    let drones = &drones;
     let mut best = 0;
-    let mut best_v = assign::best_value(model, orders, 0, d, t, s);
+    let mut best_v = assign::best_value(model, orders, (0, d, t, s), drones);
     for f in 1..model.n_formations {
         if assign::value_bound(model, orders, f, d, t, s) <= best_v {
             continue;
         }
-        let v = assign::best_value(model, orders, f, d, t, s);
+        let v = assign::best_value(model, orders, (f, d, t, s), drones);
         if v > best_v {
             best = f;
             best_v = v;
@@ -112,11 +116,110 @@ fn best_formation_assigned(
     (best, best_v)
 }
 
-/// The per-service loop with the best assignment; the inputs are read once and checked, as in
-/// the fixed kernel.
+/// [`best_formation_assigned`] on the `K`-drone fast path (the same answer, bit for bit).
+#[inline(always)]
+fn best_formation_fast<const K: usize>(
+    model: &EnergyModel,
+    orders: &PositionOrder,
+    sw: &Swarm<K>,
+    (d, t, s): (usize, f64, f64),
+) -> (usize, f64) {
+    let o = sw.slack_order(t);
+    let nd = model.n_directions;
+    let mut best = 0;
+    let mut best_v = sw.value(model, orders, (t, s), &sw.reserves(d, t, s), o);
+    for f in 1..model.n_formations {
+        let m = sw.reserves(f * nd + d, t, s);
+        if sw.value_bound(&m) <= best_v {
+            continue;
+        }
+        let v = sw.value(model, orders, (t, s), &m, o);
+        if v > best_v {
+            best = f;
+            best_v = v;
+        }
+    }
+    (best, best_v)
+}
+
+/// [`run_chunk_k`] compiled for AVX2 too (chosen at run time, as the fixed kernel does). No FMA
+/// is enabled, so every result is bit for bit the baseline one.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_chunk_avx2<const K: usize>(
+    model: &EnergyModel,
+    orders: &PositionOrder,
+    fast: Option<&Swarm<K>>,
+    s: &Services,
+    start: usize,
+    choice: (Option<usize>, Objective),
+    out: Out,
+) -> Option<Bad> {
+    run_chunk_k(model, orders, fast, s, start, choice, out)
+}
+
+/// [`best_formation_assigned`] from the class answers: `None` unless every formation's `t` is
+/// in a proven range.
+#[inline(always)]
+fn best_formation_classes<'c, const K: usize>(
+    model: &EnergyModel,
+    orders: &PositionOrder,
+    sw: &Swarm<K>,
+    ct: &'c AssignClasses<K>,
+    (b, d, t): (usize, usize, f64),
+) -> Option<(usize, &'c Solved<K>)> {
+    let mut best = ct.answer(model, orders, sw, (b, d, 0, t))?;
+    let (mut best_f, mut best_v) = (0, best.value(model, t));
+    for f in 1..model.n_formations {
+        let a = ct.answer(model, orders, sw, (b, d, f, t))?;
+        let v = a.value(model, t);
+        if v > best_v {
+            (best, best_f, best_v) = (a, f, v);
+        }
+    }
+    Some((best_f, best))
+}
+
+/// [`run_chunk_k`] on the model's fast path.
 fn run_chunk(
     model: &EnergyModel,
     orders: &PositionOrder,
+    fast: &Fast,
+    s: &Services,
+    start: usize,
+    choice: (Option<usize>, Objective),
+    out: Out,
+) -> Option<Bad> {
+    let (m, o) = (model, orders);
+    macro_rules! by_size {
+        ($run:ident) => {
+            match fast {
+                Fast::K2(sw) => $run(m, o, Some(sw), s, start, choice, out),
+                Fast::K3(sw) => $run(m, o, Some(sw), s, start, choice, out),
+                Fast::K4(sw) => $run(m, o, Some(sw), s, start, choice, out),
+                Fast::K5(sw) => $run(m, o, Some(sw), s, start, choice, out),
+                Fast::K6(sw) => $run(m, o, Some(sw), s, start, choice, out),
+                Fast::K7(sw) => $run(m, o, Some(sw), s, start, choice, out),
+                Fast::K8(sw) => $run(m, o, Some(sw), s, start, choice, out),
+                Fast::General => $run::<0>(m, o, None, s, start, choice, out),
+            }
+        };
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { by_size!(run_chunk_avx2) };
+    }
+    by_size!(run_chunk_k)
+}
+
+/// The per-service loop with the best assignment; the inputs are read once and checked, as in
+/// the fixed kernel. `fast` is the `K`-drone path (`None`: the general one).
+#[inline(always)]
+fn run_chunk_k<const K: usize>(
+    model: &EnergyModel,
+    orders: &PositionOrder,
+    fast: Option<&Swarm<K>>,
     s: &Services,
     start: usize,
     (fixed, objective): (Option<usize>, Objective),
@@ -128,6 +231,7 @@ fn run_chunk(
     let mut bad = None;
     let mut sigma = [0u8; crate::formation::MAX_DRONES];
     let sigma = &mut sigma[..n_drones];
+    let mut cache = assign::LexCache::new();
     for j in 0..out.selected.len() {
         let k = start + j;
         let (l, w, dc) = read_service(s, k);
@@ -161,16 +265,68 @@ fn run_chunk(
         let d = dc as usize;
         let t = l / model.speed_mps;
         let sf = model.wind_factor(w);
+        // the per-class answer, when the service's t is in a proven range
+        if let Some((sw, ct)) = fast.and_then(|sw| sw.classes().map(|ct| (sw, ct))) {
+            let b = crate::wind::beaufort(w) as usize;
+            let hit = match (fixed, objective) {
+                (Some(f), _) => ct.answer(model, orders, sw, (b, d, f, t)).map(|a| (f, a)),
+                (None, Objective::Energy) => {
+                    // the fixed kernel's formation: its class table's, when proven for t
+                    let tab = model.class_table();
+                    let k = tab.map_or(0, |tab| tab.class_of(b, d));
+                    let f =
+                        crate::select::formation_for(model, tab, None, objective, (k, d), t, sf);
+                    ct.answer(model, orders, sw, (b, d, f, t)).map(|a| (f, a))
+                }
+                (None, Objective::Reserve) => {
+                    best_formation_classes(model, orders, sw, ct, (b, d, t))
+                }
+            };
+            if let Some((f, a)) = hit {
+                let (ok, worst, res) = a.check(model, t, row);
+                for (x, &p) in arow.iter_mut().zip(a.sigma.iter()) {
+                    *x = p as i8;
+                }
+                out.selected[j] = ok;
+                out.formation[j] = f as i8;
+                out.energy_j[j] = model.swarm_energy(f, d, t, sf);
+                out.reason[j] = if ok { REASON_OK } else { REASON_BATTERY };
+                out.worst_fraction[j] = worst;
+                out.min_reserve_j[j] = res;
+                continue;
+            }
+        }
         let (f, value) = match (fixed, objective) {
             (Some(f), _) => (f, None),
             (None, Objective::Energy) => (best_formation(model, Objective::Energy, d, t, sf), None),
             (None, Objective::Reserve) => {
-                let (f, v) = best_formation_assigned(model, orders, d, t, sf);
+                let (f, v) = match fast {
+                    Some(sw) => best_formation_fast(model, orders, sw, (d, t, sf)),
+                    None => best_formation_assigned(model, orders, d, t, sf),
+                };
                 (f, Some(v))
             }
         };
-        assign::best_assignment(model, orders, (f, d, t, sf), value, sigma);
-        let (ok, worst, res) = assign::check_assigned(model, (f, d, t, sf), sigma, row);
+        let (ok, worst, res) = match fast {
+            Some(sw) => {
+                let m = sw.reserves(f * model.n_directions + d, t, sf);
+                let v = value
+                    .unwrap_or_else(|| sw.value(model, orders, (t, sf), &m, sw.slack_order(t)));
+                sw.lex_smallest(&m, v, sigma, &mut cache);
+                sw.check(&m, (t, sf), sigma, row)
+            }
+            None => {
+                assign::best_assignment(
+                    model,
+                    orders,
+                    (f, d, t, sf),
+                    value,
+                    sigma,
+                    Some(&mut cache),
+                );
+                assign::check_assigned(model, (f, d, t, sf), sigma, row)
+            }
+        };
         for (a, &p) in arow.iter_mut().zip(sigma.iter()) {
             *a = p as i8;
         }
@@ -192,6 +348,18 @@ fn select_best(
     s: &Services,
     opts: &Options,
     cancel: &Cancel,
+) -> Result<AssignedSelection, CoreError> {
+    select_best_with(model, s, opts, cancel, true)
+}
+
+/// [`select_best`]; `fast: false` keeps to the general per-service path (the tests' oracle for
+/// the fast paths).
+fn select_best_with(
+    model: &EnergyModel,
+    s: &Services,
+    opts: &Options,
+    cancel: &Cancel,
+    fast: bool,
 ) -> Result<AssignedSelection, CoreError> {
     let n = s.length_m.len();
     let parallel = n > 0 && n >= opts.parallel_threshold;
@@ -218,6 +386,11 @@ fn select_best(
         Mode::Adaptive => None,
     };
     let orders = PositionOrder::new(model);
+    let fast = if fast {
+        Fast::new(model, &orders)
+    } else {
+        Fast::General
+    };
     let nd = model.n_drones;
     let mut sel = Selection {
         selected: vec![false; n],
@@ -250,7 +423,7 @@ fn select_best(
             assignment: asg,
             drone_energy_j: de,
         };
-        run_chunk(model, &orders, s, c * step, choice, out)
+        run_chunk(model, &orders, &fast, s, c * step, choice, out)
     };
     let extra: Vec<(&mut [i8], Option<&mut [f64]>)> =
         assignment.chunks_mut(step * nd).zip(drone_chunks).collect();
@@ -369,5 +542,95 @@ mod tests {
         .unwrap();
         let m = EnergyModel::new(&FormationTable::paper(), &sw, Scaling::Paper).unwrap();
         assert!(!alike(&m));
+    }
+}
+
+#[cfg(test)]
+mod fast_tests {
+    use super::*;
+    use crate::assign::classes::tests::range_ends;
+    use crate::assign::tests::random_model;
+    use crate::testutil::Rng;
+
+    /// A wind speed (m/s) in Beaufort class `b` (0..=6).
+    fn wind_in(b: usize) -> f64 {
+        let w = [0.2, 1.0, 2.5, 4.4, 6.7, 9.4, 12.3][b];
+        assert_eq!(crate::wind::beaufort(w) as usize, b);
+        w
+    }
+
+    /// The fast paths (the `K`-drone kernel and the per-class ranges) give every output of the
+    /// general path bit for bit: random swarms of 2 to 8 drones, random services, and services
+    /// placed on, just inside and just outside the ends of the proven ranges (where the class
+    /// path must hand over to the per-service one).
+    #[test]
+    fn fast_paths_equal_the_general_path() {
+        let mut rng = Rng(0x5EED_0014);
+        let mut at_ends = 0;
+        for n in 2..=8 {
+            for _ in 0..5 {
+                let m = random_model(&mut rng, n);
+                let (mut l, mut w, mut d) = (vec![], vec![], vec![]);
+                for _ in 0..400 {
+                    l.push(rng.unit() * 12_000.0);
+                    w.push(rng.unit() * 15.0);
+                    d.push(rng.below(m.n_directions) as i64);
+                }
+                let ends = range_ends(&m, 5_000.0);
+                for (q, &(b, dd, _, t)) in ends.iter().enumerate() {
+                    if q % 3 != 0 {
+                        continue; // a third of them keeps the test quick
+                    }
+                    for x in [t, t * (1.0 + 1e-15), t * (1.0 - 1e-15), t * (1.0 + 1e-9)] {
+                        l.push(x * m.speed_mps);
+                        w.push(wind_in(b));
+                        d.push(dd as i64);
+                        at_ends += 1;
+                    }
+                }
+                let s = Services {
+                    length_m: &l,
+                    wind_mps: &w,
+                    wind_dir: &d,
+                };
+                for mode in [Mode::Adaptive, Mode::Fixed] {
+                    for objective in [Objective::Energy, Objective::Reserve] {
+                        for threshold in [1, usize::MAX] {
+                            let o = Options {
+                                mode,
+                                objective,
+                                drone_energy: true,
+                                parallel_threshold: threshold,
+                            };
+                            let c = Cancel::new();
+                            let fast = select_best_with(&m, &s, &o, &c, true).unwrap();
+                            let general = select_best_with(&m, &s, &o, &c, false).unwrap();
+                            let (a, b) = (&fast.selection, &general.selection);
+                            let bits =
+                                |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                            assert_eq!(a.selected, b.selected, "n={n}");
+                            assert_eq!(a.formation, b.formation, "n={n}");
+                            assert_eq!(a.reason, b.reason);
+                            assert_eq!(bits(&a.energy_j), bits(&b.energy_j));
+                            assert_eq!(bits(&a.worst_fraction), bits(&b.worst_fraction));
+                            assert_eq!(bits(&a.min_reserve_j), bits(&b.min_reserve_j));
+                            assert_eq!(
+                                bits(a.drone_energy_j.as_ref().unwrap()),
+                                bits(b.drone_energy_j.as_ref().unwrap())
+                            );
+                            assert_eq!(fast.assignment, general.assignment, "n={n}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(at_ends > 1000, "only {at_ends} services at range ends");
+        // the class path answered most services (the counter is shared with other tests, which
+        // only add to it)
+        let hits = crate::assign::classes::tests::HITS.load(std::sync::atomic::Ordering::Relaxed);
+        assert!(
+            hits > 50_000,
+            "the class path answered only {hits} services"
+        );
     }
 }
