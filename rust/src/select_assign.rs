@@ -470,6 +470,42 @@ mod tests {
     use crate::formation::FormationTable;
     use crate::wind::Scaling;
 
+    /// Every mode, objective and thread setting: `run(options, fast)` with `fast` true and false
+    /// give the same outputs, bit for bit.
+    pub(super) fn assert_paths_agree(
+        run: impl Fn(&Options, bool) -> AssignedSelection,
+        label: &str,
+    ) {
+        for mode in [Mode::Adaptive, Mode::Fixed] {
+            for objective in [Objective::Energy, Objective::Reserve] {
+                for threshold in [1, usize::MAX] {
+                    let o = Options {
+                        mode,
+                        objective,
+                        drone_energy: true,
+                        parallel_threshold: threshold,
+                    };
+                    let (fast, general) = (run(&o, true), run(&o, false));
+                    let (a, b) = (&fast.selection, &general.selection);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(a.selected, b.selected, "{label}");
+                    assert_eq!(a.formation, b.formation, "{label}");
+                    assert_eq!(a.reason, b.reason, "{label}");
+                    assert_eq!(bits(&a.energy_j), bits(&b.energy_j), "{label}");
+                    assert_eq!(bits(&a.worst_fraction), bits(&b.worst_fraction), "{label}");
+                    assert_eq!(bits(&a.min_reserve_j), bits(&b.min_reserve_j), "{label}");
+                    assert_eq!(
+                        bits(a.drone_energy_j.as_ref().unwrap()),
+                        bits(b.drone_energy_j.as_ref().unwrap()),
+                        "{label}"
+                    );
+                    assert_eq!(fast.assignment, general.assignment, "{label}");
+                    assert_eq!(a.fixed, b.fixed, "{label}");
+                }
+            }
+        }
+    }
+
     /// Alike drones take the fixed kernel with identity rows: bit for bit the general path.
     #[test]
     fn alike_drones_equal_the_general_path() {
@@ -497,36 +533,24 @@ mod tests {
             .unwrap();
             let m = EnergyModel::new(&FormationTable::paper(), &sw, Scaling::Paper).unwrap();
             assert!(alike(&m));
-            for mode in [Mode::Adaptive, Mode::Fixed] {
-                for objective in [Objective::Energy, Objective::Reserve] {
-                    for threshold in [1, usize::MAX] {
-                        let o = Options {
-                            mode,
-                            objective,
-                            drone_energy: true,
-                            parallel_threshold: threshold,
-                        };
-                        let c = Cancel::new();
-                        let fast = select_assigned(&m, &s, &o, Assignment::Best, &c).unwrap();
-                        let general = select_best(&m, &s, &o, &c).unwrap();
-                        let (a, b) = (&fast.selection, &general.selection);
-                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                        assert_eq!(a.selected, b.selected);
-                        assert_eq!(a.formation, b.formation);
-                        assert_eq!(a.reason, b.reason);
-                        assert_eq!(bits(&a.energy_j), bits(&b.energy_j));
-                        assert_eq!(bits(&a.worst_fraction), bits(&b.worst_fraction));
-                        assert_eq!(bits(&a.min_reserve_j), bits(&b.min_reserve_j));
-                        assert_eq!(
-                            bits(a.drone_energy_j.as_ref().unwrap()),
-                            bits(b.drone_energy_j.as_ref().unwrap())
-                        );
-                        assert_eq!(fast.assignment, general.assignment);
-                        assert_eq!(a.fixed, b.fixed);
-                        assert!(a.selected.iter().any(|&x| x) && a.selected.iter().any(|&x| !x));
-                    }
-                }
-            }
+            let c = Cancel::new();
+            assert_paths_agree(
+                |o, fast| match fast {
+                    true => select_assigned(&m, &s, o, Assignment::Best, &c).unwrap(),
+                    false => select_best(&m, &s, o, &c).unwrap(),
+                },
+                "alike",
+            );
+            let o = Options {
+                mode: Mode::Adaptive,
+                objective: Objective::Energy,
+                drone_energy: true,
+                parallel_threshold: usize::MAX,
+            };
+            let r = select_assigned(&m, &s, &o, Assignment::Best, &c)
+                .unwrap()
+                .selection;
+            assert!(r.selected.iter().any(|&x| x) && r.selected.iter().any(|&x| !x));
         }
         // one drone different: the general path
         let sw = Swarm::new(
@@ -593,35 +617,11 @@ mod fast_tests {
                     wind_mps: &w,
                     wind_dir: &d,
                 };
-                for mode in [Mode::Adaptive, Mode::Fixed] {
-                    for objective in [Objective::Energy, Objective::Reserve] {
-                        for threshold in [1, usize::MAX] {
-                            let o = Options {
-                                mode,
-                                objective,
-                                drone_energy: true,
-                                parallel_threshold: threshold,
-                            };
-                            let c = Cancel::new();
-                            let fast = select_best_with(&m, &s, &o, &c, true).unwrap();
-                            let general = select_best_with(&m, &s, &o, &c, false).unwrap();
-                            let (a, b) = (&fast.selection, &general.selection);
-                            let bits =
-                                |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                            assert_eq!(a.selected, b.selected, "n={n}");
-                            assert_eq!(a.formation, b.formation, "n={n}");
-                            assert_eq!(a.reason, b.reason);
-                            assert_eq!(bits(&a.energy_j), bits(&b.energy_j));
-                            assert_eq!(bits(&a.worst_fraction), bits(&b.worst_fraction));
-                            assert_eq!(bits(&a.min_reserve_j), bits(&b.min_reserve_j));
-                            assert_eq!(
-                                bits(a.drone_energy_j.as_ref().unwrap()),
-                                bits(b.drone_energy_j.as_ref().unwrap())
-                            );
-                            assert_eq!(fast.assignment, general.assignment, "n={n}");
-                        }
-                    }
-                }
+                let c = Cancel::new();
+                super::tests::assert_paths_agree(
+                    |o, fast| select_best_with(&m, &s, o, &c, fast).unwrap(),
+                    &format!("n={n}"),
+                );
             }
         }
         assert!(at_ends > 1000, "only {at_ends} services at range ends");
