@@ -89,6 +89,20 @@ struct Out<'a> {
     drone_energy_j: Option<&'a mut [f64]>,
 }
 
+impl Out<'_> {
+    /// Service `j`'s outputs: formation `f`, swarm energy (J), and `(all drones fit, worst
+    /// fraction, worst reserve (J))`.
+    #[inline(always)]
+    fn put(&mut self, j: usize, f: usize, energy_j: f64, (ok, worst, res): (bool, f64, f64)) {
+        self.selected[j] = ok;
+        self.formation[j] = f as i8;
+        self.energy_j[j] = energy_j;
+        self.reason[j] = if ok { REASON_OK } else { REASON_BATTERY };
+        self.worst_fraction[j] = worst;
+        self.min_reserve_j[j] = res;
+    }
+}
+
 /// The formation under `Reserve` with the best assignment: first argmax of the best-assignment
 /// reserve, skipping formations whose bound cannot beat the best so far. Returns it and its value.
 #[inline]
@@ -223,11 +237,11 @@ fn run_chunk_k<const K: usize>(
     s: &Services,
     start: usize,
     (fixed, objective): (Option<usize>, Objective),
-    out: Out,
+    mut out: Out,
 ) -> Option<Bad> {
     let n_drones = model.n_drones;
     let nd = model.n_directions as i64;
-    let mut drone = out.drone_energy_j;
+    let mut drone = out.drone_energy_j.take();
     let mut bad = None;
     let mut sigma = [0u8; crate::formation::MAX_DRONES];
     let sigma = &mut sigma[..n_drones];
@@ -287,12 +301,7 @@ fn run_chunk_k<const K: usize>(
                 for (x, &p) in arow.iter_mut().zip(a.sigma.iter()) {
                     *x = p as i8;
                 }
-                out.selected[j] = ok;
-                out.formation[j] = f as i8;
-                out.energy_j[j] = model.swarm_energy(f, d, t, sf);
-                out.reason[j] = if ok { REASON_OK } else { REASON_BATTERY };
-                out.worst_fraction[j] = worst;
-                out.min_reserve_j[j] = res;
+                out.put(j, f, model.swarm_energy(f, d, t, sf), (ok, worst, res));
                 continue;
             }
         }
@@ -330,12 +339,7 @@ fn run_chunk_k<const K: usize>(
         for (a, &p) in arow.iter_mut().zip(sigma.iter()) {
             *a = p as i8;
         }
-        out.selected[j] = ok;
-        out.formation[j] = f as i8;
-        out.energy_j[j] = model.swarm_energy(f, d, t, sf);
-        out.reason[j] = if ok { REASON_OK } else { REASON_BATTERY };
-        out.worst_fraction[j] = worst;
-        out.min_reserve_j[j] = res;
+        out.put(j, f, model.swarm_energy(f, d, t, sf), (ok, worst, res));
     }
     bad
 }
