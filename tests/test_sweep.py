@@ -288,6 +288,33 @@ def test_route_batch_command(sky: sf.Skyway, tmp_path: Path, capsys: pytest.Capt
     assert "3 requests" in capsys.readouterr().out
 
 
+def test_route_batch_with_rotation_in_flight(sky: sf.Skyway, tmp_path: Path) -> None:
+    """``--assignment best`` reaches the planner: the rows equal ``Planner(assignment="best")``'s, and no
+    request is slower than with the default; a bad budget is a one-line error naming the option."""
+    from sdaas_fast.cli import main
+
+    pairs = [(sky.node_id(0), sky.node_id(k)) for k in (100, 900, 1700, 2500)]
+    req = tmp_path / "req.csv"
+    req.write_text("source,target\n" + "".join(f"{a},{b}\n" for a, b in pairs))
+    swarm = ["--battery-level", "0.5,0.625,0.75,0.875,1", "--payload", "0.5,0,0.25,0.5,0"]
+    outs = {}
+    for a in ("fixed", "best"):
+        outs[a] = tmp_path / f"{a}.csv"
+        assert main(["route-batch", str(req), "-o", str(outs[a]), "--no-progress", "--assignment", a, *swarm]) == 0
+    fixed, best = pd.read_csv(outs["fixed"]), pd.read_csv(outs["best"])
+    sw = sf.Swarm(battery_level=[0.5, 0.625, 0.75, 0.875, 1], payload_kg=[0.5, 0, 0.25, 0.5, 0])
+    ref = Planner(sky.paper_wind(seed=0), swarm=sw, stations=Stations.random(sky),
+                  assignment="best").route_many(pairs, full=False)
+    np.testing.assert_array_equal(best["total_time_s"].to_numpy(), ref.total_time_s)
+    ok = fixed["feasible"].to_numpy()
+    assert ok.any() and (best["total_time_s"].to_numpy()[ok] <= fixed["total_time_s"].to_numpy()[ok]).all()
+    err = tmp_path / "never.csv"
+    with pytest.raises(SystemExit):
+        main(["route-batch", str(req), "-o", str(err), "--no-progress", "--assignment", "best",
+              "--rotation-max-labels", "x"])
+    assert not err.exists()
+
+
 # ----------------------------------------------------------------------------- pickles
 def _rt(x):  # type: ignore[no-untyped-def]
     return pickle.loads(pickle.dumps(x, protocol=pickle.HIGHEST_PROTOCOL))

@@ -207,6 +207,19 @@ def apply_wind(sky: Skyway, a: argparse.Namespace) -> Skyway:
     return sky.with_wind(read_wind(sky, a.wind_file))
 
 
+def assignment_args(g: argparse._ArgumentGroup) -> None:
+    """``--assignment`` and ``--rotation-max-labels`` of the routing commands (``route``, ``route-batch``)."""
+    from ..routing import DEFAULT_ROTATION_MAX_LABELS
+
+    g.add_argument("--assignment", choices=("fixed", "best"), default="fixed",
+                   help="who flies which formation position (Table 3: the drag differs by position). fixed: drone i "
+                        "flies position i (default, the paper); best: rotation in flight, the swarm may reassign "
+                        "positions before every service (never slower than fixed)")
+    g.add_argument("--rotation-max-labels", type=int, default=DEFAULT_ROTATION_MAX_LABELS, metavar="N",
+                   help="--assignment best: label budget of the search over every assignment that proves the "
+                        f"route optimal (default {DEFAULT_ROTATION_MAX_LABELS:,}; 0 skips it)")
+
+
 def model_args(g: argparse._ArgumentGroup) -> None:
     """``--wind-scaling`` and ``--table``."""
     g.add_argument("--wind-scaling", choices=("paper", "quadratic"), default="paper",

@@ -24,7 +24,6 @@ from ..io.stations import read_stations
 from ..routing import (
     DEFAULT_CHARGE_POWER_W,
     DEFAULT_PADS,
-    DEFAULT_ROTATION_MAX_LABELS,
     DEFAULT_STATION_SHARE,
     METHODS,
     Planner,
@@ -41,6 +40,7 @@ from .common import (
     _progress_enabled,
     _Stage,
     apply_wind,
+    assignment_args,
     build_model,
     load_network,
     model_args,
@@ -105,13 +105,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     g.add_argument("--formation-objective", choices=("energy", "reserve"), default="energy",
                    help="the selection objective that picks each service's formation (default energy)")
     g.add_argument("--method", choices=METHODS, default="exact", help="exact (default) or a Dijkstra baseline")
-    g.add_argument("--assignment", choices=("fixed", "best"), default="fixed",
-                   help="who flies which formation position (Table 3: the drag differs by position). fixed: drone i "
-                        "flies position i (default, the paper); best: rotation in flight, the swarm may reassign "
-                        "positions before every service (never slower than fixed)")
-    g.add_argument("--rotation-max-labels", type=int, default=DEFAULT_ROTATION_MAX_LABELS, metavar="N",
-                   help="--assignment best: label budget of the search over every assignment that proves the "
-                        f"route optimal (default {DEFAULT_ROTATION_MAX_LABELS:,}; 0 skips it)")
+    assignment_args(g)
     model_args(g)
     swarm_args(p)
     g = p.add_argument_group("output")

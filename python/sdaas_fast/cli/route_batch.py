@@ -15,7 +15,7 @@ from ..energy.swarm import Swarm
 from ..routing import DEFAULT_CHARGE_POWER_W, DEFAULT_PADS, DEFAULT_STATION_SHARE, METHODS, STATUS, Planner, Stations
 from ..scenarios.gridfile import read_requests
 from .common import _floats_list as _floats
-from .common import _Stage, load_network
+from .common import _Stage, assignment_args, load_network
 from .executor import EXECUTOR_HELP, executor, executor_args, progress_bar
 
 __all__ = ["COLUMNS", "add_parser", "run"]
@@ -55,6 +55,7 @@ def add_parser(subparsers: Any) -> None:
     g.add_argument("--objective", choices=("time", "energy"), default="time", help="time (default) or energy")
     g.add_argument("--mode", choices=("adaptive", "fixed"), default="adaptive", help="adaptive (default) or fixed")
     g.add_argument("--method", choices=METHODS, default="exact", help="exact (default) or a Dijkstra baseline")
+    assignment_args(g)
     g.add_argument("--battery-level", type=_floats, metavar="F[,F...]", help="battery level per drone, in (0, 1]")
     g.add_argument("--reserve", type=_floats, metavar="F[,F...]", help="reserve per drone, fraction of capacity")
     g.add_argument("--payload", type=_floats, metavar="KG[,KG...]", help="payload per drone (kg)")
@@ -86,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
             kw[name if name != "payload" else "payload_kg"] = v[0] if len(v) == 1 else np.array(v)
     swarm = Swarm(**kw) if kw else None
     pairs = read_requests(args.requests, sky)
-    planner = Planner(sky, swarm=swarm, mode=args.mode, stations=st)
+    planner = Planner(sky, swarm=swarm, mode=args.mode, stations=st, assignment=args.assignment,
+                      rotation_max_labels=args.rotation_max_labels)
     with executor(args) as client, progress_bar(args, len(pairs), "request", "routing") as tick:
         size = args.chunk_size or (None if client is not None else 256)
         with _Stage("routing", tick is None and sys.stderr.isatty() and not args.no_progress):
