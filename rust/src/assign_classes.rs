@@ -81,6 +81,9 @@ const GRID_BITS: u32 = 6;
 const GRID_LOW_BITS: u64 = 0x3F50_0000_0000_0000; // 2^-10
 const GRID_CELLS: usize = 30 << GRID_BITS;
 
+/// Flag of a grid entry whose whole cell lies inside its range (no comparison needed).
+const INSIDE: u32 = 1 << 31;
+
 /// The grid cell of `t >= 0` (may be past the grid).
 #[inline(always)]
 fn cell(t: f64) -> usize {
@@ -172,18 +175,26 @@ impl<const K: usize> AssignClasses<K> {
         }
         // the range holding t: from its grid cell on (t >= 0), else by bisection
         let j = match r.grid.get(cell(t)) {
+            // the whole cell lies inside one safe range
+            Some(&e) if e & INSIDE != 0 => (e & !INSIDE) as usize,
             Some(&j0) => {
                 let mut j = j0 as usize;
                 while j < r.hi.len() && t >= r.hi[j] {
                     j += 1;
                 }
+                if j >= r.lo.len() || !(t > r.lo[j] && t < r.hi[j]) {
+                    return None;
+                }
                 j
             }
-            None => r.lo.partition_point(|&lo| lo < t).checked_sub(1)?,
+            None => {
+                let j = r.lo.partition_point(|&lo| lo < t).checked_sub(1)?;
+                if t >= r.hi[j] {
+                    return None;
+                }
+                j
+            }
         };
-        if j >= r.lo.len() || !(t > r.lo[j] && t < r.hi[j]) {
-            return None;
-        }
         #[cfg(test)]
         tests::HITS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         // computed on the range's first service (every t of the range has this answer)
@@ -266,8 +277,11 @@ impl<const K: usize> AssignClasses<K> {
         let answer = lo.iter().map(|_| OnceLock::new()).collect();
         let grid = (0..GRID_CELLS)
             .map(|g| {
-                let start = cell_start(g);
-                hi.partition_point(|&h| h <= start) as u32
+                let (start, end) = (cell_start(g), cell_start(g + 1));
+                let j = hi.partition_point(|&h| h <= start);
+                // every t of the cell (start <= t < end) is then inside range j
+                let inside = j < lo.len() && lo[j] < start && hi[j] >= end;
+                j as u32 | if inside { INSIDE } else { 0 }
             })
             .collect();
         Ranges {
