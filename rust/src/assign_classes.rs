@@ -55,8 +55,19 @@ const WIDEN: f64 = 1.0 / (1u64 << 40) as f64;
 pub(crate) struct Solved<const K: usize> {
     pub(crate) sigma: [u8; K],
     worst: u8,
+    /// The drone of the largest fraction `E_i / available_i` on the whole range, when proven
+    /// (else [`NO_DRONE`]).
+    fraction: u8,
     power: [f64; K],
 }
+
+/// No proven drone.
+const NO_DRONE: u8 = u8::MAX;
+
+/// How far (relative) the largest `y_i / available_i` must lead every other drone that is not
+/// identical to it, for its drone to give the largest fraction at every `t` (two roundings are
+/// `2^-52`).
+const FRACTION_MARGIN: f64 = 1.0 / (1u64 << 40) as f64;
 
 /// One class and formation: the safe ranges of `t` (s) and their answers.
 struct Ranges<const K: usize> {
@@ -118,6 +129,14 @@ impl<const K: usize> Solved<K> {
         row: Option<&mut [f64]>,
     ) -> (bool, f64, f64) {
         let (av, inv) = (&model.available_j[..K], &model.inv_available[..K]);
+        if row.is_none() && self.fraction != NO_DRONE {
+            // the two drones that give the worst reserve and the worst fraction (proven for
+            // the range), with the loop's operations: the same values bit for bit. Every drone
+            // fits iff the worst reserve is >= 0 (the sign of a difference is exact).
+            let (w, m) = (self.worst as usize, self.fraction as usize);
+            let min_res = av[w] - t * self.power[w];
+            return (min_res >= 0.0, (t * self.power[m]) * inv[m], min_res);
+        }
         let mut e = [0f64; K];
         let mut ok = true;
         let mut worst = f64::NEG_INFINITY;
@@ -218,10 +237,12 @@ impl<const K: usize> AssignClasses<K> {
         let worst = (0..K)
             .find(|&i| m.at(i, sigma[i] as usize).to_bits() == v.to_bits())
             .expect("the best value is one drone's reserve");
+        let power: [f64; K] = std::array::from_fn(|i| y[i * K + sigma[i] as usize]);
         Solved {
             sigma,
             worst: worst as u8,
-            power: std::array::from_fn(|i| y[i * K + sigma[i] as usize]),
+            fraction: fraction_drone(&power, &model.inv_available[..K]),
+            power,
         }
     }
 
@@ -291,6 +312,26 @@ impl<const K: usize> AssignClasses<K> {
             y,
             grid,
         }
+    }
+}
+
+/// The drone whose fraction `t y_i / available_i` is the largest at every `t >= 0`, bit for bit
+/// the loop's maximum: no power negative or `-0` (no signed zeros or sign changes), and its
+/// `y_i / available_i` ahead of every drone that is not identical to it by [`FRACTION_MARGIN`];
+/// else [`NO_DRONE`].
+fn fraction_drone(power: &[f64], inv: &[f64]) -> u8 {
+    if power.iter().any(|y| y.is_sign_negative()) {
+        return NO_DRONE;
+    }
+    let p: Vec<f64> = power.iter().zip(inv).map(|(&y, &v)| y * v).collect();
+    let m = (0..p.len()).fold(0, |m, i| if p[i] > p[m] { i } else { m });
+    let clear = (0..p.len()).all(|i| {
+        (power[i] == power[m] && inv[i] == inv[m]) || p[m] - p[i] > FRACTION_MARGIN * (p[m] + p[i])
+    });
+    if clear {
+        m as u8
+    } else {
+        NO_DRONE
     }
 }
 

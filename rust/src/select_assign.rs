@@ -474,19 +474,24 @@ mod tests {
     use crate::formation::FormationTable;
     use crate::wind::Scaling;
 
-    /// Every mode, objective and thread setting: `run(options, fast)` with `fast` true and false
-    /// give the same outputs, bit for bit.
+    /// Every mode, objective, thread setting and with or without the per-drone energies:
+    /// `run(options, fast)` with `fast` true and false give the same outputs, bit for bit.
     pub(super) fn assert_paths_agree(
         run: impl Fn(&Options, bool) -> AssignedSelection,
         label: &str,
     ) {
         for mode in [Mode::Adaptive, Mode::Fixed] {
             for objective in [Objective::Energy, Objective::Reserve] {
-                for threshold in [1, usize::MAX] {
+                for (threshold, drone_energy) in [
+                    (1, true),
+                    (usize::MAX, true),
+                    (1, false),
+                    (usize::MAX, false),
+                ] {
                     let o = Options {
                         mode,
                         objective,
-                        drone_energy: true,
+                        drone_energy,
                         parallel_threshold: threshold,
                     };
                     let (fast, general) = (run(&o, true), run(&o, false));
@@ -498,11 +503,9 @@ mod tests {
                     assert_eq!(bits(&a.energy_j), bits(&b.energy_j), "{label}");
                     assert_eq!(bits(&a.worst_fraction), bits(&b.worst_fraction), "{label}");
                     assert_eq!(bits(&a.min_reserve_j), bits(&b.min_reserve_j), "{label}");
-                    assert_eq!(
-                        bits(a.drone_energy_j.as_ref().unwrap()),
-                        bits(b.drone_energy_j.as_ref().unwrap()),
-                        "{label}"
-                    );
+                    let per_drone = |x: &Selection| x.drone_energy_j.as_deref().map(bits);
+                    assert_eq!(per_drone(a), per_drone(b), "{label}");
+                    assert_eq!(a.drone_energy_j.is_some(), drone_energy, "{label}");
                     assert_eq!(fast.assignment, general.assignment, "{label}");
                     assert_eq!(a.fixed, b.fixed, "{label}");
                 }
