@@ -115,22 +115,11 @@ impl<const K: usize> Swarm<K> {
         &self.orders[j]
     }
 
-    /// The drones by slack at `t`, computed (ties by index).
+    /// The drones by slack at `t`, computed (ties by index): [`super::SlackOrder`].
     fn slack_order_at(&self, t: f64) -> ([u8; K], [u8; K]) {
-        let mut slack = [0f64; K];
-        for i in 0..K {
-            slack[i] = self.avail[i] - t * self.base[i];
-        }
-        let (mut drones, mut place) = ([0u8; K], [0u8; K]);
-        for i in 0..K {
-            let mut r = 0u8;
-            for j in 0..K {
-                r += ((slack[j] < slack[i]) | ((slack[j] == slack[i]) & (j < i))) as u8;
-            }
-            place[i] = r;
-            drones[r as usize] = i as u8;
-        }
-        (drones, place)
+        let o = super::SlackOrder::new(&self.avail, &self.base, t);
+        let k = |v: &[u8]| -> [u8; K] { v[..K].try_into().expect("K drones") };
+        (k(&o.drones), k(&o.place))
     }
 
     /// Every reserve `R[i][p] = available_i - t * (P_fr_i + s * P_a[p])` (J) of formation and
@@ -193,8 +182,6 @@ impl<const K: usize> Swarm<K> {
         if proven {
             v0
         } else {
-            #[cfg(test)]
-            FALLBACKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             let nd = model.n_directions;
             super::service(model, orders, m.fd / nd, m.fd % nd, t, s).value_exact(v0)
         }
@@ -306,10 +293,6 @@ pub(crate) struct Reserves<const K: usize> {
     /// `r[i][p]`: drone `i`'s reserve in position `p` (J); positions `K..8` are padding.
     r: [[f64; LEX_MAX_DRONES]; K],
 }
-
-#[cfg(test)]
-pub(crate) static FALLBACKS: std::sync::atomic::AtomicUsize =
-    std::sync::atomic::AtomicUsize::new(0);
 
 /// The fast path for the model's swarm size, when there is one.
 pub(crate) enum Fast {
