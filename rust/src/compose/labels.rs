@@ -10,6 +10,11 @@ use super::options::RouteObjective;
 pub(super) const NONE: u32 = u32::MAX;
 /// The `via` of a label made by charging.
 pub(super) const CHARGE: u32 = u32::MAX - 1;
+/// The assignment entry of a label from which the swarm takes off in any assignment at no
+/// rotation cost (the start, a charging stop): every entry of its `sigma` is this.
+pub(super) const FREE: u8 = u8::MAX;
+/// The dominance code of such a label ([`Step::code`]).
+pub(super) const FREE_CODE: u64 = u64::MAX;
 
 impl Composer {
     /// Adds a label at `node` unless one there dominates it; removes those it dominates.
@@ -36,6 +41,9 @@ impl Composer {
         // and every sum is taken in the same order), so it filters before the vector compare
         let sum: f64 = bat.iter().sum();
         let energy = objective == RouteObjective::Energy;
+        // the rotation cost (s): a label whose assignment differs from another's may need one
+        // more reassignment than it (docs/compose.md, "Rotation in flight"); 0 without
+        let rot = (self.options.rotation_s(), step.code);
         let slot = lists.slot_of(node);
         let Lists {
             lists: all, doomed, ..
@@ -54,16 +62,25 @@ impl Composer {
         for blk in (0..len.div_ceil(8)).rev() {
             let k0 = blk * 8;
             let m = (len - k0).min(8);
-            let (os, ot, oe) = (
+            let (os, ot, oe, oc) = (
                 &list.sum[k0..k0 + m],
                 &list.t[k0..k0 + m],
                 &list.e[k0..k0 + m],
+                &list.code[k0..k0 + m],
             );
             // a constant trip count for full blocks, so the compiler vectorises them
             let (mut dom, mut rem) = if m == 8 {
-                block_masks(&os[..8], &ot[..8], &oe[..8], sum, t, e, energy)
+                block_masks(
+                    &os[..8],
+                    &ot[..8],
+                    &oe[..8],
+                    &oc[..8],
+                    (sum, t, e),
+                    energy,
+                    rot,
+                )
             } else {
-                block_masks(os, ot, oe, sum, t, e, energy)
+                block_masks(os, ot, oe, oc, (sum, t, e), energy, rot)
             };
             while dom != 0 {
                 let k = k0 + dom.trailing_zeros() as usize;
@@ -92,7 +109,7 @@ impl Composer {
         if let Some(sg) = step.sigma {
             ar.sigma.extend_from_slice(sg);
         }
-        list.push(sum, t, e, bat, id);
+        list.push(sum, t, e, step.code, bat, id);
         Some(id)
     }
 }
@@ -100,25 +117,35 @@ impl Composer {
 /// How a new label came to be, beyond its battery: the canonical battery vector its dominance
 /// test reads (None: the battery itself) and, in a rotating search, the assignment flown on its
 /// service (stored in the arena; `None` in the fixed assignment's searches).
+///
+/// `code` says which labels' assignments are the same for the rotation cost: two labels of
+/// equal codes need no reassignment between them, [`FREE_CODE`] (the start, a charge) needs none
+/// to any, and any other pair may need one. 0 for every label when no rotation is charged.
 #[derive(Clone, Copy, Default)]
 pub(super) struct Step<'a> {
     pub(super) dom: Option<&'a [f64]>,
     pub(super) sigma: Option<&'a [u8]>,
+    pub(super) code: u64,
 }
 
 /// Bit `j` set in the first mask: label `j` of the block may dominate the new label (battery
 /// sum, time and, for the energy objective, energy); in the second: the new label may dominate
 /// it. The battery vectors decide.
+///
+/// With a rotation cost `r` (`rot = (r, new label's code)`), a label dominates another in time
+/// only if it is ahead by `r` too, unless it needs no reassignment to fly on as the other does
+/// (equal codes, or it is [`FREE_CODE`]): it can always reassign once, to the other's
+/// assignment, and then follow the other's continuation, whose later reassignments it shares.
+/// `r = 0` adds `+0.0` (the same comparisons).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn block_masks(
     os: &[f64],
     ot: &[f64],
     oe: &[f64],
-    sum: f64,
-    t: f64,
-    e: f64,
+    oc: &[u64],
+    (sum, t, e): (f64, f64, f64),
     energy: bool,
+    (r, code): (f64, u64),
 ) -> (u32, u32) {
     let (mut dom, mut rem) = (0u32, 0u32);
     for j in 0..os.len() {
@@ -127,8 +154,11 @@ fn block_masks(
         } else {
             (true, true)
         };
-        dom |= (((os[j] >= sum) & (ot[j] <= t) & a) as u32) << j;
-        rem |= (((sum >= os[j]) & (t <= ot[j]) & b) as u32) << j;
+        let same = oc[j] == code;
+        let pen_old = if same | (oc[j] == FREE_CODE) { 0.0 } else { r };
+        let pen_new = if same | (code == FREE_CODE) { 0.0 } else { r };
+        dom |= (((os[j] >= sum) & (ot[j] + pen_old <= t) & a) as u32) << j;
+        rem |= (((sum >= os[j]) & (t + pen_new <= ot[j]) & b) as u32) << j;
     }
     (dom, rem)
 }
@@ -150,16 +180,19 @@ struct NodeList {
     sum: Vec<f64>,
     t: Vec<f64>,
     e: Vec<f64>,
+    /// The rotation code per label ([`Step::code`]).
+    code: Vec<u64>,
     /// The battery vectors, `n` per label.
     bat: Vec<f64>,
     id: Vec<u32>,
 }
 
 impl NodeList {
-    fn push(&mut self, sum: f64, t: f64, e: f64, bat: &[f64], id: u32) {
+    fn push(&mut self, sum: f64, t: f64, e: f64, code: u64, bat: &[f64], id: u32) {
         self.sum.push(sum);
         self.t.push(t);
         self.e.push(e);
+        self.code.push(code);
         self.bat.extend_from_slice(bat);
         self.id.push(id);
     }
@@ -173,6 +206,7 @@ impl NodeList {
         self.sum.swap_remove(k);
         self.t.swap_remove(k);
         self.e.swap_remove(k);
+        self.code.swap_remove(k);
         self.id.swap_remove(k);
     }
 }
@@ -196,15 +230,15 @@ impl Lists {
     }
 
     /// Puts the start label in (no dominance test: the lists are empty); `dom`: its battery's
-    /// canonical form when it is not the battery itself (see [`Step`]).
-    pub(super) fn push_start(&mut self, ar: &Arena, id: u32, dom: Option<&[f64]>) {
+    /// canonical form when it is not the battery itself, `code` its rotation code (see [`Step`]).
+    pub(super) fn push_start(&mut self, ar: &Arena, id: u32, dom: Option<&[f64]>, code: u64) {
         let l = &ar.labels[id as usize];
         let bat = dom.unwrap_or(ar.battery(id));
         let node = l.node as usize;
         let sum: f64 = bat.iter().sum();
         let (t, e) = (l.t, l.e);
         let slot = self.slot_of(node);
-        self.lists[slot].push(sum, t, e, bat, id);
+        self.lists[slot].push(sum, t, e, code, bat, id);
     }
 }
 
@@ -224,7 +258,7 @@ pub(super) struct Arena {
     pub(super) labels: Vec<Label>,
     pub(super) battery: Vec<f64>,
     /// Rotating searches: the assignment of each label's service, `n` per label (the start's
-    /// and charges' entries are the identity, unused); empty otherwise.
+    /// and charges' entries are [`FREE`]); empty otherwise.
     pub(super) sigma: Vec<u8>,
 }
 

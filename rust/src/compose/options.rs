@@ -83,7 +83,7 @@ impl Method {
 /// [`Composer`](super::Composer) is built with besides the model, network and stations. Checked
 /// once by [`Options::new`] (the fixed formation's range against the table by `Composer::new`);
 /// read-only afterwards.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
     mode: Mode,
     formation_objective: Objective,
@@ -93,7 +93,12 @@ pub struct Options {
     warm_start: bool,
     assignment: Assignment,
     rotation_max_labels: usize,
+    /// Time charged per reassignment in flight (s, >= 0; `Best` only).
+    rotation_s: f64,
 }
+
+// rotation_s is finite and >= 0 (checked by `with_rotation_s`), so `==` is an equivalence
+impl Eq for Options {}
 
 impl Default for Options {
     /// Adaptive, energy objective, the default budgets.
@@ -107,6 +112,7 @@ impl Default for Options {
             warm_start: true,
             assignment: Assignment::Fixed,
             rotation_max_labels: DEFAULT_ROTATION_MAX_LABELS,
+            rotation_s: 0.0,
         }
     }
 }
@@ -152,6 +158,7 @@ impl Options {
             warm_start: true,
             assignment: Assignment::Fixed,
             rotation_max_labels: DEFAULT_ROTATION_MAX_LABELS,
+            rotation_s: 0.0,
         })
     }
 
@@ -169,6 +176,23 @@ impl Options {
         self.assignment = assignment;
         self.rotation_max_labels = rotation_max_labels;
         self
+    }
+
+    /// The same options with a rotation cost: `rotation_s` (s, finite and >= 0; default 0) is
+    /// added to the route's time whenever the assignment changes between two consecutive
+    /// services flown without landing. A charging stop lands the swarm: it takes off again in any
+    /// assignment at no cost, as it does at the source (docs/compose.md, "Rotation in flight").
+    /// Only `Assignment::Best` ever reassigns.
+    pub fn with_rotation_s(mut self, rotation_s: f64) -> Result<Options, CoreError> {
+        if !rotation_s.is_finite() || rotation_s < 0.0 {
+            return Err(CoreError::BadParameter {
+                arg: "rotation_s",
+                index: None,
+                message: format!("must be a finite number of seconds >= 0, got {rotation_s}"),
+            });
+        }
+        self.rotation_s = rotation_s + 0.0; // -0.0 -> +0.0
+        Ok(self)
     }
 
     /// The same options with the exact search's warm start on (the default) or off: on the
@@ -220,6 +244,10 @@ impl Options {
     }
     pub fn rotation_max_labels(&self) -> usize {
         self.rotation_max_labels
+    }
+    /// Time charged per reassignment in flight (s).
+    pub fn rotation_s(&self) -> f64 {
+        self.rotation_s
     }
 }
 

@@ -201,16 +201,45 @@ impl Rotation {
         ok
     }
 
-    /// Every assignment of service `k` that keeps each drone above its reserve from `bat`, once
-    /// per distinct outcome of positions of equal power (positions with the same aerodynamic
-    /// power are the same to every drone): `out` gets `(sigma, battery after)` pairs, flat (`n`
-    /// entries each).
+    /// The battery after service `k` flown with `sigma` from `bat`, in `nb`; false when a drone
+    /// falls below its reserve.
+    pub(super) fn fly(
+        &self,
+        k: usize,
+        (time_s, formation): (&[f64], &[i8]),
+        sigma: &[u8],
+        bat: &[f64],
+        nb: &mut [f64],
+    ) -> bool {
+        let sv = self.service(k, time_s, formation[k]);
+        let mut ok = true;
+        for i in 0..bat.len() {
+            let e = self.energy(i, sigma[i] as usize, sv);
+            ok &= e <= bat[i];
+            nb[i] = bat[i] - e;
+        }
+        ok
+    }
+
+    /// Whether some drones are interchangeable (the dominance test then compares canonical
+    /// battery vectors, see [`Rotation::canon`]).
+    pub(super) fn has_alike(&self) -> bool {
+        !self.groups.is_empty()
+    }
+
+    /// Every assignment of service `k` that keeps each drone above its reserve from `bat`; with
+    /// `distinct`, once per distinct outcome of positions of equal power (positions with the same
+    /// aerodynamic power are the same to every drone on this service; not with a rotation cost,
+    /// where which one a drone flies decides whether the next service needs a reassignment):
+    /// `out` gets `(sigma, battery after)` pairs, flat (`n` entries each).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn all(
         &self,
         k: usize,
         time_s: &[f64],
         formation: &[i8],
         bat: &[f64],
+        distinct: bool,
         sigmas: &mut Vec<u8>,
         out: &mut Vec<f64>,
     ) {
@@ -228,7 +257,7 @@ impl Rotation {
             n: usize,
             e: &[f64],
             aero: &[f64],
-            bat: &[f64],
+            (bat, distinct): (&[f64], bool),
             used: u64,
             sigma: &mut [u8],
             sigmas: &mut Vec<u8>,
@@ -244,14 +273,24 @@ impl Rotation {
                     continue;
                 }
                 // only the first free position of each power (equal columns give equal outcomes)
-                if (0..p).any(|q| used >> q & 1 == 0 && aero[q] == aero[p]) {
+                if distinct && (0..p).any(|q| used >> q & 1 == 0 && aero[q] == aero[p]) {
                     continue;
                 }
                 sigma[i] = p as u8;
-                dfs(i + 1, n, e, aero, bat, used | 1 << p, sigma, sigmas, out);
+                dfs(
+                    i + 1,
+                    n,
+                    e,
+                    aero,
+                    (bat, distinct),
+                    used | 1 << p,
+                    sigma,
+                    sigmas,
+                    out,
+                );
             }
         }
-        dfs(0, n, &e, aero, bat, 0, &mut sigma, sigmas, out);
+        dfs(0, n, &e, aero, (bat, distinct), 0, &mut sigma, sigmas, out);
     }
 
     /// The battery vector in canonical form for the dominance test: within each class of

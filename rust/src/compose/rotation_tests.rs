@@ -103,9 +103,22 @@ impl Case {
     }
 
     fn composer(&self, m: &EnergyModel, mode: Mode, a: Assignment, budget: usize) -> Composer {
+        self.composer_rotating(m, mode, (a, budget), 0.0)
+    }
+
+    /// [`Case::composer`] with a rotation cost of `rot_s` seconds.
+    fn composer_rotating(
+        &self,
+        m: &EnergyModel,
+        mode: Mode,
+        (a, budget): (Assignment, usize),
+        rot_s: f64,
+    ) -> Composer {
         let o = Options::new(mode, Objective::Energy, None, 1_000_000, 100_000_000)
             .unwrap()
-            .with_assignment(a, budget);
+            .with_assignment(a, budget)
+            .with_rotation_s(rot_s)
+            .unwrap();
         Composer::new(
             m,
             &Network {
@@ -160,6 +173,21 @@ fn brute(
     tgt: usize,
     obj: RouteObjective,
 ) -> Option<(f64, f64)> {
+    brute_rotating(m, c, case, (src, tgt), obj, 0.0)
+}
+
+/// [`brute`] with `rot_s` seconds added for every hop flown with another assignment than the
+/// hop before it, when no charge lies between them (cutting a cycle of a walk still never costs
+/// more: if the assignments before and after the cycle differ, the cycle changed it at least
+/// once).
+fn brute_rotating(
+    m: &EnergyModel,
+    c: &Composer,
+    case: &Case,
+    (src, tgt): (usize, usize),
+    obj: RouteObjective,
+    rot_s: f64,
+) -> Option<(f64, f64)> {
     let perms = permutations(c.n_drones);
     let mut best: Option<(f64, f64)> = None;
     #[allow(clippy::too_many_arguments)]
@@ -168,9 +196,8 @@ fn brute(
         c: &Composer,
         case: &Case,
         perms: &[Vec<usize>],
-        x: usize,
-        tgt: usize,
-        bat: Vec<f64>,
+        (x, tgt): (usize, usize),
+        (bat, last, rot_s): (Vec<f64>, Option<&[usize]>, f64),
         (t, e): (f64, f64),
         seg: &mut Vec<bool>,
         used: &mut Vec<bool>,
@@ -191,9 +218,8 @@ fn brute(
                 c,
                 case,
                 perms,
-                x,
-                tgt,
-                full,
+                (x, tgt),
+                (full, None, rot_s),
                 (t + ct, e),
                 &mut seg2,
                 used,
@@ -217,8 +243,14 @@ fn brute(
                     continue;
                 }
                 seg[y] = true;
-                let te = (t + c.time_s[s], e + c.energy_j[s]);
-                dfs(m, c, case, perms, y, tgt, nb, te, seg, used, found);
+                let turn = if last.is_some_and(|l| l != &sigma[..]) {
+                    rot_s
+                } else {
+                    0.0
+                };
+                let te = (t + c.time_s[s] + turn, e + c.energy_j[s]);
+                let next = (nb, Some(&sigma[..]), rot_s);
+                dfs(m, c, case, perms, (y, tgt), next, te, seg, used, found);
                 seg[y] = false;
             }
         }
@@ -241,9 +273,8 @@ fn brute(
         c,
         case,
         &perms,
-        src,
-        tgt,
-        start,
+        (src, tgt),
+        (start, None, rot_s),
         (0.0, 0.0),
         &mut seg,
         &mut used,
@@ -266,12 +297,16 @@ fn replay(m: &EnergyModel, c: &Composer, case: &Case, r: &Route) {
     assert_eq!(r.assignment.len(), r.services.len() * n);
     let mut bat = c.start_j.clone();
     let mut stops = r.stops.iter().peekable();
+    let (mut last, mut turns): (Option<&[u8]>, usize) = (None, 0);
     for (k, &s) in r.services.iter().enumerate() {
         if stops.peek().is_some_and(|st| st.position == k) {
             stops.next();
             bat = c.full_j.clone();
+            last = None;
         }
         let sigma = &r.assignment[k * n..(k + 1) * n];
+        turns += last.is_some_and(|l| l != sigma) as usize;
+        last = Some(sigma);
         let mut seen = vec![false; n];
         for &p in sigma {
             assert!(!seen[p as usize], "not a permutation: {sigma:?}");
@@ -287,6 +322,15 @@ fn replay(m: &EnergyModel, c: &Composer, case: &Case, r: &Route) {
             );
         }
     }
+    // the rotation time is the cost times the reassignments without a stop between
+    let rot_s = c.options.rotation_s();
+    assert_eq!(
+        r.rotation_time_s,
+        turns as f64 * rot_s,
+        "{turns} reassignments"
+    );
+    let total = r.travel_time_s + r.node_time_s + r.rotation_time_s;
+    assert!((r.total_time_s - total).abs() <= 1e-9 * total.max(1.0));
 }
 
 /// The rotating search equals the brute force over every assignment (proven optimal, with a
@@ -428,4 +472,85 @@ fn rotation_with_epsilon_keeps_its_promise() {
         }
     }
     assert!(checked >= 50, "only {checked}");
+}
+
+/// With a rotation cost (`rotation_s` > 0) the rotating search equals the brute force that
+/// charges it on every reassignment without a stop between: proven optimal, never worse than the
+/// fixed assignment (which never reassigns), and its routes replay with their rotation time.
+/// The cost changes the answer on some requests (fewer reassignments, or a later arrival).
+#[test]
+fn rotation_cost_equals_brute_force() {
+    let mut rng = Rng(0x0707_2026);
+    let (mut checked, mut changed, mut turned, mut alike_cases) = (0, 0, 0, 0);
+    for case_no in 0..480 {
+        let n = 2 + rng.below(2);
+        let alike = case_no % 4 == 0;
+        let m = random_model(&mut rng, n, alike);
+        let case = Case::random(&mut rng, m.n_directions);
+        let mode = if case_no % 2 == 0 {
+            Mode::Adaptive
+        } else {
+            Mode::Fixed
+        };
+        let rot_s = [0.5, 5.0, 60.0, 1e6][case_no % 8 / 2];
+        let best = case.composer_rotating(&m, mode, (Assignment::Best, 1_000_000), rot_s);
+        let free = case.composer(&m, mode, Assignment::Best, 1_000_000);
+        let fixed = case.composer(&m, mode, Assignment::Fixed, 0);
+        let (src, tgt) = (rng.below(case.n), rng.below(case.n));
+        for obj in [RouteObjective::Time, RouteObjective::Energy] {
+            let r = best.route(src, tgt, obj, Method::Exact).unwrap();
+            match brute_rotating(&m, &best, &case, (src, tgt), obj, rot_s) {
+                None => assert_ne!(r.status, Status::Ok, "case {case_no}: {r:?}"),
+                Some((p, _)) => {
+                    assert_eq!(r.status, Status::Ok, "case {case_no} {obj:?}: brute {p}");
+                    let v = primary(&r, obj);
+                    assert!(
+                        (v - p).abs() <= 1e-9 * p.abs().max(1.0),
+                        "case {case_no} {obj:?} rotation {rot_s} s: {v} vs brute {p}"
+                    );
+                    assert!(
+                        r.optimal || r.stops.iter().any(|s| !s.exact),
+                        "case {case_no}"
+                    );
+                    replay(&m, &best, &case, &r);
+                    checked += 1;
+                    alike_cases += alike as usize;
+                    turned += (r.rotation_time_s > 0.0) as usize;
+                    if obj == RouteObjective::Time {
+                        let z = free.route(src, tgt, obj, Method::Exact).unwrap();
+                        assert!(z.total_time_s <= v * (1.0 + 1e-12), "case {case_no}");
+                        changed += (v > z.total_time_s * (1.0 + 1e-9)) as usize;
+                    }
+                }
+            }
+            let f = fixed.route(src, tgt, obj, Method::Exact).unwrap();
+            if f.status == Status::Ok {
+                assert_eq!(r.status, Status::Ok, "case {case_no}: fixed flies");
+                let (v, fv) = (primary(&r, obj), primary(&f, obj));
+                assert!(v <= fv * (1.0 + 1e-12), "case {case_no}: {v} > fixed {fv}");
+            }
+        }
+    }
+    eprintln!("checked {checked}, changed {changed}, turned {turned}, alike {alike_cases}");
+    assert!(checked >= 300, "only {checked} routes checked");
+    assert!(alike_cases >= 50, "only {alike_cases} with alike drones");
+    assert!(changed >= 8, "the cost changed only {changed} answers");
+    assert!(turned >= 8, "only {turned} routes reassign");
+}
+
+/// `rotation_s` must be a finite number of seconds >= 0.
+#[test]
+fn rotation_cost_is_checked() {
+    for bad in [-1.0, f64::NAN, f64::INFINITY] {
+        let e = Options::default().with_rotation_s(bad).unwrap_err();
+        assert!(e.to_string().contains("rotation_s"), "{e}");
+    }
+    assert_eq!(
+        Options::default()
+            .with_rotation_s(-0.0)
+            .unwrap()
+            .rotation_s()
+            .to_bits(),
+        0
+    );
 }

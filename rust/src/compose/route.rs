@@ -72,6 +72,10 @@ pub struct Route {
     pub travel_time_s: f64,
     /// Sum of node times (charge + wait) over the stops (s).
     pub node_time_s: f64,
+    /// Time spent reassigning positions in flight (s): the rotation cost times the number of
+    /// hops flown with another assignment than the hop before, without a stop between them
+    /// (`Options::with_rotation_s`); 0 without.
+    pub rotation_time_s: f64,
     /// Labels created by the search (a measure of its work).
     pub labels: usize,
     /// The exact search proved this route optimal. False for the baselines, for the exact
@@ -105,6 +109,7 @@ impl PartialEq for Route {
             && same(self.total_energy_j, o.total_energy_j)
             && same(self.travel_time_s, o.travel_time_s)
             && same(self.node_time_s, o.node_time_s)
+            && same(self.rotation_time_s, o.rotation_time_s)
             && self.labels == o.labels
             && self.optimal == o.optimal
             && same(self.lower_bound, o.lower_bound)
@@ -128,6 +133,7 @@ impl Route {
             total_energy_j: f64::NAN,
             travel_time_s: f64::NAN,
             node_time_s: f64::NAN,
+            rotation_time_s: f64::NAN,
             labels,
             optimal: false,
             lower_bound: f64::NAN,
@@ -188,12 +194,16 @@ impl Composer {
             total_energy_j: ar.labels[last as usize].e,
             travel_time_s: 0.0,
             node_time_s: 0.0,
+            rotation_time_s: 0.0,
             labels: ar.labels.len(),
             optimal: true,
             lower_bound: f64::NAN,
             elapsed_s: 0.0,
         };
         let mut buf = Vec::with_capacity(n);
+        // the assignment of the hop before (None: the start, or just after a stop)
+        let mut before: Option<&[u8]> = None;
+        let rot_s = self.options.rotation_s();
         for w in chain.windows(2) {
             let (p, c) = (w[0], w[1]);
             let lab = &ar.labels[c as usize];
@@ -215,6 +225,7 @@ impl Composer {
                 });
                 r.optimal &= sc.exact;
                 r.node_time_s += span;
+                before = None;
             } else {
                 let s = lab.via as usize;
                 r.nodes.push(lab.node as usize);
@@ -225,7 +236,13 @@ impl Composer {
                 r.travel_time_s += self.time_s[s];
                 if self.rot.is_some() {
                     match ar.sigma(c) {
-                        Some(sg) => r.assignment.extend_from_slice(sg),
+                        Some(sg) => {
+                            if before.is_some_and(|b| b != sg) && rot_s > 0.0 {
+                                r.rotation_time_s += rot_s;
+                            }
+                            before = Some(sg);
+                            r.assignment.extend_from_slice(sg)
+                        }
                         None => r.assignment.extend(0..n as u8),
                     }
                 }

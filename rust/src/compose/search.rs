@@ -6,7 +6,7 @@ use std::collections::BinaryHeap;
 use std::time::Instant;
 
 use super::bounds::{makespan_lb, Scratch};
-use super::labels::{Arena, Key2, Lists, Step, CHARGE, NONE};
+use super::labels::{Arena, Key2, Lists, Step, CHARGE, FREE, FREE_CODE, NONE};
 use super::network::Composer;
 use super::options::{Limits, RouteObjective};
 use super::rotation::Actions;
@@ -265,7 +265,32 @@ impl Composer {
         // within the tie tolerance of the least open key (every assignment variant of an
         // optimal route has the same key: settling those ties would enumerate them)
         let rotating = actions != Actions::Identity;
-        let identity: Vec<u8> = (0..n as u8).collect();
+        // the rotation cost (s), charged when the assignment changes between two services flown
+        // without landing (docs/compose.md); the labels the swarm takes off from in any
+        // assignment at no cost (the start, a charge) carry FREE
+        let rot_s = if rotating {
+            self.options.rotation_s()
+        } else {
+            0.0
+        };
+        let costly = rot_s > 0.0;
+        let free = vec![FREE; n];
+        let mut prev: Vec<u8> = Vec::with_capacity(n);
+        // assignments packed in a code, when equal codes are equal assignments of the same
+        // drones (no relabelling of alike drones in the dominance test); else one code per label
+        let packed = costly && n <= 8 && !self.rot.as_ref().is_some_and(|r| r.has_alike());
+        // the dominance code of a label flown with `sigma` (labels.rs, `Step::code`)
+        let code_of = |sigma: &[u8], id: usize| -> u64 {
+            if !costly {
+                0
+            } else if sigma[0] == FREE {
+                FREE_CODE
+            } else if packed {
+                sigma.iter().fold(0u64, |c, &p| c << 8 | p as u64)
+            } else {
+                1 << 62 | id as u64
+            }
+        };
         let mut canon_buf: Vec<f64> = Vec::with_capacity(n);
         let mut sigmas: Vec<u8> = Vec::new();
         let mut outs: Vec<f64> = Vec::new();
@@ -286,11 +311,11 @@ impl Composer {
         let l0 = ar.push(source as u32, NONE, NONE, 0.0, 0.0, &self.start_j);
         match (&self.rot, rotating) {
             (Some(rot), true) => {
-                ar.sigma.extend_from_slice(&identity);
+                ar.sigma.extend_from_slice(&free);
                 let dom = rot.canon(&self.start_j, &mut canon_buf).to_vec();
-                lists.push_start(&ar, l0, Some(&dom));
+                lists.push_start(&ar, l0, Some(&dom), code_of(&free, 0));
             }
-            _ => lists.push_start(&ar, l0, None),
+            _ => lists.push_start(&ar, l0, None, 0),
         }
         match key(&ar, l0) {
             Some(k) => heap.push(k),
@@ -414,7 +439,8 @@ impl Composer {
                         let step = match (&self.rot, rotating) {
                             (Some(rot), true) => Step {
                                 dom: Some(rot.canon(&full, &mut canon_buf)),
-                                sigma: Some(&identity),
+                                sigma: Some(&free),
+                                code: code_of(&free, 0),
                             },
                             _ => Step::default(),
                         };
@@ -436,6 +462,12 @@ impl Composer {
                 }
             }
             let cur = ar.battery(l).to_vec();
+            // the assignment the swarm flies on arrival (FREE: any, at no cost)
+            prev.clear();
+            if costly {
+                prev.extend_from_slice(ar.sigma(l).unwrap_or(&free));
+            }
+            let rotates = |sigma: &[u8]| costly && prev[0] != FREE && sigma != &prev[..];
             for &s in &self.adj[self.indptr[node]..self.indptr[node + 1]] {
                 let su = s as usize;
                 let y = self.v[su] as usize;
@@ -479,6 +511,11 @@ impl Composer {
                             continue;
                         }
                         outs.extend_from_slice(&nb);
+                        // with a rotation cost, keeping the assignment is a second candidate
+                        if rotates(&sigmas[..n]) && rot.fly(su, (t_s, fm), &prev, &cur, &mut nb) {
+                            sigmas.extend_from_slice(&prev);
+                            outs.extend_from_slice(&nb);
+                        }
                     }
                     (Actions::All, Some(rot)) => {
                         if !rot.flyable[su] {
@@ -489,14 +526,21 @@ impl Composer {
                             &self.time_s,
                             &self.formation,
                             &cur,
+                            !costly,
                             &mut sigmas,
                             &mut outs,
                         );
                     }
                 }
-                let t = lab.t + self.time_s[su];
+                let t0 = lab.t + self.time_s[su];
                 let en = lab.e + self.energy_j[su];
                 for (j, nb) in outs.chunks_exact(n).enumerate() {
+                    let sg = sigmas.get(j * n..(j + 1) * n);
+                    let t = if sg.is_some_and(rotates) {
+                        t0 + rot_s
+                    } else {
+                        t0
+                    };
                     if !self
                         .lower_bound(h, objective, y, t, en, nb)
                         .is_some_and(|(a, _)| a <= ub)
@@ -506,7 +550,8 @@ impl Composer {
                     let step = match (&self.rot, rotating) {
                         (Some(rot), true) => Step {
                             dom: Some(rot.canon(nb, &mut canon_buf)),
-                            sigma: Some(&sigmas[j * n..(j + 1) * n]),
+                            sigma: sg,
+                            code: sg.map_or(0, |sg| code_of(sg, ar.labels.len())),
                         },
                         _ => Step::default(),
                     };
