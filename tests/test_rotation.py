@@ -61,10 +61,11 @@ def instance(seed: int) -> dict:
             "target": int(rng.integers(0, n))}
 
 
-def replay(inst: dict, route: sf.Route) -> None:
+def replay(inst: dict, route: sf.Route, rotation_s: float = 0.0) -> None:
     """Flies the route again with the reference numbers: each hop's assignment is a permutation,
     each drone spends ``t (P_fr_i + s P_a[f, d, sigma(i)])``, stays above its reserve, and the
-    batteries, node times and totals are the route's."""
+    batteries, node times, reassignments (``rotation_s`` each, when the assignment changes with
+    no stop between) and totals are the route's."""
     sky, swarm, table = inst["sky"], inst["swarm"], inst["table"]
     planner = Planner(sky, swarm=swarm, table=table, mode=inst["mode"], assignment="best")
     model = sf.reference.selection._Model(swarm, table, "paper")
@@ -76,8 +77,11 @@ def replay(inst: dict, route: sf.Route) -> None:
     codes = sky.wind.codes_for(table)
     t = 0.0
     stops = {s.position: s for s in route.stops}
+    last = None
+    turns = 0
     for k in range(len(route.nodes)):
         if k in stops:
+            last = None
             node = route.node_index[k]
             jobs = [(cap - b) / sky.charge_power_w[node] if b < cap else 0.0 for b in battery]
             assert math.isclose(stops[k].node_time_s, makespan(jobs, int(sky.pads[node])), rel_tol=1e-9, abs_tol=1e-9)
@@ -87,6 +91,11 @@ def replay(inst: dict, route: sf.Route) -> None:
             j = int(route.services[k])
             sigma = route.assignment[k].tolist()
             assert sorted(sigma) == [0, 1, 2], sigma
+            if last is not None and sigma != last:
+                turns += 1
+                t += rotation_s
+            assert bool(route.rotated[k]) == (last is not None and sigma != last), (k, sigma, last)
+            last = sigma
             f = table.formations.index(route.formation[k])
             tt = sky.length_m[j] / model.v
             s = model.s(float(sky.wind.select_speed_mps[j]))
@@ -96,6 +105,10 @@ def replay(inst: dict, route: sf.Route) -> None:
             np.testing.assert_allclose(route.battery_j[k], battery, rtol=1e-9, atol=1e-6)
             t += svc["travel_s"][j]
     assert math.isclose(t, route.total_time_s, rel_tol=1e-9, abs_tol=1e-9)
+    assert route.rotation_time_s == turns * rotation_s
+    rows = route.rows()
+    assert math.isclose(rows[-1]["arrive_s"], route.total_time_s, rel_tol=1e-9, abs_tol=1e-9)
+    assert math.isclose(sum(r["rotate_s"] for r in rows), route.rotation_time_s, rel_tol=1e-12, abs_tol=1e-12)
 
 
 def test_rotation_equals_brute_force_over_every_assignment() -> None:
@@ -122,6 +135,66 @@ def test_rotation_equals_brute_force_over_every_assignment() -> None:
             gained += (not f.feasible) or r.value < f.value * (1 - 1e-9)
     assert checked >= 90, checked
     assert gained >= 5, gained
+
+
+def test_rotation_cost_equals_brute_force() -> None:
+    """``rotation_s`` > 0: the Rust search equals the reference enumeration that adds the cost to
+    every hop flown under another permutation than the hop before (no stop between), is proven
+    optimal, never slower than ``fixed`` (which never reassigns) nor faster than the free
+    rotation, and its routes replay with their reassignments."""
+    checked = changed = turned = 0
+    for seed in range(N_INSTANCES):
+        inst = instance(seed)
+        cost = (2.0, 30.0, 1e6)[seed % 3]
+        kw = {"swarm": inst["swarm"], "table": inst["table"], "mode": inst["mode"]}
+        best = Planner(inst["sky"], assignment="best", rotation_s=cost, **kw)
+        free = Planner(inst["sky"], assignment="best", **kw)
+        fixed = Planner(inst["sky"], **kw)
+        for objective in ("time", "energy"):
+            r = best.route(inst["source"], inst["target"], objective=objective)
+            ref = brute_force(inst["sky"], inst["source"], inst["target"], objective=objective, assignment="best",
+                              rotation_s=cost, **kw)
+            assert r.feasible == ref.feasible, (seed, objective, r, ref)
+            f = fixed.route(inst["source"], inst["target"], objective=objective)
+            if f.feasible:
+                assert r.value <= f.value * (1 + 1e-12), (seed, objective, r.value, f.value)
+            if not ref.feasible:
+                continue
+            want = ref.total_time_s if objective == "time" else ref.total_energy_j
+            assert math.isclose(r.value, want, rel_tol=REL, abs_tol=1e-9), (seed, objective, cost, r.value, want)
+            assert r.optimal and r.gap == 0.0, (seed, objective, r.gap)
+            replay(inst, r, cost)
+            checked += 1
+            turned += r.rotation_time_s > 0
+            if objective == "time":
+                z = free.route(inst["source"], inst["target"], objective=objective)
+                assert z.value <= r.value * (1 + 1e-12)
+                changed += r.value > z.value * (1 + 1e-9)
+    assert checked >= 90, checked
+    assert changed >= 3, changed
+    assert turned >= 3, turned
+
+
+def test_rotation_cost_option() -> None:
+    sky = sf.datasets.copenhagen()
+    for bad in (-1.0, math.nan, math.inf, "5"):
+        with pytest.raises(sf.InputError, match="rotation_s") as e:
+            Planner(sky, assignment="best", rotation_s=bad)  # type: ignore[arg-type]
+        assert e.value.arg == "rotation_s"
+    p = Planner(sky, swarm=sf.Swarm(**ASSIGNMENT_SWARM), assignment="best", rotation_s=20.0)  # type: ignore[arg-type]
+    assert p.options.rotation_s == 20.0 and p.rotation_s == 20.0
+    q = pickle.loads(pickle.dumps(p))
+    assert q.options.rotation_s == 20.0 and q.token() == p.token()
+    zero = Planner(sky, swarm=sf.Swarm(**ASSIGNMENT_SWARM), assignment="best")  # type: ignore[arg-type]
+    assert zero.token() != p.token()
+    # rotation_s=0 is the default: the same planner, the same token as before the option
+    assert Planner(sky, swarm=sf.Swarm(**ASSIGNMENT_SWARM), assignment="best", rotation_s=0.0).token() == zero.token()  # type: ignore[arg-type]
+    ids = sky.node_ids
+    a, b = p.route(ids[0], ids[500]), q.route(ids[0], ids[500])
+    assert a.nodes == b.nodes and a.total_time_s == b.total_time_s and a.rotation_time_s == b.rotation_time_s
+    z = zero.route(ids[0], ids[500])
+    assert z.rotation_time_s == 0.0 and z.total_time_s <= a.total_time_s * (1 + 1e-12)
+    assert "rotation_time_s" in a.geojson()["features"][0]["properties"]
 
 
 def test_fixed_brute_force_is_unchanged_by_the_option() -> None:

@@ -228,6 +228,7 @@ class ComposeOptions:
         station_graph_max_entries: int = ...,
         assignment: Assignment = "fixed",
         rotation_max_labels: int = ...,
+        rotation_s: float = ...,
     ) -> ComposeOptions: ...
     @property
     def mode(self) -> Mode: ...
@@ -243,6 +244,8 @@ class ComposeOptions:
     def assignment(self) -> Assignment: ...
     @property
     def rotation_max_labels(self) -> int: ...
+    @property
+    def rotation_s(self) -> float: ...
 
 @final
 class Composer:

@@ -119,6 +119,7 @@ class RouteArrays(TypedDict):
     total_energy_j: float
     travel_time_s: float
     node_time_s: float
+    rotation_time_s: float
     labels: int
     lower_bound: float
     """A proven lower bound of the optimum in the objective (s or J); NaN without one."""

@@ -208,7 +208,8 @@ def apply_wind(sky: Skyway, a: argparse.Namespace) -> Skyway:
 
 
 def assignment_args(g: argparse._ArgumentGroup) -> None:
-    """``--assignment`` and ``--rotation-max-labels`` of the routing commands (``route``, ``route-batch``)."""
+    """``--assignment``, ``--rotation-max-labels`` and ``--rotation-s`` of the routing commands (``route``,
+    ``route-batch``)."""
     from ..routing import DEFAULT_ROTATION_MAX_LABELS
 
     g.add_argument("--assignment", choices=("fixed", "best"), default="fixed",
@@ -218,6 +219,10 @@ def assignment_args(g: argparse._ArgumentGroup) -> None:
     g.add_argument("--rotation-max-labels", type=int, default=DEFAULT_ROTATION_MAX_LABELS, metavar="N",
                    help="--assignment best: label budget of the search over every assignment that proves the "
                         f"route optimal (default {DEFAULT_ROTATION_MAX_LABELS:,}; 0 skips it)")
+    g.add_argument("--rotation-s", type=float, default=0.0, metavar="S",
+                   help="--assignment best: time a reassignment in flight costs (s, default 0: free), added whenever "
+                        "the assignment changes between two services flown without landing (a charging stop lands "
+                        "the swarm: it takes off again in any assignment at no cost)")
 
 
 def model_args(g: argparse._ArgumentGroup) -> None:

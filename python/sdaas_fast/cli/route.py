@@ -175,7 +175,7 @@ def summary(r: Route, source: Any, target: Any) -> dict[str, Any]:
             "snap_m": {"source": r.source_snap_m, "target": r.target_snap_m},
             "nodes": r.nodes, "formation": list(r.formation), "total_time_s": r.total_time_s,
             "total_energy_j": r.total_energy_j, "travel_time_s": r.travel_time_s, "node_time_s": r.node_time_s,
-            "distance_m": r.distance_m, "optimal": r.optimal, "objective": r.objective, "mode": r.mode,
+            "rotation_time_s": r.rotation_time_s, "distance_m": r.distance_m, "optimal": r.optimal, "objective": r.objective, "mode": r.mode,
             "method": r.method, "assignment": None if r.assignment is None else r.assignment.tolist(),
             "lower_bound": r.lower_bound, "gap": r.gap,
             "stops": [{"node": s.node, "charge_s": s.charge_s, "wait_s": s.wait_s, "pads": s.pads,
@@ -214,7 +214,7 @@ def run(args: argparse.Namespace) -> int:
     planner = Planner(sky, swarm=swarm, table=table, mode=a.mode, stations=st, formation=a.formation,
                       formation_objective=a.formation_objective, wind_scaling=a.wind_scaling,
                       max_snap_m=math.inf if a.max_snap == math.inf else a.max_snap, assignment=a.assignment,
-                      rotation_max_labels=a.rotation_max_labels)
+                      rotation_max_labels=a.rotation_max_labels, rotation_s=a.rotation_s)
     # the first exact query on a network builds the station graph (seconds on Porto)
     with _Stage("routing", progress):
         r = planner.route(source, target, objective=a.objective, method=a.method)

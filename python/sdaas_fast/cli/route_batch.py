@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     swarm = Swarm(**kw) if kw else None
     pairs = read_requests(args.requests, sky)
     planner = Planner(sky, swarm=swarm, mode=args.mode, stations=st, assignment=args.assignment,
-                      rotation_max_labels=args.rotation_max_labels)
+                      rotation_max_labels=args.rotation_max_labels, rotation_s=args.rotation_s)
     with executor(args) as client, progress_bar(args, len(pairs), "request", "routing") as tick:
         size = args.chunk_size or (None if client is not None else 256)
         with _Stage("routing", tick is None and sys.stderr.isatty() and not args.no_progress):

@@ -88,10 +88,13 @@ def brute_force(
     wind_scaling: Scaling = "paper",
     formation: str | None = None,
     assignment: str = "fixed",
+    rotation_s: float = 0.0,
 ) -> ReferenceRoute:
     """The optimal route by enumeration (same arguments as :func:`sdaas_fast.compose`). With
     ``assignment="best"`` (rotation in flight) every hop is tried under every permutation of
-    drones to positions (``itertools.permutations``, so keep swarms small)."""
+    drones to positions (``itertools.permutations``, so keep swarms small); ``rotation_s`` (s)
+    is added to every hop flown under another permutation than the hop before it, unless the
+    swarm charged (landed) between them or the hop is the first."""
     swarm, table = resolve(swarm, table)
     st = resolve_stations(skyway, stations)
     speed, codes = service_wind(skyway, wind, table)
@@ -117,7 +120,7 @@ def brute_force(
     # per service the energy of each drone in each position: options[k] lists the per-drone
     # energy vectors of every assignment (one, the identity, under "fixed")
     perms = list(itertools.permutations(range(n))) if assignment == "best" else [tuple(range(n))]
-    options: list[list[list[float]]] = []
+    options: list[list[tuple[list[float], tuple[int, ...]]]] = []
     drone_e: list[list[float] | None] = []
     swarm_e: list[float] = []
     travel: list[float] = []
@@ -135,10 +138,12 @@ def brute_force(
         f = fixed if mode == "fixed" else model.select_formation(formation_objective, d, t, s)
         drone_e.append(model.drone_energies(f, d, t, s))
         swarm_e.append(model.swarm_energy(f, d, t, s))
-        # every assignment's energies, each distinct vector once (positions of equal power give
-        # equal vectors: the same outcomes, enumerated once)
-        vectors = {tuple(t * (model.base[i] + s * model.aero[f][d][p[i]]) for i in range(n)): None for p in perms}
-        options.append([list(x) for x in vectors])
+        # every assignment's energies; without a rotation cost each distinct vector once
+        # (positions of equal power give equal vectors: the same outcomes, enumerated once)
+        vectors = [(tuple(t * (model.base[i] + s * model.aero[f][d][p[i]]) for i in range(n)), p) for p in perms]
+        if not rotation_s:
+            vectors = list({v: p for v, p in reversed(vectors)}.items())
+        options.append([(list(v), p) for v, p in vectors])
 
     capacity = swarm.battery_mah * 3.6 * swarm.voltage_v
     level = np.asarray(swarm.battery_level, dtype=np.float64).tolist()
@@ -157,7 +162,7 @@ def brute_force(
         found.append((t, e, list(nodes), list(stops)))
 
     def walk(x: int, battery: list[float], t: float, e: float, in_segment: set[int], used: set[int],
-             nodes: list[int], stops: list[int]) -> None:
+             nodes: list[int], stops: list[int], last: tuple[int, ...] | None = None) -> None:
         if x == tgt:
             finish(t, e, nodes, stops)
             return
@@ -170,11 +175,12 @@ def brute_force(
             y = vs[k]
             if drone_e[k] is None or y in in_segment:
                 continue
-            for energies in options[k]:
+            for energies, perm in options[k]:
                 if any(energies[i] > battery[i] for i in range(n)):
                     continue  # some drone would go below its reserve
                 after = [battery[i] - energies[i] for i in range(n)]
-                walk(y, after, t + travel[k], e + swarm_e[k], in_segment | {y}, used, [*nodes, y], stops)
+                turn = rotation_s if last is not None and perm != last else 0.0
+                walk(y, after, t + travel[k] + turn, e + swarm_e[k], in_segment | {y}, used, [*nodes, y], stops, perm)
 
     walk(src, start, 0.0, 0.0, {src}, set(), [src], [])
     if not found:

@@ -144,7 +144,8 @@ def _checked_args(skyway: Skyway, *, swarm: Swarm | None = None, table: Formatio
                   station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES,
                   model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M,
                   assignment: Assignment = "fixed",
-                  rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS) -> tuple[dict[str, Any], int | None, np.ndarray, np.ndarray]:
+                  rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS,
+                  rotation_s: float = 0.0) -> tuple[dict[str, Any], int | None, np.ndarray, np.ndarray]:
     """The arguments of a :class:`Planner`, checked and resolved (energy model, stations,
     formation index), without building anything compiled."""
     if not isinstance(skyway, Skyway):
@@ -157,6 +158,10 @@ def _checked_args(skyway: Skyway, *, swarm: Swarm | None = None, table: Formatio
             or rotation_max_labels < 0):
         raise InputError(f"rotation_max_labels: expected an integer >= 0, got {rotation_max_labels!r}",
                          arg="rotation_max_labels")
+    if (isinstance(rotation_s, bool) or not isinstance(rotation_s, (int, float, np.integer, np.floating))
+            or not math.isfinite(rotation_s) or rotation_s < 0):
+        raise InputError(f"rotation_s: expected a finite number of seconds >= 0, got {rotation_s!r}",
+                         arg="rotation_s")
     if isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1:
         raise InputError(f"max_labels: expected an integer >= 1, got {max_labels!r}", arg="max_labels")
     if (isinstance(station_graph_max_entries, bool) or not isinstance(station_graph_max_entries, (int, np.integer))
@@ -185,6 +190,8 @@ def _checked_args(skyway: Skyway, *, swarm: Swarm | None = None, table: Formatio
         "formation_objective": formation_objective, "formation": formation, "max_labels": int(max_labels),
         "station_graph_max_entries": int(station_graph_max_entries),
         "assignment": assignment, "rotation_max_labels": int(rotation_max_labels)}
+    if rotation_s:  # only when set, so that the tokens of earlier planners stay the same
+        args["rotation_s"] = float(rotation_s)
     return args, fixed, speed, codes
 
 
@@ -195,7 +202,8 @@ def _token_of(a: dict[str, Any]) -> str:
     return content_token("Planner", a["skyway"].token(), wind, a["stations"].token(), a["model"].token(),
                          a["mode"], a["formation_objective"], a["formation"], a["max_labels"],
                          a["station_graph_max_entries"], a.get("assignment", "fixed"),
-                         a.get("rotation_max_labels", DEFAULT_ROTATION_MAX_LABELS))
+                         a.get("rotation_max_labels", DEFAULT_ROTATION_MAX_LABELS),
+                         *([a["rotation_s"]] if a.get("rotation_s") else []))
 
 
 def cached_planner(skyway: Skyway, *, max_snap_m: float = DEFAULT_MAX_SNAP_M, **kwargs: Any) -> Planner:
@@ -239,12 +247,12 @@ class Planner:
                  station_graph_max_entries: int = DEFAULT_STATION_GRAPH_MAX_ENTRIES,
                  model: EnergyModel | None = None, max_snap_m: float = DEFAULT_MAX_SNAP_M,
                  assignment: Assignment = "fixed",
-                 rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS) -> None:
+                 rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS, rotation_s: float = 0.0) -> None:
         self._setup(_checked_args(
             skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
             formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
             max_labels=max_labels, station_graph_max_entries=station_graph_max_entries, model=model,
-            assignment=assignment, rotation_max_labels=rotation_max_labels), max_snap_m)
+            assignment=assignment, rotation_max_labels=rotation_max_labels, rotation_s=rotation_s), max_snap_m)
 
     def _setup(self, checked: tuple[dict[str, Any], int | None, np.ndarray, np.ndarray], max_snap_m: float) -> None:
         a, fixed, speed, codes = checked
@@ -267,7 +275,9 @@ class Planner:
         self.assignment: Assignment = a.get("assignment", "fixed")
         self.options = _core.ComposeOptions(mode, formation_objective, fixed, int(max_labels),
                                             int(station_graph_max_entries), self.assignment,
-                                            int(a.get("rotation_max_labels", DEFAULT_ROTATION_MAX_LABELS)))
+                                            int(a.get("rotation_max_labels", DEFAULT_ROTATION_MAX_LABELS)),
+                                            float(a.get("rotation_s", 0.0)))
+        self.rotation_s = float(a.get("rotation_s", 0.0))
         self._core = _core.Composer(
             model.handle, skyway.n_nodes,
             np.ascontiguousarray(skyway.u, dtype=np.int64), np.ascontiguousarray(skyway.v, dtype=np.int64),
@@ -343,7 +353,7 @@ class Planner:
             energy_j=d["energy_j"], travel_s=d["travel_s"], battery_j=d["battery_j"], start_battery_j=d["start_battery_j"],
             capacity_j=self.capacity_j, stops=stops, total_time_s=float(d["total_time_s"]),
             total_energy_j=float(d["total_energy_j"]), travel_time_s=float(d["travel_time_s"]),
-            node_time_s=float(d["node_time_s"]), labels=int(d["labels"]), optimal=bool(d["optimal"]), length_m=np.asarray(sky.length_m)[svc],
+            node_time_s=float(d["node_time_s"]), rotation_time_s=float(d["rotation_time_s"]), labels=int(d["labels"]), optimal=bool(d["optimal"]), length_m=np.asarray(sky.length_m)[svc],
             lat=np.asarray(sky.lat)[idx], lon=np.asarray(sky.lon)[idx], source_snap_m=snap_m[0], target_snap_m=snap_m[1],
             lower_bound=float(d["lower_bound"]), elapsed_s=float(d["elapsed_s"]),
             assignment=d["assignment"],
@@ -607,6 +617,7 @@ def compose(
     time_limit_s: float | None = None,
     assignment: Assignment = "fixed",
     rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS,
+    rotation_s: float = 0.0,
 ) -> Route:
     """The best delivery route of the swarm from ``source`` to ``target`` (node ids or places).
 
@@ -650,6 +661,10 @@ def compose(
             ``rotation_max_labels`` (docs/compose.md, "Rotation in flight").
         rotation_max_labels: label budget of that search (``assignment="best"`` only; default
             :data:`DEFAULT_ROTATION_MAX_LABELS`; 0 skips it).
+        rotation_s: time a reassignment in flight costs (s, >= 0; default 0, free): added
+            whenever the assignment changes between two services flown without landing; after a
+            charging stop, and at the source, the swarm takes off in any assignment at no cost
+            (``route.rotation_time_s``; ``assignment="best"`` only, ``"fixed"`` never reassigns).
 
     Returns:
         A :class:`Route`; ``route.feasible`` is False with ``route.reason`` when there is none.
@@ -662,7 +677,7 @@ def compose(
     p = cached_planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
                        formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
                        max_labels=max_labels, model=model, max_snap_m=max_snap_m,
-                       assignment=assignment, rotation_max_labels=rotation_max_labels)
+                       assignment=assignment, rotation_max_labels=rotation_max_labels, rotation_s=rotation_s)
     return p.route(source, target, objective=objective, method=method, epsilon=epsilon, time_limit_s=time_limit_s)
 
 
@@ -691,6 +706,7 @@ def compose_many(
     time_limit_s: float | None = None,
     assignment: Assignment = "fixed",
     rotation_max_labels: int = DEFAULT_ROTATION_MAX_LABELS,
+    rotation_s: float = 0.0,
 ) -> RouteBatch:
     """:func:`compose` for many (source, target) pairs of node ids or places, run in parallel in
     Rust (rayon, GIL released). Results do not depend on ``threads``. Returns a
@@ -698,11 +714,11 @@ def compose_many(
     ``for route in batch``, and the summary arrays. ``progress``: a tqdm bar after 1 s. With ``client`` (a ``distributed.Client``) the pairs run
     in chunks of ``chunk_size`` on the Dask cluster (:meth:`Planner.route_many`); the routes
     come back in order, identical to the local run. ``epsilon`` and ``time_limit_s`` (per
-    request): see :func:`compose`. For
+    request), ``assignment``, ``rotation_max_labels`` and ``rotation_s``: see :func:`compose`. For
     summary arrays only (faster on large batches) use ``Planner(...).route_many(pairs, full=False)``."""
     p = cached_planner(skyway, swarm=swarm, table=table, mode=mode, stations=stations, wind=wind,
                        formation_objective=formation_objective, wind_scaling=wind_scaling, formation=formation,
                        max_labels=max_labels, model=model, max_snap_m=max_snap_m,
-                       assignment=assignment, rotation_max_labels=rotation_max_labels)
+                       assignment=assignment, rotation_max_labels=rotation_max_labels, rotation_s=rotation_s)
     return p.route_many(pairs, objective=objective, method=method, full=True, threads=threads, progress=progress,
                         client=client, chunk_size=chunk_size, epsilon=epsilon, time_limit_s=time_limit_s)

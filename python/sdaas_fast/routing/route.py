@@ -88,6 +88,10 @@ class Route:
             position each drone flew on each hop (``assignment[k, i]``; positions index the
             formation table's drones, Table 3's "Drone 1".."Drone 5"); None with ``"fixed"``
             (drone ``i`` flies position ``i`` throughout).
+        rotation_time_s: time spent reassigning positions in flight (s): the planner's
+            ``rotation_s`` times the hops flown with another assignment than the hop before
+            without a stop between (:attr:`rotated`); included in ``total_time_s``; 0 without a
+            rotation cost.
         source_snap_m, target_snap_m: when the source (target) was given as a place
             ``(lat, lon)``, the distance (m) from it to the node it was snapped to; None for a
             node id.
@@ -125,6 +129,21 @@ class Route:
     lower_bound: float = float("nan")
     elapsed_s: float = float("nan")
     assignment: np.ndarray | None = None
+    rotation_time_s: float = 0.0
+
+    @property
+    def rotated(self) -> np.ndarray:
+        """Per hop (bool): the swarm reassigned positions just before it, in flight (another
+        assignment than the hop before, with no stop between). All False with ``"fixed"``."""
+        n_hops = max(len(self.nodes) - 1, 0)
+        out = np.zeros(n_hops, dtype=bool)
+        if self.assignment is None or n_hops == 0:
+            return out
+        a = np.asarray(self.assignment)
+        stopped = {s.position for s in self.stops}
+        for k in range(1, n_hops):
+            out[k] = k not in stopped and not np.array_equal(a[k], a[k - 1])
+        return out
 
     @property
     def value(self) -> float:
@@ -186,6 +205,9 @@ class Route:
         out: list[dict[str, Any]] = []
         t = 0.0
         cs, ws = self.charge_s, self.wait_s
+        turned = self.rotated
+        # the time of one reassignment (s), spent at the node before the hop
+        each = self.rotation_time_s / int(turned.sum()) if turned.any() else 0.0
         for k, node in enumerate(self.nodes):
             row: dict[str, Any] = {"step": k, "node": node}
             if k == 0:
@@ -199,7 +221,8 @@ class Route:
             row["arrive_s"] = t
             row["charge_s"] = float(cs[k])
             row["wait_s"] = float(ws[k])
-            t += float(cs[k] + ws[k])
+            row["rotate_s"] = each if k < len(turned) and turned[k] else 0.0
+            t += float(cs[k] + ws[k]) + row["rotate_s"]
             row["depart_s"] = t
             out.append(row)
         return out
@@ -217,8 +240,10 @@ class Route:
         widths = [max(len(h), *(len(x[j]) for x in lines)) for j, h in enumerate(head)]
         fmt = "  ".join("{:>" + str(w) + "}" for w in widths)
         body = [fmt.format(*head)] + [fmt.format(*x) for x in lines]
+        turns = (f" + {self.rotation_time_s:.1f} s for {int(self.rotated.sum())} reassignments"
+                 if self.rotation_time_s > 0 else "")
         body.append(f"total: {self.total_time_s:.1f} s ({self.travel_time_s:.1f} s travel + {self.node_time_s:.1f} s at "
-                    f"{len(self.stops)} stops), {self.total_energy_j:.0f} J, {self.distance_m:.0f} m")
+                    f"{len(self.stops)} stops{turns}), {self.total_energy_j:.0f} J, {self.distance_m:.0f} m")
         return "\n".join(body)
 
     def geojson(self) -> dict[str, Any]:
@@ -235,7 +260,7 @@ class Route:
                                "nodes": [_jsonable(n) for n in self.nodes], "formation": list(self.formation),
                                "total_time_s": self.total_time_s, "total_energy_j": self.total_energy_j,
                                "travel_time_s": self.travel_time_s, "node_time_s": self.node_time_s,
-                               "distance_m": self.distance_m, "objective": self.objective, "mode": self.mode},
+                               "rotation_time_s": self.rotation_time_s, "distance_m": self.distance_m, "objective": self.objective, "mode": self.mode},
             })
             for s in self.stops:
                 feats.append({

@@ -74,6 +74,7 @@ fn route_dict<'py>(
     d.set_item("total_energy_j", r.total_energy_j)?;
     d.set_item("travel_time_s", r.travel_time_s)?;
     d.set_item("node_time_s", r.node_time_s)?;
+    d.set_item("rotation_time_s", r.rotation_time_s)?;
     d.set_item("labels", r.labels)?;
     d.set_item("lower_bound", r.lower_bound)?;
     d.set_item("elapsed_s", r.elapsed_s)?;
@@ -102,7 +103,8 @@ impl PyComposeOptions {
                         max_labels=Int::from(compose::DEFAULT_MAX_LABELS),
                         station_graph_max_entries=Int::from(compose::DEFAULT_STATION_GRAPH_MAX_ENTRIES),
                         assignment="fixed",
-                        rotation_max_labels=Int::from(compose::DEFAULT_ROTATION_MAX_LABELS)))]
+                        rotation_max_labels=Int::from(compose::DEFAULT_ROTATION_MAX_LABELS),
+                        rotation_s=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -113,6 +115,7 @@ impl PyComposeOptions {
         station_graph_max_entries: Int,
         assignment: &str,
         rotation_max_labels: Int,
+        rotation_s: f64,
     ) -> PyResult<Self> {
         let assign = crate::assign::Assignment::parse(assignment).or_raise(py)?;
         let rotation_max_labels = rotation_max_labels
@@ -139,7 +142,9 @@ impl PyComposeOptions {
             station_graph_max_entries,
         )
         .or_raise(py)?
-        .with_assignment(assign, rotation_max_labels);
+        .with_assignment(assign, rotation_max_labels)
+        .with_rotation_s(rotation_s)
+        .or_raise(py)?;
         Ok(PyComposeOptions { inner })
     }
 
@@ -170,6 +175,10 @@ impl PyComposeOptions {
     #[getter]
     fn rotation_max_labels(&self) -> usize {
         self.inner.rotation_max_labels()
+    }
+    #[getter]
+    fn rotation_s(&self) -> f64 {
+        self.inner.rotation_s()
     }
 }
 
