@@ -61,15 +61,18 @@ def depot_requests():  # type: ignore[no-untyped-def]
     return sky, sf.routing.Stations.random(sky, seed=2020), pairs
 
 
-@pytest.mark.parametrize("variant", ["fixed", "best", "best-no-exhaustive"])
+@pytest.mark.parametrize("variant", ["fixed", "best", "best-no-exhaustive", "best-rotation-1s", "best-rotation-10s"])
 def test_rotation_routes(benchmark, depot_requests, variant: str) -> None:  # type: ignore[no-untyped-def]
     """100 depot deliveries on Copenhagen-2732 (paper wind, 10 % stations), exact routes:
-    ``fixed`` beside ``best`` (default budget of the search over every assignment) and ``best``
-    with ``rotation_max_labels=0``. Extra info: mean delivery time, proven-optimal share."""
+    ``fixed`` beside ``best`` (default budget of the search over every assignment), ``best``
+    with ``rotation_max_labels=0``, and ``best`` with a rotation cost (``rotation_s`` 1 s and
+    10 s). Extra info: mean delivery time, proven-optimal share, reassignments per route."""
     sky, st, pairs = depot_requests
     a = "fixed" if variant == "fixed" else "best"
     budget = 0 if variant == "best-no-exhaustive" else sf.routing.DEFAULT_ROTATION_MAX_LABELS
-    p = sf.routing.Planner(sky, swarm=ROUTE_SWARM, stations=st, assignment=a, rotation_max_labels=budget)
+    cost = float(variant.split("-")[-1][:-1]) if "rotation" in variant else 0.0
+    p = sf.routing.Planner(sky, swarm=ROUTE_SWARM, stations=st, assignment=a, rotation_max_labels=budget,
+                           rotation_s=cost)
     p.prepare()
     benchmark.group = f"rotation routes copenhagen-2732 n={N_ROUTES}"
     b = benchmark.pedantic(lambda: p.route_many(pairs, by_index=True, full=False, progress=False),
@@ -78,5 +81,9 @@ def test_rotation_routes(benchmark, depot_requests, variant: str) -> None:  # ty
     benchmark.extra_info["feasible"] = int(ok.sum())
     benchmark.extra_info["mean_time_s"] = float(np.mean(np.asarray(b.total_time_s)[ok]))
     benchmark.extra_info["optimal_share"] = float(np.mean(np.asarray(b.optimal)[ok]))
+    full = p.route_many(pairs, by_index=True, full=True, progress=False)
+    benchmark.extra_info["reassignments_per_route"] = float(np.mean([r.rotated.sum() for r in full if r.feasible]))
+    benchmark.extra_info["rotation_time_s"] = float(np.mean([r.rotation_time_s for r in full if r.feasible]))
+    benchmark.extra_info["max_gap"] = float(np.max([r.gap for r in full if r.feasible]))
     benchmark.extra_info["labels_mean"] = float(np.mean(np.asarray(b.labels)))
     assert ok.any()

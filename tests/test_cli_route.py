@@ -60,3 +60,25 @@ def test_route_with_rotation_in_flight() -> None:
     assert p.returncode == 2 and "rotation_max_labels" in p.stderr and "Traceback" not in p.stderr
     p = sdaas("route", "--help")
     assert "--assignment" in p.stdout and "rotation in flight" in p.stdout
+    assert "--rotation-s" in p.stdout
+
+
+def test_route_with_a_rotation_cost() -> None:
+    """``--rotation-s``: each reassignment in flight costs that long; the JSON reports the time
+    spent on them (part of the total), the route is never faster than with free rotation nor
+    slower than ``fixed``, and a negative cost is a one-line error naming the option."""
+    args = ("route", "0", "50", "--json", "--battery-level", "0.5,0.625,0.75,0.875,1", "--payload", "0.5,0,0.25,0.5,0",
+            "--assignment", "best")
+    free = json.loads(sdaas(*args).stdout)
+    fixed = json.loads(sdaas(*args[:-2]).stdout)
+    p = sdaas(*args, "--rotation-s", "1")
+    assert p.returncode == 0, p.stderr
+    cost = json.loads(p.stdout)
+    # free rotation reassigns on most hops; at 1 s each the route keeps to a few (here 1)
+    assert free["rotation_time_s"] == 0.0 and cost["rotation_time_s"] >= 1.0 and cost["rotation_time_s"] % 1.0 == 0.0
+    assert 0.0 <= cost["gap"] < 0.05
+    total = cost["travel_time_s"] + cost["node_time_s"] + cost["rotation_time_s"]
+    assert abs(cost["total_time_s"] - total) <= 1e-9 * total
+    assert free["total_time_s"] <= cost["total_time_s"] * (1 + 1e-12) <= fixed["total_time_s"] * (1 + 1e-12) ** 2
+    p = sdaas("route", "0", "1", "--assignment", "best", "--rotation-s", "-1")
+    assert p.returncode == 2 and "rotation_s" in p.stderr and "Traceback" not in p.stderr

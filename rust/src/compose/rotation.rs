@@ -20,6 +20,9 @@ pub(super) enum Actions {
     /// position on every service), so the drone with the least margin takes the cheapest
     /// position; the plain bottleneck when that assignment does not fit.
     Lookahead,
+    /// With a rotation cost: the assignment flown on arrival when it keeps every drone above
+    /// its reserve (no reassignment), else the look-ahead bottleneck: reassign only when needed.
+    Sticky,
     /// Every assignment (exact; branches on up to `n!` per service).
     All,
 }

@@ -279,9 +279,12 @@ impl Composer {
         // assignments packed in a code, when equal codes are equal assignments of the same
         // drones (no relabelling of alike drones in the dominance test); else one code per label
         let packed = costly && n <= 8 && !self.rot.as_ref().is_some_and(|r| r.has_alike());
-        // the dominance code of a label flown with `sigma` (labels.rs, `Step::code`)
+        // the dominance code of a label flown with `sigma` (labels.rs, `Step::code`); only the
+        // search over every assignment needs the exact test: the bottleneck phases' dominance
+        // is a heuristic over their action sets anyway (their routes are incumbents)
+        let exact_codes = costly && actions == Actions::All;
         let code_of = |sigma: &[u8], id: usize| -> u64 {
-            if !costly {
+            if !exact_codes {
                 0
             } else if sigma[0] == FREE {
                 FREE_CODE
@@ -493,29 +496,33 @@ impl Composer {
                         }
                         outs.extend_from_slice(&nb);
                     }
-                    (Actions::Bottleneck | Actions::Lookahead, Some(rot)) => {
+                    (Actions::Bottleneck | Actions::Lookahead | Actions::Sticky, Some(rot)) => {
                         if !rot.flyable[su] {
                             continue;
                         }
                         sigmas.resize(n, 0);
                         let (t_s, fm) = (&self.time_s[..], &self.formation[..]);
-                        // look-ahead: each drone's margin towards the target first
-                        let ahead = actions == Actions::Lookahead && {
-                            margin.clear();
-                            margin.extend((0..n).map(|i| {
-                                cur[i] - h.target_j[y * n + i].min(self.full_j[i] * (1.0 + 1e-9))
-                            }));
-                            rot.bottleneck_by(su, t_s, fm, &margin, &cur, &mut sigmas, &mut nb)
-                        };
-                        if !ahead && !rot.bottleneck(su, t_s, fm, &cur, &mut sigmas, &mut nb) {
-                            continue;
+                        // sticky: keep the assignment when it fits
+                        let kept = actions == Actions::Sticky
+                            && prev.first().is_some_and(|&p| p != FREE)
+                            && rot.fly(su, (t_s, fm), &prev, &cur, &mut nb);
+                        if kept {
+                            sigmas.copy_from_slice(&prev);
+                        } else {
+                            // look-ahead: each drone's margin towards the target first
+                            let ahead = actions != Actions::Bottleneck && {
+                                margin.clear();
+                                margin.extend((0..n).map(|i| {
+                                    cur[i]
+                                        - h.target_j[y * n + i].min(self.full_j[i] * (1.0 + 1e-9))
+                                }));
+                                rot.bottleneck_by(su, t_s, fm, &margin, &cur, &mut sigmas, &mut nb)
+                            };
+                            if !ahead && !rot.bottleneck(su, t_s, fm, &cur, &mut sigmas, &mut nb) {
+                                continue;
+                            }
                         }
                         outs.extend_from_slice(&nb);
-                        // with a rotation cost, keeping the assignment is a second candidate
-                        if rotates(&sigmas[..n]) && rot.fly(su, (t_s, fm), &prev, &cur, &mut nb) {
-                            sigmas.extend_from_slice(&prev);
-                            outs.extend_from_slice(&nb);
-                        }
                     }
                     (Actions::All, Some(rot)) => {
                         if !rot.flyable[su] {
@@ -621,7 +628,12 @@ impl Composer {
             return done(best.unwrap_or(fixed), labels);
         }
         let mut g = fixed.clone();
-        for actions in [Actions::Lookahead, Actions::Bottleneck] {
+        // with a rotation cost, first the phase that reassigns only when it must
+        let sticky = (self.options.rotation_s() > 0.0).then_some(Actions::Sticky);
+        for actions in sticky
+            .into_iter()
+            .chain([Actions::Lookahead, Actions::Bottleneck])
+        {
             g = self.search_loop(
                 source,
                 target,
