@@ -333,6 +333,45 @@ fn replay(m: &EnergyModel, c: &Composer, case: &Case, r: &Route) {
     assert!((r.total_time_s - total).abs() <= 1e-9 * total.max(1.0));
 }
 
+/// A random 2- or 3-drone model (alike drones when `alike`), a random graph for it, and the
+/// mode of case `case_no` (Adaptive for even cases).
+fn random_instance(rng: &mut Rng, case_no: usize, alike: bool) -> (EnergyModel, Case, Mode) {
+    let n = 2 + rng.below(2);
+    let m = random_model(rng, n, alike);
+    let case = Case::random(rng, m.n_directions);
+    let mode = if case_no % 2 == 0 {
+        Mode::Adaptive
+    } else {
+        Mode::Fixed
+    };
+    (m, case, mode)
+}
+
+/// Route `r` against the brute force's optimum `b`: no route when it has none; else a route of
+/// the same value, proven optimal (unless a stop's node time is not), that replays. Returns
+/// the value when there is one.
+fn agrees(
+    m: &EnergyModel,
+    (c, case): (&Composer, &Case),
+    r: &Route,
+    (b, obj): (Option<(f64, f64)>, RouteObjective),
+    what: &str,
+) -> Option<f64> {
+    let Some((p, _)) = b else {
+        assert_ne!(r.status, Status::Ok, "{what}: {r:?}");
+        return None;
+    };
+    assert_eq!(r.status, Status::Ok, "{what}: brute {p}");
+    let v = primary(r, obj);
+    assert!(
+        (v - p).abs() <= 1e-9 * p.abs().max(1.0),
+        "{what}: {v} vs brute {p}"
+    );
+    assert!(r.optimal || r.stops.iter().any(|s| !s.exact), "{what}");
+    replay(m, c, case, r);
+    Some(v)
+}
+
 /// The rotating search equals the brute force over every assignment (proven optimal, with a
 /// zero gap), is never worse than the fixed assignment, and its routes replay.
 #[test]
@@ -340,15 +379,8 @@ fn rotation_equals_brute_force_over_every_assignment() {
     let mut rng = Rng(0x5eed_2026);
     let (mut checked, mut gained, mut alike_cases) = (0, 0, 0);
     for case_no in 0..160 {
-        let n = 2 + rng.below(2);
         let alike = case_no % 3 == 0;
-        let m = random_model(&mut rng, n, alike);
-        let case = Case::random(&mut rng, m.n_directions);
-        let mode = if case_no % 2 == 0 {
-            Mode::Adaptive
-        } else {
-            Mode::Fixed
-        };
+        let (m, case, mode) = random_instance(&mut rng, case_no, alike);
         let best = case.composer(&m, mode, Assignment::Best, 1_000_000);
         let fixed = case.composer(&m, mode, Assignment::Fixed, 0);
         let (src, tgt) = (rng.below(case.n), rng.below(case.n));
@@ -356,24 +388,11 @@ fn rotation_equals_brute_force_over_every_assignment() {
             let r = best.route(src, tgt, obj, Method::Exact).unwrap();
             let f = fixed.route(src, tgt, obj, Method::Exact).unwrap();
             let b = brute(&m, &best, &case, src, tgt, obj);
-            match b {
-                None => assert_ne!(r.status, Status::Ok, "case {case_no}: {r:?}"),
-                Some((p, _)) => {
-                    assert_eq!(r.status, Status::Ok, "case {case_no} {obj:?}: brute {p}");
-                    let v = primary(&r, obj);
-                    assert!(
-                        (v - p).abs() <= 1e-9 * p.abs().max(1.0),
-                        "case {case_no} {obj:?}: {v} vs brute {p}"
-                    );
-                    assert!(
-                        r.optimal || r.stops.iter().any(|s| !s.exact),
-                        "case {case_no}"
-                    );
-                    assert!(r.lower_bound <= v && r.lower_bound >= v * (1.0 - 1e-9));
-                    replay(&m, &best, &case, &r);
-                    checked += 1;
-                    alike_cases += alike as usize;
-                }
+            let what = format!("case {case_no} {obj:?}");
+            if let Some(v) = agrees(&m, (&best, &case), &r, (b, obj), &what) {
+                assert!(r.lower_bound <= v && r.lower_bound >= v * (1.0 - 1e-9));
+                checked += 1;
+                alike_cases += alike as usize;
             }
             if f.status == Status::Ok {
                 assert_eq!(
@@ -483,15 +502,8 @@ fn rotation_cost_equals_brute_force() {
     let mut rng = Rng(0x0707_2026);
     let (mut checked, mut changed, mut turned, mut alike_cases) = (0, 0, 0, 0);
     for case_no in 0..480 {
-        let n = 2 + rng.below(2);
         let alike = case_no % 4 == 0;
-        let m = random_model(&mut rng, n, alike);
-        let case = Case::random(&mut rng, m.n_directions);
-        let mode = if case_no % 2 == 0 {
-            Mode::Adaptive
-        } else {
-            Mode::Fixed
-        };
+        let (m, case, mode) = random_instance(&mut rng, case_no, alike);
         let rot_s = [0.5, 5.0, 60.0, 1e6][case_no % 8 / 2];
         let best = case.composer_rotating(&m, mode, (Assignment::Best, 1_000_000), rot_s);
         let free = case.composer(&m, mode, Assignment::Best, 1_000_000);
@@ -499,28 +511,16 @@ fn rotation_cost_equals_brute_force() {
         let (src, tgt) = (rng.below(case.n), rng.below(case.n));
         for obj in [RouteObjective::Time, RouteObjective::Energy] {
             let r = best.route(src, tgt, obj, Method::Exact).unwrap();
-            match brute_rotating(&m, &best, &case, (src, tgt), obj, rot_s) {
-                None => assert_ne!(r.status, Status::Ok, "case {case_no}: {r:?}"),
-                Some((p, _)) => {
-                    assert_eq!(r.status, Status::Ok, "case {case_no} {obj:?}: brute {p}");
-                    let v = primary(&r, obj);
-                    assert!(
-                        (v - p).abs() <= 1e-9 * p.abs().max(1.0),
-                        "case {case_no} {obj:?} rotation {rot_s} s: {v} vs brute {p}"
-                    );
-                    assert!(
-                        r.optimal || r.stops.iter().any(|s| !s.exact),
-                        "case {case_no}"
-                    );
-                    replay(&m, &best, &case, &r);
-                    checked += 1;
-                    alike_cases += alike as usize;
-                    turned += (r.rotation_time_s > 0.0) as usize;
-                    if obj == RouteObjective::Time {
-                        let z = free.route(src, tgt, obj, Method::Exact).unwrap();
-                        assert!(z.total_time_s <= v * (1.0 + 1e-12), "case {case_no}");
-                        changed += (v > z.total_time_s * (1.0 + 1e-9)) as usize;
-                    }
+            let b = brute_rotating(&m, &best, &case, (src, tgt), obj, rot_s);
+            let what = format!("case {case_no} {obj:?} rotation {rot_s} s");
+            if let Some(v) = agrees(&m, (&best, &case), &r, (b, obj), &what) {
+                checked += 1;
+                alike_cases += alike as usize;
+                turned += (r.rotation_time_s > 0.0) as usize;
+                if obj == RouteObjective::Time {
+                    let z = free.route(src, tgt, obj, Method::Exact).unwrap();
+                    assert!(z.total_time_s <= v * (1.0 + 1e-12), "case {case_no}");
+                    changed += (v > z.total_time_s * (1.0 + 1e-9)) as usize;
                 }
             }
             let f = fixed.route(src, tgt, obj, Method::Exact).unwrap();
