@@ -195,6 +195,9 @@ def test_rotation_cost_option() -> None:
     z = zero.route(ids[0], ids[500])
     assert z.rotation_time_s == 0.0 and z.total_time_s <= a.total_time_s * (1 + 1e-12)
     assert "rotation_time_s" in a.geojson()["features"][0]["properties"]
+    batch = p.route_many([(ids[0], ids[500]), (ids[0], ids[50])], full=True, progress=False)
+    np.testing.assert_array_equal(batch.rotation_time_s, [r.rotation_time_s for r in batch])
+    assert batch[0].rotation_time_s == a.rotation_time_s
 
 
 def test_fixed_brute_force_is_unchanged_by_the_option() -> None:

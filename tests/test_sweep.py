@@ -308,6 +308,16 @@ def test_route_batch_with_rotation_in_flight(sky: sf.Skyway, tmp_path: Path) -> 
     np.testing.assert_array_equal(best["total_time_s"].to_numpy(), ref.total_time_s)
     ok = fixed["feasible"].to_numpy()
     assert ok.any() and (best["total_time_s"].to_numpy()[ok] <= fixed["total_time_s"].to_numpy()[ok]).all()
+    # --rotation-s reaches the planner: its column is the planner's rotation time per request
+    cost = tmp_path / "cost.csv"
+    assert main(["route-batch", str(req), "-o", str(cost), "--no-progress", "--assignment", "best",
+                 "--rotation-s", "1", *swarm]) == 0
+    ref1 = Planner(sky.paper_wind(seed=0), swarm=sw, stations=Stations.random(sky), assignment="best",
+                   rotation_s=1.0).route_many(pairs, full=False)
+    got = pd.read_csv(cost)
+    np.testing.assert_array_equal(got["rotation_time_s"].to_numpy(), ref1.rotation_time_s)
+    np.testing.assert_array_equal(got["total_time_s"].to_numpy(), ref1.total_time_s)
+    assert (best["rotation_time_s"].to_numpy()[ok] == 0).all()
     err = tmp_path / "never.csv"
     with pytest.raises(SystemExit):
         main(["route-batch", str(req), "-o", str(err), "--no-progress", "--assignment", "best",

@@ -135,6 +135,7 @@ class RouteBatchArrays(TypedDict):
     total_energy_j: npt.NDArray[np.float64]
     travel_time_s: npt.NDArray[np.float64]
     node_time_s: npt.NDArray[np.float64]
+    rotation_time_s: npt.NDArray[np.float64]
     n_stops: npt.NDArray[np.int64]
     n_hops: npt.NDArray[np.int64]
     labels: npt.NDArray[np.int64]

@@ -21,7 +21,7 @@ from .executor import EXECUTOR_HELP, executor, executor_args, progress_bar
 __all__ = ["COLUMNS", "add_parser", "run"]
 
 COLUMNS = ("source", "target", "status", "feasible", "total_time_s", "total_energy_j", "travel_time_s", "node_time_s",
-           "n_stops", "n_hops", "labels", "optimal")
+           "n_stops", "n_hops", "labels", "optimal", "rotation_time_s")
 """The columns of OUT.csv, one row per request in input order (times s, energies J; empty where infeasible)."""
 
 
@@ -100,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
         for k, (s, t) in enumerate(pairs):
             w.writerow([s, t, STATUS[int(b.status[k])], bool(b.status[k] == 0), _cell(b.total_time_s[k]),
                         _cell(b.total_energy_j[k]), _cell(b.travel_time_s[k]), _cell(b.node_time_s[k]),
-                        int(b.n_stops[k]), int(b.n_hops[k]), int(b.labels[k]), bool(b.optimal[k])])
+                        int(b.n_stops[k]), int(b.n_hops[k]), int(b.labels[k]), bool(b.optimal[k]),
+                        _cell(b.rotation_time_s[k])])
     c = b.counts()
     ok = b.status == 0
     mean = float(np.mean(b.total_time_s[ok])) if ok.any() else float("nan")

@@ -185,7 +185,7 @@ def _checked_args(skyway: Skyway, *, swarm: Swarm | None = None, table: Formatio
         fixed = table.formations.index(formation)
     st = resolve_stations(skyway, stations)
     speed, codes = service_wind(skyway, wind, table)
-    args = {
+    args: dict[str, Any] = {
         "skyway": skyway, "wind": wind, "stations": st, "model": model, "mode": mode,
         "formation_objective": formation_objective, "formation": formation, "max_labels": int(max_labels),
         "station_graph_max_entries": int(station_graph_max_entries),
@@ -434,7 +434,8 @@ class Planner:
                       for k, d in enumerate(out["routes"])]
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
-                          node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
+                          node_time_s=out["node_time_s"], rotation_time_s=out["rotation_time_s"],
+                          n_stops=out["n_stops"], n_hops=out["n_hops"],
                           labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"], elapsed_s=out["elapsed_s"],
                           routes=routes)
 
@@ -531,7 +532,8 @@ class Planner:
             return dataclasses.replace(batch, routes=routes)
         return RouteBatch(source=src, target=tgt, status=out["status"], total_time_s=out["total_time_s"],
                           total_energy_j=out["total_energy_j"], travel_time_s=out["travel_time_s"],
-                          node_time_s=out["node_time_s"], n_stops=out["n_stops"], n_hops=out["n_hops"],
+                          node_time_s=out["node_time_s"], rotation_time_s=out["rotation_time_s"],
+                          n_stops=out["n_stops"], n_hops=out["n_hops"],
                           labels=out["labels"], optimal=out["optimal"], lower_bound=out["lower_bound"], elapsed_s=out["elapsed_s"],
                           routes=routes)
 

@@ -295,6 +295,9 @@ class RouteBatch:
     total_energy_j: np.ndarray
     travel_time_s: np.ndarray
     node_time_s: np.ndarray
+    rotation_time_s: np.ndarray
+    """Per request: the time spent reassigning positions in flight (s; see
+    :attr:`Route.rotation_time_s`)."""
     n_stops: np.ndarray
     n_hops: np.ndarray
     labels: np.ndarray

@@ -348,6 +348,7 @@ impl PyComposer {
         let out = PyDict::new(py);
         out.set_item("status", column(py, &res, |r| r.status as u8))?;
         out.set_item("total_time_s", column(py, &res, |r| r.total_time_s))?;
+        out.set_item("rotation_time_s", column(py, &res, |r| r.rotation_time_s))?;
         out.set_item("total_energy_j", column(py, &res, |r| r.total_energy_j))?;
         out.set_item("travel_time_s", column(py, &res, |r| r.travel_time_s))?;
         out.set_item("node_time_s", column(py, &res, |r| r.node_time_s))?;
