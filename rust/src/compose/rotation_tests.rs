@@ -447,16 +447,19 @@ fn rotation_without_the_exhaustive_phase_is_bounded_both_ways() {
 
 /// With `epsilon`, every bound the rotating planner reports holds for the optimum over every
 /// assignment (the brute force), and a route the search over every assignment finished is within
-/// `1 + epsilon` of it.
+/// `1 + epsilon` of it; half the cases with a rotation cost of 5 s (and its brute force).
 #[test]
 fn rotation_with_epsilon_keeps_its_promise() {
     let mut rng = Rng(0xe951);
     let mut checked = 0;
-    for case_no in 0..120 {
+    for case_no in 0..240 {
         let n = 2 + rng.below(2);
         let m = random_model(&mut rng, n, case_no % 3 == 0);
         let case = Case::random(&mut rng, m.n_directions);
-        let best = case.composer(&m, Mode::Adaptive, Assignment::Best, 1_000_000);
+        // every other case with a rotation cost (the bound ignores it: still a lower bound)
+        let rot_s = if case_no % 2 == 1 { 5.0 } else { 0.0 };
+        let a = (Assignment::Best, 1_000_000);
+        let best = case.composer_rotating(&m, Mode::Adaptive, a, rot_s);
         let (src, tgt) = (rng.below(case.n), rng.below(case.n));
         let obj = RouteObjective::Time;
         let eps = 0.05;
@@ -471,7 +474,7 @@ fn rotation_with_epsilon_keeps_its_promise() {
                 &crate::error::Cancel::new(),
             )
             .unwrap();
-        match brute(&m, &best, &case, src, tgt, obj) {
+        match brute_rotating(&m, &best, &case, (src, tgt), obj, rot_s) {
             None => assert_ne!(r.status, Status::Ok, "case {case_no}"),
             Some((p, _)) => {
                 assert_eq!(r.status, Status::Ok, "case {case_no}");
@@ -490,7 +493,7 @@ fn rotation_with_epsilon_keeps_its_promise() {
             }
         }
     }
-    assert!(checked >= 50, "only {checked}");
+    assert!(checked >= 100, "only {checked}");
 }
 
 /// With a rotation cost (`rotation_s` > 0) the rotating search equals the brute force that
