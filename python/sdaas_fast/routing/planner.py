@@ -277,7 +277,6 @@ class Planner:
                                             int(station_graph_max_entries), self.assignment,
                                             int(a.get("rotation_max_labels", DEFAULT_ROTATION_MAX_LABELS)),
                                             float(a.get("rotation_s", 0.0)))
-        self.rotation_s = float(a.get("rotation_s", 0.0))
         self._core = _core.Composer(
             model.handle, skyway.n_nodes,
             np.ascontiguousarray(skyway.u, dtype=np.int64), np.ascontiguousarray(skyway.v, dtype=np.int64),
@@ -306,6 +305,11 @@ class Planner:
         token (:func:`planner_cache_info`), so a Dask worker builds a planner, and its station
         graph, once however many chunks and calls send it."""
         return (_restore, (self.token(), pickle.dumps(self._args, protocol=pickle.HIGHEST_PROTOCOL)))
+
+    @property
+    def rotation_s(self) -> float:
+        """The time a reassignment in flight costs (s; 0: free), from the options."""
+        return float(self.options.rotation_s)
 
     @property
     def fixed_formation(self) -> str | None:

@@ -173,9 +173,7 @@ impl Rotation {
         if best_assignment_at(&self.model, &self.orders, sv, bat, sigma) < 0.0 {
             return false;
         }
-        for i in 0..bat.len() {
-            nb[i] = bat[i] - self.energy(i, sigma[i] as usize, sv);
-        }
+        self.fly(k, (time_s, formation), sigma, bat, nb);
         true
     }
 
@@ -195,13 +193,7 @@ impl Rotation {
     ) -> bool {
         let sv = self.service(k, time_s, formation[k]);
         best_assignment_at(&self.model, &self.orders, sv, avail, sigma);
-        let mut ok = true;
-        for i in 0..bat.len() {
-            let e = self.energy(i, sigma[i] as usize, sv);
-            ok &= e <= bat[i];
-            nb[i] = bat[i] - e;
-        }
-        ok
+        self.fly(k, (time_s, formation), sigma, bat, nb)
     }
 
     /// The battery after service `k` flown with `sigma` from `bat`, in `nb`; false when a drone
