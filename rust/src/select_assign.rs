@@ -13,18 +13,21 @@
 //!
 //! So every service `fixed` keeps is kept and its worst-drone reserve is never lower.
 
+use std::mem::MaybeUninit;
+
 use rayon::prelude::*;
 
 use super::{
-    best_formation, check_lengths, fixed_choice_checked, read_service, valid, validate, Bad, Mode,
-    Objective, Options, Selection, Services, REASON_BATTERY, REASON_OK, REASON_UNSAFE_WIND,
+    check_lengths, fixed_choice_checked, validate, Bad, Mode, Options, Selection, Services,
 };
-use crate::assign::classes::{AssignClasses, Solved};
-use crate::assign::fast::{Fast, Swarm};
-use crate::assign::{self, Assignment, PositionOrder};
+use crate::assign::fast::Fast;
+use crate::assign::{Assignment, PositionOrder};
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
-use crate::wind::UNSAFE_WIND_MPS;
+
+#[path = "select_assign_kernel.rs"]
+mod kernel;
+use kernel::{run_chunk, Out};
 
 /// A selection and, with [`Assignment::Best`], the position each drone flies per service.
 #[derive(Debug, Clone, Default)]
@@ -54,13 +57,7 @@ pub fn select_assigned(
             // best one, and the selection is the fixed kernel's, bit for bit (tested against the
             // general path)
             let selection = super::select_cancellable(model, s, opts, cancel)?;
-            let n = model.n_drones;
-            let mut a = vec![0i8; selection.formation.len() * n];
-            for (row, &f) in a.chunks_mut(n).zip(&selection.formation) {
-                for (i, x) in row.iter_mut().enumerate() {
-                    *x = if f < 0 { -1 } else { i as i8 };
-                }
-            }
+            let a = identity_rows(&selection.formation, model.n_drones, opts);
             Ok(AssignedSelection {
                 selection,
                 assignment: Some(a),
@@ -70,278 +67,40 @@ pub fn select_assigned(
     }
 }
 
+/// The identity assignment's rows (services x `n` drones) for the services flown in
+/// `formation` (rows of -1 for the unsafe ones, formation -1), in parallel as the selection.
+fn identity_rows(formation: &[i8], n: usize, opts: &Options) -> Vec<i8> {
+    let len = formation.len();
+    let identity: Vec<i8> = (0..n as i8).collect();
+    let unsafe_row = vec![-1i8; n];
+    let fill = |(rows, f): (&mut [MaybeUninit<i8>], &[i8])| {
+        for (row, &f) in rows.chunks_mut(n).zip(f) {
+            let v = if f < 0 { &unsafe_row } else { &identity };
+            for (x, &p) in row.iter_mut().zip(v) {
+                x.write(p);
+            }
+        }
+    };
+    let mut a: Vec<i8> = Vec::with_capacity(len * n);
+    let step = 16_384;
+    let slots = &mut a.spare_capacity_mut()[..len * n];
+    if len > 0 && len >= opts.parallel_threshold {
+        let rows = slots.par_chunks_mut(step * n);
+        rows.zip(formation.par_chunks(step)).for_each(fill);
+    } else {
+        let rows = slots.chunks_mut(step * n);
+        rows.zip(formation.chunks(step)).for_each(fill);
+    }
+    // SAFETY: every row of every chunk was written just above (len rows of n).
+    unsafe { a.set_len(len * n) };
+    a
+}
+
 /// Whether all drones are alike for the assignment: the same energy above the reserve and the
 /// same base power (so the same reserve in every position).
 fn alike(model: &EnergyModel) -> bool {
     let (a, b) = (&model.available_j, &model.base_w);
     a.iter().all(|&x| x == a[0]) && b.iter().all(|&x| x == b[0])
-}
-
-/// Output slices for one contiguous run of services.
-struct Out<'a> {
-    selected: &'a mut [bool],
-    formation: &'a mut [i8],
-    energy_j: &'a mut [f64],
-    reason: &'a mut [u8],
-    worst_fraction: &'a mut [f64],
-    min_reserve_j: &'a mut [f64],
-    assignment: &'a mut [i8],
-    drone_energy_j: Option<&'a mut [f64]>,
-}
-
-impl Out<'_> {
-    /// Service `j`'s outputs: formation `f`, swarm energy (J), and `(all drones fit, worst
-    /// fraction, worst reserve (J))`.
-    #[inline(always)]
-    fn put(&mut self, j: usize, f: usize, energy_j: f64, (ok, worst, res): (bool, f64, f64)) {
-        self.selected[j] = ok;
-        self.formation[j] = f as i8;
-        self.energy_j[j] = energy_j;
-        self.reason[j] = if ok { REASON_OK } else { REASON_BATTERY };
-        self.worst_fraction[j] = worst;
-        self.min_reserve_j[j] = res;
-    }
-}
-
-/// The formation under `Reserve` with the best assignment: first argmax of the best-assignment
-/// reserve, skipping formations whose bound cannot beat the best so far. Returns it and its value.
-#[inline]
-fn best_formation_assigned(
-    model: &EnergyModel,
-    orders: &PositionOrder,
-    d: usize,
-    t: f64,
-    s: f64,
-) -> (usize, f64) {
-    let drones = assign::SlackOrder::new(&model.available_j, &model.base_w, t);
-    let drones = &drones;
-    let mut best = 0;
-    let mut best_v = assign::best_value(model, orders, (0, d, t, s), drones);
-    for f in 1..model.n_formations {
-        if assign::value_bound(model, orders, f, d, t, s) <= best_v {
-            continue;
-        }
-        let v = assign::best_value(model, orders, (f, d, t, s), drones);
-        if v > best_v {
-            best = f;
-            best_v = v;
-        }
-    }
-    (best, best_v)
-}
-
-/// [`best_formation_assigned`] on the `K`-drone fast path (the same answer, bit for bit).
-#[inline(always)]
-fn best_formation_fast<const K: usize>(
-    model: &EnergyModel,
-    orders: &PositionOrder,
-    sw: &Swarm<K>,
-    (d, t, s): (usize, f64, f64),
-) -> (usize, f64) {
-    let o = sw.slack_order(t);
-    let nd = model.n_directions;
-    let mut best = 0;
-    let mut best_v = sw.value(model, orders, (t, s), &sw.reserves(d, t, s), o);
-    for f in 1..model.n_formations {
-        let m = sw.reserves(f * nd + d, t, s);
-        if sw.value_bound(&m) <= best_v {
-            continue;
-        }
-        let v = sw.value(model, orders, (t, s), &m, o);
-        if v > best_v {
-            best = f;
-            best_v = v;
-        }
-    }
-    (best, best_v)
-}
-
-/// [`run_chunk_k`] compiled for AVX2 too (chosen at run time, as the fixed kernel does). No FMA
-/// is enabled, so every result is bit for bit the baseline one.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn run_chunk_avx2<const K: usize>(
-    model: &EnergyModel,
-    orders: &PositionOrder,
-    fast: Option<&Swarm<K>>,
-    s: &Services,
-    start: usize,
-    choice: (Option<usize>, Objective),
-    out: Out,
-) -> Option<Bad> {
-    run_chunk_k(model, orders, fast, s, start, choice, out)
-}
-
-/// [`best_formation_assigned`] from the class answers: `None` unless every formation's `t` is
-/// in a proven range.
-#[inline(always)]
-fn best_formation_classes<'c, const K: usize>(
-    model: &EnergyModel,
-    orders: &PositionOrder,
-    sw: &Swarm<K>,
-    ct: &'c AssignClasses<K>,
-    (b, d, t): (usize, usize, f64),
-) -> Option<(usize, &'c Solved<K>)> {
-    let mut best = ct.answer(model, orders, sw, (b, d, 0, t))?;
-    let (mut best_f, mut best_v) = (0, best.value(model, t));
-    for f in 1..model.n_formations {
-        let a = ct.answer(model, orders, sw, (b, d, f, t))?;
-        let v = a.value(model, t);
-        if v > best_v {
-            (best, best_f, best_v) = (a, f, v);
-        }
-    }
-    Some((best_f, best))
-}
-
-/// [`run_chunk_k`] on the model's fast path.
-fn run_chunk(
-    model: &EnergyModel,
-    orders: &PositionOrder,
-    fast: &Fast,
-    s: &Services,
-    start: usize,
-    choice: (Option<usize>, Objective),
-    out: Out,
-) -> Option<Bad> {
-    let (m, o) = (model, orders);
-    macro_rules! by_size {
-        ($run:ident) => {
-            match fast {
-                Fast::K2(sw) => $run(m, o, Some(sw), s, start, choice, out),
-                Fast::K3(sw) => $run(m, o, Some(sw), s, start, choice, out),
-                Fast::K4(sw) => $run(m, o, Some(sw), s, start, choice, out),
-                Fast::K5(sw) => $run(m, o, Some(sw), s, start, choice, out),
-                Fast::K6(sw) => $run(m, o, Some(sw), s, start, choice, out),
-                Fast::K7(sw) => $run(m, o, Some(sw), s, start, choice, out),
-                Fast::K8(sw) => $run(m, o, Some(sw), s, start, choice, out),
-                Fast::General => $run::<0>(m, o, None, s, start, choice, out),
-            }
-        };
-    }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { by_size!(run_chunk_avx2) };
-    }
-    by_size!(run_chunk_k)
-}
-
-/// The per-service loop with the best assignment; the inputs are read once and checked, as in
-/// the fixed kernel. `fast` is the `K`-drone path (`None`: the general one).
-#[inline(always)]
-fn run_chunk_k<const K: usize>(
-    model: &EnergyModel,
-    orders: &PositionOrder,
-    fast: Option<&Swarm<K>>,
-    s: &Services,
-    start: usize,
-    (fixed, objective): (Option<usize>, Objective),
-    mut out: Out,
-) -> Option<Bad> {
-    let n_drones = model.n_drones;
-    let nd = model.n_directions as i64;
-    let mut drone = out.drone_energy_j.take();
-    let mut bad = None;
-    let mut sigma = [0u8; crate::formation::MAX_DRONES];
-    let sigma = &mut sigma[..n_drones];
-    let mut cache = assign::LexCache::new();
-    for j in 0..out.selected.len() {
-        let k = start + j;
-        let (l, w, dc) = read_service(s, k);
-        let ok = valid(l, w, dc, nd);
-        if !ok && bad.is_none() {
-            bad = Some(Bad {
-                index: k,
-                length_m: l,
-                wind_mps: w,
-                wind_dir: dc,
-            });
-        }
-        let (l, w, dc) = if ok { (l, w, dc) } else { (0.0, 0.0, 0) };
-        let row = drone
-            .as_deref_mut()
-            .map(|d| &mut d[j * n_drones..(j + 1) * n_drones]);
-        let arow = &mut out.assignment[j * n_drones..(j + 1) * n_drones];
-        if w >= UNSAFE_WIND_MPS {
-            out.selected[j] = false;
-            out.formation[j] = -1;
-            out.energy_j[j] = f64::NAN;
-            out.reason[j] = REASON_UNSAFE_WIND;
-            out.worst_fraction[j] = f64::NAN;
-            out.min_reserve_j[j] = f64::NAN;
-            arow.fill(-1);
-            if let Some(r) = row {
-                r.fill(f64::NAN);
-            }
-            continue;
-        }
-        let d = dc as usize;
-        let t = l / model.speed_mps;
-        let sf = model.wind_factor(w);
-        // the per-class answer, when the service's t is in a proven range
-        if let Some((sw, ct)) = fast.and_then(|sw| sw.classes().map(|ct| (sw, ct))) {
-            let b = crate::wind::beaufort(w) as usize;
-            let hit = match (fixed, objective) {
-                (Some(f), _) => ct.answer(model, orders, sw, (b, d, f, t)).map(|a| (f, a)),
-                (None, Objective::Energy) => {
-                    // the fixed kernel's formation: its class table's, when proven for t
-                    let tab = model.class_table();
-                    let k = tab.map_or(0, |tab| tab.class_of(b, d));
-                    let f =
-                        crate::select::formation_for(model, tab, None, objective, (k, d), t, sf);
-                    ct.answer(model, orders, sw, (b, d, f, t)).map(|a| (f, a))
-                }
-                (None, Objective::Reserve) => {
-                    best_formation_classes(model, orders, sw, ct, (b, d, t))
-                }
-            };
-            if let Some((f, a)) = hit {
-                let (ok, worst, res) = a.check(model, t, row);
-                for (x, &p) in arow.iter_mut().zip(a.sigma.iter()) {
-                    *x = p as i8;
-                }
-                out.put(j, f, model.swarm_energy(f, d, t, sf), (ok, worst, res));
-                continue;
-            }
-        }
-        let (f, value) = match (fixed, objective) {
-            (Some(f), _) => (f, None),
-            (None, Objective::Energy) => (best_formation(model, Objective::Energy, d, t, sf), None),
-            (None, Objective::Reserve) => {
-                let (f, v) = match fast {
-                    Some(sw) => best_formation_fast(model, orders, sw, (d, t, sf)),
-                    None => best_formation_assigned(model, orders, d, t, sf),
-                };
-                (f, Some(v))
-            }
-        };
-        let (ok, worst, res) = match fast {
-            Some(sw) => {
-                let m = sw.reserves(f * model.n_directions + d, t, sf);
-                let v = value
-                    .unwrap_or_else(|| sw.value(model, orders, (t, sf), &m, sw.slack_order(t)));
-                sw.lex_smallest(&m, v, sigma, &mut cache);
-                sw.check(&m, (t, sf), sigma, row)
-            }
-            None => {
-                assign::best_assignment(
-                    model,
-                    orders,
-                    (f, d, t, sf),
-                    value,
-                    sigma,
-                    Some(&mut cache),
-                );
-                assign::check_assigned(model, (f, d, t, sf), sigma, row)
-            }
-        };
-        for (a, &p) in arow.iter_mut().zip(sigma.iter()) {
-            *a = p as i8;
-        }
-        out.put(j, f, model.swarm_energy(f, d, t, sf), (ok, worst, res));
-    }
-    bad
 }
 
 /// Services per block of the sequential run between two looks at the cancel token.
@@ -396,70 +155,78 @@ fn select_best_with(
         Fast::General
     };
     let nd = model.n_drones;
+    // uninitialised buffers (no zero fill): the kernel writes every entry of each, in
+    // parallel, so the pages are first touched by the thread that owns the chunk
     let mut sel = Selection {
-        selected: vec![false; n],
-        formation: vec![0; n],
-        energy_j: vec![0.0; n],
-        reason: vec![0; n],
-        worst_fraction: vec![0.0; n],
-        min_reserve_j: vec![0.0; n],
-        drone_energy_j: opts.drone_energy.then(|| vec![0.0; n * nd]),
+        selected: Vec::with_capacity(n),
+        formation: Vec::with_capacity(n),
+        energy_j: Vec::with_capacity(n),
+        reason: Vec::with_capacity(n),
+        worst_fraction: Vec::with_capacity(n),
+        min_reserve_j: Vec::with_capacity(n),
+        drone_energy_j: opts.drone_energy.then(|| Vec::with_capacity(n * nd)),
         fixed,
     };
-    let mut assignment = vec![0i8; n * nd];
+    let mut assignment: Vec<i8> = Vec::with_capacity(n * nd);
     let step = if parallel { chunk } else { SEQ_BLOCK };
-    let drone_chunks: Vec<Option<&mut [f64]>> = match sel.drone_energy_j.as_mut() {
-        Some(v) => v.chunks_mut(step * nd).map(Some).collect(),
-        None => (0..n.div_ceil(step)).map(|_| None).collect(),
-    };
+    let count = n.div_ceil(step);
+    let mut a = sel.selected.spare_capacity_mut()[..n].chunks_mut(step);
+    let mut b = sel.formation.spare_capacity_mut()[..n].chunks_mut(step);
+    let mut e = sel.energy_j.spare_capacity_mut()[..n].chunks_mut(step);
+    let mut r = sel.reason.spare_capacity_mut()[..n].chunks_mut(step);
+    let mut w = sel.worst_fraction.spare_capacity_mut()[..n].chunks_mut(step);
+    let mut m = sel.min_reserve_j.spare_capacity_mut()[..n].chunks_mut(step);
+    let mut x = assignment.spare_capacity_mut()[..n * nd].chunks_mut(step * nd);
+    let mut de = sel
+        .drone_energy_j
+        .as_mut()
+        .map(|v| v.spare_capacity_mut()[..n * nd].chunks_mut(step * nd));
+    let chunks: Vec<Out> = (0..count)
+        .map(|c| Out {
+            len: step.min(n - c * step),
+            selected: a.next().expect("count chunks"),
+            formation: b.next().expect("count chunks"),
+            energy_j: e.next().expect("count chunks"),
+            reason: r.next().expect("count chunks"),
+            worst_fraction: w.next().expect("count chunks"),
+            min_reserve_j: m.next().expect("count chunks"),
+            assignment: x.next().expect("count chunks"),
+            drone_energy_j: de.as_mut().map(|d| d.next().expect("count chunks")),
+        })
+        .collect();
     let choice = (fixed_arg, opts.objective);
-    let run = |c: usize, (a, b, e, r, w, m, (asg, de))| -> Option<Bad> {
+    let run = |(c, out): (usize, Out)| -> Option<Bad> {
         if cancel.is_cancelled() {
             return None;
         }
-        let out = Out {
-            selected: a,
-            formation: b,
-            energy_j: e,
-            reason: r,
-            worst_fraction: w,
-            min_reserve_j: m,
-            assignment: asg,
-            drone_energy_j: de,
-        };
         run_chunk(model, &orders, &fast, s, c * step, choice, out)
     };
-    let extra: Vec<(&mut [i8], Option<&mut [f64]>)> =
-        assignment.chunks_mut(step * nd).zip(drone_chunks).collect();
     let bad = if parallel {
-        (
-            sel.selected.par_chunks_mut(step),
-            sel.formation.par_chunks_mut(step),
-            sel.energy_j.par_chunks_mut(step),
-            sel.reason.par_chunks_mut(step),
-            sel.worst_fraction.par_chunks_mut(step),
-            sel.min_reserve_j.par_chunks_mut(step),
-            extra.into_par_iter(),
-        )
+        chunks
             .into_par_iter()
             .enumerate()
-            .filter_map(|(c, outs)| run(c, outs))
+            .filter_map(run)
             .min_by_key(|b| b.index)
     } else {
-        sel.selected
-            .chunks_mut(step)
-            .zip(sel.formation.chunks_mut(step))
-            .zip(sel.energy_j.chunks_mut(step))
-            .zip(sel.reason.chunks_mut(step))
-            .zip(sel.worst_fraction.chunks_mut(step))
-            .zip(sel.min_reserve_j.chunks_mut(step))
-            .zip(extra)
-            .enumerate()
-            .find_map(|(c, ((((((a, b), e), r), w), m), x))| run(c, (a, b, e, r, w, m, x)))
+        chunks.into_iter().enumerate().find_map(run)
     };
     cancel.check()?;
     if let Some(b) = bad {
         return Err(report(b));
+    }
+    // SAFETY: no chunk was cancelled or met a bad service (checked just above), so the kernel
+    // wrote every entry of every chunk: the whole n (or n x drones) of each buffer.
+    unsafe {
+        sel.selected.set_len(n);
+        sel.formation.set_len(n);
+        sel.energy_j.set_len(n);
+        sel.reason.set_len(n);
+        sel.worst_fraction.set_len(n);
+        sel.min_reserve_j.set_len(n);
+        assignment.set_len(n * nd);
+        if let Some(d) = sel.drone_energy_j.as_mut() {
+            d.set_len(n * nd);
+        }
     }
     Ok(AssignedSelection {
         selection: sel,
@@ -470,6 +237,7 @@ fn select_best_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::select::Objective;
     use crate::energy::Swarm;
     use crate::formation::FormationTable;
     use crate::wind::Scaling;

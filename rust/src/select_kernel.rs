@@ -17,7 +17,7 @@ use crate::energy::EnergyModel;
 use crate::wind::{self, UNSAFE_WIND_MPS};
 
 /// Services per block.
-const BLOCK: usize = 64;
+pub(super) const BLOCK: usize = 64;
 
 /// Inputs read once (volatile) and checked: the production kernel.
 pub(super) const READ_ONCE: u8 = 0;
@@ -29,10 +29,55 @@ pub(super) const READ_UNCHECKED: u8 = 2;
 
 /// `o[from..from + v.len()] = v` when the output is asked for.
 #[inline(always)]
-fn put<T: Copy>(o: &mut Option<&mut [MaybeUninit<T>]>, from: usize, v: &[T]) {
+pub(super) fn put<T: Copy>(o: &mut Option<&mut [MaybeUninit<T>]>, from: usize, v: &[T]) {
     if let Some(o) = o {
         for (slot, &x) in o[from..from + v.len()].iter_mut().zip(v) {
             slot.write(x);
+        }
+    }
+}
+
+/// Reads services `from..from + m` (`m <= BLOCK`) into the block's arrays, each value once
+/// (`READ`), and checks them: the first bad service is recorded in `bad` (when none is yet) and
+/// replaced by a harmless one, so that no loop indexes with an unchecked code (the output is
+/// discarded when `bad` is set).
+#[inline(always)]
+pub(super) fn read_block<const READ: u8>(
+    s: &Services,
+    from: usize,
+    m: usize,
+    nd: i64,
+    (l, w, dc): (&mut [f64; BLOCK], &mut [f64; BLOCK], &mut [i64; BLOCK]),
+    bad: &mut Option<Bad>,
+) {
+    for q in 0..m {
+        let k = from + q;
+        (l[q], w[q], dc[q]) = if READ == READ_ONCE {
+            read_service(s, k)
+        } else {
+            (s.length_m[k], s.wind_mps[k], s.wind_dir[k])
+        };
+    }
+    if READ == READ_UNCHECKED {
+        return;
+    }
+    let mut all_ok = true;
+    for q in 0..m {
+        all_ok &= valid(l[q], w[q], dc[q], nd);
+    }
+    if !all_ok {
+        for q in 0..m {
+            if !valid(l[q], w[q], dc[q], nd) {
+                if bad.is_none() {
+                    *bad = Some(Bad {
+                        index: from + q,
+                        length_m: l[q],
+                        wind_mps: w[q],
+                        wind_dir: dc[q],
+                    });
+                }
+                (l[q], w[q], dc[q]) = (0.0, 0.0, 0);
+            }
         }
     }
 }
@@ -83,37 +128,7 @@ fn run_chunk_generic<const READ: u8, const N: usize>(
     let mut j0 = 0;
     while j0 < out.len {
         let m = BLOCK.min(out.len - j0);
-        for q in 0..m {
-            let k = start + j0 + q;
-            (l[q], w[q], dc[q]) = if READ == READ_ONCE {
-                read_service(s, k)
-            } else {
-                (s.length_m[k], s.wind_mps[k], s.wind_dir[k])
-            };
-        }
-        // a bad value is recorded (the first one) and replaced by a harmless one, so that the
-        // loop never indexes with an unchecked code (the output is discarded when `bad` is set)
-        if READ != READ_UNCHECKED {
-            let mut all_ok = true;
-            for q in 0..m {
-                all_ok &= valid(l[q], w[q], dc[q], nd);
-            }
-            if !all_ok {
-                for q in 0..m {
-                    if !valid(l[q], w[q], dc[q], nd) {
-                        if bad.is_none() {
-                            bad = Some(Bad {
-                                index: start + j0 + q,
-                                length_m: l[q],
-                                wind_mps: w[q],
-                                wind_dir: dc[q],
-                            });
-                        }
-                        (l[q], w[q], dc[q]) = (0.0, 0.0, 0);
-                    }
-                }
-            }
-        }
+        read_block::<READ>(s, start + j0, m, nd, (&mut l, &mut w, &mut dc), &mut bad);
         // vectorised: the travel times (s) and, with the class table, the classes
         for q in 0..BLOCK {
             t[q] = l[q] / speed;
