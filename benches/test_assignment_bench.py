@@ -33,7 +33,7 @@ def test_assignment_1m(benchmark, assignment: str, mode: str, objective: str, sw
     benchmark.extra_info["services"] = N
     r = benchmark.pedantic(lambda: sf.select(L, W, D, mode=mode, objective=objective, model=model,
                                              assignment=assignment),  # type: ignore[arg-type]
-                           rounds=10, iterations=1, warmup_rounds=1)
+                           rounds=30, iterations=1, warmup_rounds=2)
     assert len(r) == N
     if assignment == "best":
         assert r.assignment is not None and r.assignment.shape == (N, 5)

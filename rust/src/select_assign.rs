@@ -18,7 +18,8 @@ use std::mem::MaybeUninit;
 use rayon::prelude::*;
 
 use super::{
-    check_lengths, fixed_choice_checked, validate, Bad, Mode, Options, Selection, Services,
+    check_lengths, fixed_choice_blocks, fixed_choice_parallel, validate, Bad, Mode, Options,
+    Selection, Services,
 };
 use crate::assign::fast::Fast;
 use crate::assign::{Assignment, PositionOrder};
@@ -136,7 +137,14 @@ fn select_best_with(
     };
     // Fixed mode: the formation as today (identity at the averaged wind), see the module docs
     let fixed = match opts.mode {
-        Mode::Fixed => Some(fixed_choice_checked(model, s, opts.objective).map_err(report)?),
+        Mode::Fixed => Some(
+            if parallel {
+                fixed_choice_parallel(model, s, opts.objective)
+            } else {
+                fixed_choice_blocks(model, s, opts.objective)
+            }
+            .map_err(report)?,
+        ),
         Mode::Adaptive => None,
     };
     cancel.check()?;
@@ -237,9 +245,9 @@ fn select_best_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::select::Objective;
     use crate::energy::Swarm;
     use crate::formation::FormationTable;
+    use crate::select::Objective;
     use crate::wind::Scaling;
 
     /// Every mode, objective, thread setting and with or without the per-drone energies:
@@ -277,6 +285,88 @@ mod tests {
                     assert_eq!(fast.assignment, general.assignment, "{label}");
                     assert_eq!(a.fixed, b.fixed, "{label}");
                 }
+            }
+        }
+    }
+
+    /// A bad value anywhere (first, last, inside a block, in a later chunk) is an error naming
+    /// its argument and the first bad index, and a cancelled token stops the call: on every path
+    /// (alike drones, the `K`-drone one, the general one), sequential and parallel. The outputs
+    /// are uninitialised until written, so no partial result may escape.
+    #[test]
+    fn bad_values_and_cancel_on_every_path() {
+        let n = 40_000;
+        let l: Vec<f64> = (0..n).map(|k| (k % 997) as f64 * 9.0).collect();
+        let w: Vec<f64> = (0..n).map(|k| (k % 139) as f64 / 10.0).collect();
+        let d: Vec<i64> = (0..n).map(|k| (k % 3) as i64).collect();
+        let level = |x: f64| {
+            Swarm::new(
+                15.6, 4480.0, 15.2, 1.28, 177.64, &[0.0; 5], &[x; 5], &[0.0; 5],
+            )
+        };
+        let hetero = Swarm::new(
+            15.6,
+            4480.0,
+            15.2,
+            1.28,
+            177.64,
+            &[0.0, 0.5, 0.2, 0.0, 0.5],
+            &[0.5, 1.0, 0.8, 0.65, 0.9],
+            &[0.0; 5],
+        )
+        .unwrap();
+        let swarms = [level(1.0).unwrap(), hetero];
+        for sw in &swarms {
+            let m = EnergyModel::new(&FormationTable::paper(), sw, Scaling::Paper).unwrap();
+            for (fast, threshold) in [(true, 1), (true, usize::MAX), (false, 1)] {
+                let o = Options {
+                    mode: Mode::Adaptive,
+                    objective: Objective::Energy,
+                    drone_energy: true,
+                    parallel_threshold: threshold,
+                };
+                let run = |s: &Services, c: &Cancel| match fast {
+                    true => select_assigned(&m, s, &o, Assignment::Best, c),
+                    false => select_best_with(&m, s, &o, c, false),
+                };
+                for at in [0, 63, 64, 1000, 20_000, n - 1] {
+                    for (arg, bad) in [("length_m", 0), ("wind_speed", 1), ("wind_dir", 2)] {
+                        let (mut l2, mut w2, mut d2) = (l.clone(), w.clone(), d.clone());
+                        // and a second bad value of the same array later: the first is reported
+                        for (k, x) in [(n - 1, 1), (at, 0)] {
+                            match bad {
+                                0 => l2[k] = [f64::NAN, f64::INFINITY][x],
+                                1 => w2[k] = [-1.0, f64::NAN][x],
+                                _ => d2[k] = [7, -1][x],
+                            }
+                        }
+                        let s = Services {
+                            length_m: &l2,
+                            wind_mps: &w2,
+                            wind_dir: &d2,
+                        };
+                        let e = run(&s, &Cancel::new()).unwrap_err();
+                        assert!(matches!(
+                            e,
+                            CoreError::BadValue { .. } | CoreError::BadCode { .. }
+                        ));
+                        let text = e.to_string();
+                        assert!(
+                            text.starts_with(&format!("{arg}[{at}]")),
+                            "{text} (at {at})"
+                        );
+                    }
+                }
+                let s = Services {
+                    length_m: &l,
+                    wind_mps: &w,
+                    wind_dir: &d,
+                };
+                let c = Cancel::new();
+                c.cancel();
+                assert!(matches!(run(&s, &c), Err(CoreError::Cancelled)));
+                let ok = run(&s, &Cancel::new()).unwrap();
+                assert_eq!(ok.assignment.as_ref().map(Vec::len), Some(n * 5));
             }
         }
     }
