@@ -42,6 +42,37 @@ def test_assignment_1m(benchmark, assignment: str, mode: str, objective: str, sw
     assert np.isfinite(r.energy_j[r.selected]).all()
 
 
+@pytest.mark.parametrize("swarm", list(SWARMS))
+@pytest.mark.parametrize("objective", ["energy", "reserve"])
+@pytest.mark.parametrize("mode", ["adaptive", "fixed"])
+def test_assignment_paired_1m(benchmark, mode: str, objective: str, swarm: str) -> None:  # type: ignore[no-untyped-def]
+    """``best`` against ``fixed`` in interleaved pairs: each round times one ``fixed`` call and
+    then one ``best`` call on the same inputs, so both see the same machine load. Extra info:
+    the median of the per-round ratios ``best / fixed`` (the issue-14 target is <= 2) and their
+    spread. The benchmarked time is the pair's."""
+    import time
+
+    L, W, D = services(N)
+    model = sf.EnergyModel(swarm=SWARMS[swarm])
+    benchmark.group = f"assignment paired n={N:,}"
+    ratios: list[float] = []
+
+    def pair() -> None:
+        t0 = time.perf_counter()
+        sf.select(L, W, D, mode=mode, objective=objective, model=model, assignment="fixed")  # type: ignore[arg-type]
+        t1 = time.perf_counter()
+        sf.select(L, W, D, mode=mode, objective=objective, model=model, assignment="best")  # type: ignore[arg-type]
+        ratios.append((time.perf_counter() - t1) / (t1 - t0))
+
+    benchmark.pedantic(pair, rounds=30, iterations=1, warmup_rounds=2)
+    r = np.asarray(ratios[2:] if len(ratios) > 30 else ratios)
+    benchmark.extra_info["services"] = N
+    benchmark.extra_info["ratio_median"] = float(np.median(r))
+    benchmark.extra_info["ratio_p25"] = float(np.percentile(r, 25))
+    benchmark.extra_info["ratio_p75"] = float(np.percentile(r, 75))
+    assert len(r) >= 30
+
+
 # ------------------------------------------------------------------ rotation in flight (routing)
 ROUTE_SWARM = sf.Swarm(battery_level=[0.5, 0.625, 0.75, 0.875, 1.0], payload_kg=[0.5, 0.0, 0.25, 0.5, 0.0])
 """The swarm of ``sdaas reproduce`` section 8 (``ASSIGNMENT_SWARM``)."""

@@ -49,16 +49,22 @@ const MARGIN: f64 = 1.0 / (1u64 << 48) as f64;
 /// How far each unsafe interval is widened (relative), for the rounding of its end points.
 const WIDEN: f64 = 1.0 / (1u64 << 40) as f64;
 
-/// One range's answer: the assignment, a drone with the worst reserve, and each drone's power
-/// in its position (W).
+/// One range's answer: the assignment, each drone's power in its position (W), and the values of
+/// a drone with the worst reserve and of the worst fraction's.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Solved<const K: usize> {
     pub(crate) sigma: [u8; K],
-    worst: u8,
     /// The drone of the largest fraction `E_i / available_i` on the whole range, when proven
     /// (else [`NO_DRONE`]).
     fraction: u8,
     power: [f64; K],
+    /// The worst reserve's drone: its energy above the reserve (J) and power (W); the worst
+    /// fraction's drone (when proven): its power (W) and `1 / available` (1/J). Copies, so that
+    /// the hot path reads them without indexing by the drone.
+    worst_avail: f64,
+    worst_power: f64,
+    fraction_power: f64,
+    fraction_inv: f64,
 }
 
 /// No proven drone.
@@ -133,9 +139,12 @@ impl<const K: usize> Solved<K> {
             // the two drones that give the worst reserve and the worst fraction (proven for
             // the range), with the loop's operations: the same values bit for bit. Every drone
             // fits iff the worst reserve is >= 0 (the sign of a difference is exact).
-            let (w, m) = (self.worst as usize, self.fraction as usize);
-            let min_res = av[w] - t * self.power[w];
-            return (min_res >= 0.0, (t * self.power[m]) * inv[m], min_res);
+            let min_res = self.worst_avail - t * self.worst_power;
+            return (
+                min_res >= 0.0,
+                (t * self.fraction_power) * self.fraction_inv,
+                min_res,
+            );
         }
         let mut e = [0f64; K];
         let mut ok = true;
@@ -155,9 +164,8 @@ impl<const K: usize> Solved<K> {
 
     /// The worst reserve (J): the formation's best value, `available_w - t y_w`.
     #[inline(always)]
-    pub(crate) fn value(&self, model: &EnergyModel, t: f64) -> f64 {
-        let w = self.worst as usize;
-        model.available_j[w] - t * self.power[w]
+    pub(crate) fn value(&self, t: f64) -> f64 {
+        self.worst_avail - t * self.worst_power
     }
 }
 
@@ -238,11 +246,20 @@ impl<const K: usize> AssignClasses<K> {
             .find(|&i| m.at(i, sigma[i] as usize).to_bits() == v.to_bits())
             .expect("the best value is one drone's reserve");
         let power: [f64; K] = std::array::from_fn(|i| y[i * K + sigma[i] as usize]);
+        let fraction = fraction_drone(&power, &model.inv_available[..K]);
+        let m = if fraction == NO_DRONE {
+            0
+        } else {
+            fraction as usize
+        };
         Solved {
             sigma,
-            worst: worst as u8,
-            fraction: fraction_drone(&power, &model.inv_available[..K]),
+            fraction,
             power,
+            worst_avail: model.available_j[worst],
+            worst_power: power[worst],
+            fraction_power: power[m],
+            fraction_inv: model.inv_available[m],
         }
     }
 

@@ -99,10 +99,10 @@ fn best_formation_classes<'c, const K: usize>(
     (b, d, t): (usize, usize, f64),
 ) -> Option<(usize, &'c Solved<K>)> {
     let mut best = ct.answer(model, orders, sw, (b, d, 0, t))?;
-    let (mut best_f, mut best_v) = (0, best.value(model, t));
+    let (mut best_f, mut best_v) = (0, best.value(t));
     for f in 1..model.n_formations {
         let a = ct.answer(model, orders, sw, (b, d, f, t))?;
-        let v = a.value(model, t);
+        let v = a.value(t);
         if v > best_v {
             (best, best_f, best_v) = (a, f, v);
         }
