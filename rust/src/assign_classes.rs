@@ -33,6 +33,7 @@
 // fixed-length indexed loops over drones and positions: the unrolled hot path
 #![allow(clippy::needless_range_loop)]
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 use super::fast::Swarm;
@@ -121,6 +122,43 @@ pub(crate) struct AssignClasses<const K: usize> {
     nd: usize,
     factor: [f64; N_CLASSES],
     ranges: Vec<OnceLock<Ranges<K>>>,
+    /// Per class, formation and flat cell (`table * FLAT_CELLS + cell`, [`flat_cell`]): the
+    /// address of the cell's answer once known (0 before), for the cells that lie inside one
+    /// safe range. The hot path is then one load here and one in the answer. Empty for tables of more than
+    /// [`MAX_FLAT`] cells (the per-range path only).
+    flat: Vec<AtomicUsize>,
+}
+
+/// Mantissa bits of a cell of [`AssignClasses::flat`] (relative width `2^-4`, over the grid's
+/// span): coarser than the grid, so that the cells services hit stay in the level-1 cache.
+const FLAT_BITS: u32 = 4;
+const FLAT_CELLS: usize = 30 << FLAT_BITS;
+
+/// The flat cell of `t >= 0` (may be past the cells).
+#[inline(always)]
+fn flat_cell(t: f64) -> usize {
+    (t.to_bits().saturating_sub(GRID_LOW_BITS) >> (52 - FLAT_BITS)) as usize
+}
+
+/// The smallest time (s) of flat cell `g` (0 for the first; the ends of the cells past the
+/// span are times above the span, or infinity).
+fn flat_cell_start(g: usize) -> f64 {
+    if g == 0 {
+        return 0.0;
+    }
+    f64::from_bits((GRID_LOW_BITS + ((g as u64) << (52 - FLAT_BITS))).min(f64::INFINITY.to_bits()))
+}
+
+/// Most cells of [`AssignClasses::flat`] (8 bytes each, zero pages until touched).
+const MAX_FLAT: usize = 1 << 22;
+
+/// `n` atomics, all 0, in zeroed memory (no page touched before use).
+fn zeroed_atomics(n: usize) -> Vec<AtomicUsize> {
+    let mut v = std::mem::ManuallyDrop::new(vec![0usize; n]);
+    let (ptr, len, cap) = (v.as_mut_ptr(), v.len(), v.capacity());
+    // SAFETY: AtomicUsize has the size, alignment and bit validity of usize, and the buffer
+    // came from a Vec<usize> of this length and capacity (the same allocator layout).
+    unsafe { Vec::from_raw_parts(ptr.cast::<AtomicUsize>(), len, cap) }
 }
 
 impl<const K: usize> Solved<K> {
@@ -181,6 +219,10 @@ impl<const K: usize> AssignClasses<K> {
             nd,
             factor: model.paper_factor,
             ranges: (0..N_CLASSES * nd * nf).map(|_| OnceLock::new()).collect(),
+            flat: match N_CLASSES * nd * nf * FLAT_CELLS {
+                cells if cells <= MAX_FLAT => zeroed_atomics(cells),
+                _ => vec![],
+            },
         })
     }
 
@@ -194,9 +236,35 @@ impl<const K: usize> AssignClasses<K> {
         sw: &Swarm<K>,
         (b, d, f, t): (usize, usize, usize, f64),
     ) -> Option<&Solved<K>> {
-        let r = self.ranges[(b * self.nd + d) * self.nf + f]
-            .get_or_init(|| self.build(model, (b, d, f)));
+        let table = (b * self.nd + d) * self.nf + f;
         // (t is finite and >= 0: the kernel checked it)
+        let c = flat_cell(t);
+        if let Some(p) = self.flat.get(table * FLAT_CELLS + c).filter(|_| c < FLAT_CELLS) {
+            let p = p.load(Ordering::Acquire);
+            if p != 0 {
+                #[cfg(test)]
+                tests::HITS.fetch_add(1, Ordering::Relaxed);
+                // SAFETY: a non-zero entry is the address of an answer in `self.ranges` (set
+                // below, published with Release): initialised, and never moved or dropped
+                // before `self`.
+                return Some(unsafe { &*(p as *const Solved<K>) });
+            }
+        }
+        self.answer_ranges(model, orders, sw, (b, d, f, t), (table, c))
+    }
+
+    /// [`Self::answer`] through the safe ranges (builds the table and the range's answer on
+    /// first use); keeps the answer's address for `t`'s grid cell when the cell lies inside
+    /// the range.
+    fn answer_ranges(
+        &self,
+        model: &EnergyModel,
+        orders: &PositionOrder,
+        sw: &Swarm<K>,
+        (b, d, f, t): (usize, usize, usize, f64),
+        (table, c): (usize, usize),
+    ) -> Option<&Solved<K>> {
+        let r = self.ranges[table].get_or_init(|| self.build(model, (b, d, f)));
         if t > T_MAX_S {
             return None;
         }
@@ -223,9 +291,16 @@ impl<const K: usize> AssignClasses<K> {
             }
         };
         #[cfg(test)]
-        tests::HITS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        tests::HITS.fetch_add(1, Ordering::Relaxed);
         // computed on the range's first service (every t of the range has this answer)
-        Some(r.answer[j].get_or_init(|| self.solve(model, orders, sw, (b, d, f, t), &r.y)))
+        let a = r.answer[j].get_or_init(|| self.solve(model, orders, sw, (b, d, f, t), &r.y));
+        // every t of the flat cell (start <= t < end) inside range j: keep the answer's address
+        if c < FLAT_CELLS && r.lo[j] < flat_cell_start(c) && r.hi[j] >= flat_cell_start(c + 1) {
+            if let Some(slot) = self.flat.get(table * FLAT_CELLS + c) {
+                slot.store(a as *const Solved<K> as usize, Ordering::Release);
+            }
+        }
+        Some(a)
     }
 
     /// The `K`-drone path's answer at `t`.
