@@ -239,7 +239,11 @@ impl<const K: usize> AssignClasses<K> {
         let table = (b * self.nd + d) * self.nf + f;
         // (t is finite and >= 0: the kernel checked it)
         let c = flat_cell(t);
-        if let Some(p) = self.flat.get(table * FLAT_CELLS + c).filter(|_| c < FLAT_CELLS) {
+        if let Some(p) = self
+            .flat
+            .get(table * FLAT_CELLS + c)
+            .filter(|_| c < FLAT_CELLS)
+        {
             let p = p.load(Ordering::Acquire);
             if p != 0 {
                 #[cfg(test)]

@@ -656,6 +656,9 @@ pub(crate) struct Out<'a> {
     pub(crate) worst_fraction: Option<&'a mut [MaybeUninit<f64>]>,
     pub(crate) min_reserve_j: Option<&'a mut [MaybeUninit<f64>]>,
     pub(crate) drone_energy_j: Option<&'a mut [MaybeUninit<f64>]>,
+    /// Services x drones: the identity assignment's rows (-1 rows for unsafe services), for
+    /// `assignment="best"` with alike drones (where the identity is the best assignment).
+    pub(crate) identity: Option<&'a mut [MaybeUninit<i8>]>,
 }
 
 /// An uninitialised output buffer of `n` entries (no zero-fill: the kernel writes every entry,
@@ -715,6 +718,7 @@ pub fn select_cancellable(
         worst_fraction: Some(slots(&mut sel.worst_fraction)),
         min_reserve_j: Some(slots(&mut sel.min_reserve_j)),
         drone_energy_j: sel.drone_energy_j.as_mut().map(slots),
+        identity: None,
     };
     sel.fixed = select_out(model, s, opts, out, cancel)?;
     // SAFETY: select_out returned Ok, so it wrote every entry of every slice it was given (the
@@ -795,6 +799,7 @@ pub(crate) fn select_out(
     let mut wf = split(out.worst_fraction, step, count).into_iter();
     let mut mr = split(out.min_reserve_j, step, count).into_iter();
     let mut de = split(out.drone_energy_j, step * nd, count).into_iter();
+    let mut id = split(out.identity, step * nd, count).into_iter();
     let chunks: Vec<Out> = (0..count)
         .map(|c| Out {
             len: step.min(n - c * step),
@@ -805,6 +810,7 @@ pub(crate) fn select_out(
             worst_fraction: wf.next().flatten(),
             min_reserve_j: mr.next().flatten(),
             drone_energy_j: de.next().flatten(),
+            identity: id.next().flatten(),
         })
         .collect();
     let run = |(c, o): (usize, Out)| -> Option<Bad> {
@@ -896,6 +902,7 @@ pub fn select_into(
         worst_fraction: out.worst_fraction.map(as_slots),
         min_reserve_j: out.min_reserve_j.map(as_slots),
         drone_energy_j: out.drone_energy_j.map(as_slots),
+        identity: None,
     };
     select_out(model, s, opts, o, cancel)
 }

@@ -18,8 +18,8 @@ use std::mem::MaybeUninit;
 use rayon::prelude::*;
 
 use super::{
-    check_lengths, fixed_choice_blocks, fixed_choice_parallel, validate, Bad, Mode, Options,
-    Selection, Services,
+    check_lengths, fixed_choice_blocks, fixed_choice_parallel, validate, Bad, FixedChoice, Mode,
+    Options, Selection, Services,
 };
 use crate::assign::fast::Fast;
 use crate::assign::{Assignment, PositionOrder};
@@ -47,54 +47,124 @@ pub fn select_assigned(
     assignment: Assignment,
     cancel: &Cancel,
 ) -> Result<AssignedSelection, CoreError> {
-    match assignment {
-        Assignment::Fixed => Ok(AssignedSelection {
-            selection: super::select_cancellable(model, s, opts, cancel)?,
-            assignment: None,
-        }),
-        Assignment::Best if alike(model) => {
-            // every drone the same (battery above the reserve, base power): every assignment
-            // gives the same reserves, so the identity (the lexicographically smallest) is the
-            // best one, and the selection is the fixed kernel's, bit for bit (tested against the
-            // general path)
-            let selection = super::select_cancellable(model, s, opts, cancel)?;
-            let a = identity_rows(&selection.formation, model.n_drones, opts);
-            Ok(AssignedSelection {
-                selection,
-                assignment: Some(a),
-            })
-        }
-        Assignment::Best => select_best(model, s, opts, cancel),
-    }
+    select_vecs(model, s, opts, assignment, cancel, Paths::ALL)
 }
 
-/// The identity assignment's rows (services x `n` drones) for the services flown in
-/// `formation` (rows of -1 for the unsafe ones, formation -1), in parallel as the selection.
-fn identity_rows(formation: &[i8], n: usize, opts: &Options) -> Vec<i8> {
-    let len = formation.len();
-    let identity: Vec<i8> = (0..n as i8).collect();
-    let unsafe_row = vec![-1i8; n];
-    let fill = |(rows, f): (&mut [MaybeUninit<i8>], &[i8])| {
-        for (row, &f) in rows.chunks_mut(n).zip(f) {
-            let v = if f < 0 { &unsafe_row } else { &identity };
-            for (x, &p) in row.iter_mut().zip(v) {
-                x.write(p);
+/// Which paths a run may take: the alike-drones shortcut, and the fast paths (the `K`-drone
+/// one and the per-class ranges). The tests switch them off to compare with the general one.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Paths {
+    alike: bool,
+    fast: bool,
+}
+
+impl Paths {
+    pub(crate) const ALL: Paths = Paths {
+        alike: true,
+        fast: true,
+    };
+}
+
+/// [`select_assigned`] into fresh vectors (uninitialised until the kernel writes them).
+fn select_vecs(
+    model: &EnergyModel,
+    s: &Services,
+    opts: &Options,
+    assignment: Assignment,
+    cancel: &Cancel,
+    paths: Paths,
+) -> Result<AssignedSelection, CoreError> {
+    check_lengths(s)?;
+    let n = s.length_m.len();
+    let nd = model.n_drones;
+    let best = assignment == Assignment::Best;
+    let mut sel = Selection {
+        selected: Vec::with_capacity(n),
+        formation: Vec::with_capacity(n),
+        energy_j: Vec::with_capacity(n),
+        reason: Vec::with_capacity(n),
+        worst_fraction: Vec::with_capacity(n),
+        min_reserve_j: Vec::with_capacity(n),
+        drone_energy_j: opts.drone_energy.then(|| Vec::with_capacity(n * nd)),
+        fixed: None,
+    };
+    let mut asg: Vec<i8> = Vec::with_capacity(if best { n * nd } else { 0 });
+    let out = super::Out {
+        len: n,
+        selected: Some(&mut sel.selected.spare_capacity_mut()[..n]),
+        formation: Some(&mut sel.formation.spare_capacity_mut()[..n]),
+        energy_j: Some(&mut sel.energy_j.spare_capacity_mut()[..n]),
+        reason: Some(&mut sel.reason.spare_capacity_mut()[..n]),
+        worst_fraction: Some(&mut sel.worst_fraction.spare_capacity_mut()[..n]),
+        min_reserve_j: Some(&mut sel.min_reserve_j.spare_capacity_mut()[..n]),
+        drone_energy_j: sel
+            .drone_energy_j
+            .as_mut()
+            .map(|v| &mut v.spare_capacity_mut()[..n * nd]),
+        identity: None,
+    };
+    let rows = best.then(|| &mut asg.spare_capacity_mut()[..n * nd]);
+    sel.fixed = select_assigned_out(model, s, opts, (assignment, paths), out, rows, cancel)?;
+    // SAFETY: the run returned Ok, so it wrote every entry of every slice it was given: the
+    // whole n (or n x drones) of each buffer.
+    unsafe {
+        sel.selected.set_len(n);
+        sel.formation.set_len(n);
+        sel.energy_j.set_len(n);
+        sel.reason.set_len(n);
+        sel.worst_fraction.set_len(n);
+        sel.min_reserve_j.set_len(n);
+        if let Some(d) = sel.drone_energy_j.as_mut() {
+            d.set_len(n * nd);
+        }
+        if best {
+            asg.set_len(n * nd);
+        }
+    }
+    Ok(AssignedSelection {
+        selection: sel,
+        assignment: best.then_some(asg),
+    })
+}
+
+/// The selection with an assignment rule into the caller's slots (as [`super::select_out`]):
+/// `rows` (services x drones) takes the assignment, and is given exactly with
+/// [`Assignment::Best`]. On `Ok`, every entry of every slice given was written. Returns Fixed's
+/// choice (None for Adaptive).
+pub(crate) fn select_assigned_out<'a>(
+    model: &EnergyModel,
+    s: &Services,
+    opts: &Options,
+    (assignment, paths): (Assignment, Paths),
+    mut out: super::Out<'a>,
+    rows: Option<&'a mut [MaybeUninit<i8>]>,
+    cancel: &Cancel,
+) -> Result<Option<FixedChoice>, CoreError> {
+    check_lengths(s)?;
+    let (n, nd) = (s.length_m.len(), model.n_drones);
+    match (assignment, rows) {
+        (Assignment::Fixed, None) => super::select_out(model, s, opts, out, cancel),
+        (Assignment::Best, Some(rows)) if rows.len() == n * nd => {
+            if paths.alike && alike(model) {
+                // every drone the same (battery above the reserve, base power): every
+                // assignment gives the same reserves, so the identity (the lexicographically
+                // smallest) is the best one, and the selection is the fixed kernel's, bit for
+                // bit (tested against the general path); the kernel writes the identity rows
+                out.identity = Some(rows);
+                super::select_out(model, s, opts, out, cancel)
+            } else {
+                select_best_out(model, s, opts, out, rows, cancel, paths.fast)
             }
         }
-    };
-    let mut a: Vec<i8> = Vec::with_capacity(len * n);
-    let step = 16_384;
-    let slots = &mut a.spare_capacity_mut()[..len * n];
-    if len > 0 && len >= opts.parallel_threshold {
-        let rows = slots.par_chunks_mut(step * n);
-        rows.zip(formation.par_chunks(step)).for_each(fill);
-    } else {
-        let rows = slots.chunks_mut(step * n);
-        rows.zip(formation.chunks(step)).for_each(fill);
+        _ => Err(CoreError::BadParameter {
+            arg: "out",
+            index: None,
+            message: format!(
+                "the assignment rows are given exactly with assignment='best', {n} x {nd} \
+                 entries"
+            ),
+        }),
     }
-    // SAFETY: every row of every chunk was written just above (len rows of n).
-    unsafe { a.set_len(len * n) };
-    a
 }
 
 /// Whether all drones are alike for the assignment: the same energy above the reserve and the
@@ -107,6 +177,22 @@ fn alike(model: &EnergyModel) -> bool {
 /// Services per block of the sequential run between two looks at the cancel token.
 const SEQ_BLOCK: usize = 1 << 14;
 
+/// [`select_assigned`] with [`Assignment::Best`], no alike shortcut; `fast: false` keeps to
+/// the general per-service path (the tests' oracle for the fast paths).
+#[cfg(test)]
+fn select_best_with(
+    model: &EnergyModel,
+    s: &Services,
+    opts: &Options,
+    cancel: &Cancel,
+    fast: bool,
+) -> Result<AssignedSelection, CoreError> {
+    let paths = Paths { alike: false, fast };
+    select_vecs(model, s, opts, Assignment::Best, cancel, paths)
+}
+
+/// [`select_best_with`] on the fast paths.
+#[cfg(test)]
 fn select_best(
     model: &EnergyModel,
     s: &Services,
@@ -116,19 +202,20 @@ fn select_best(
     select_best_with(model, s, opts, cancel, true)
 }
 
-/// [`select_best`]; `fast: false` keeps to the general per-service path (the tests' oracle for
-/// the fast paths).
-fn select_best_with(
+/// The best assignment's run over the slots of `out` and `rows` (each output None or of one
+/// entry per service, `rows` and the drone energies services x drones).
+fn select_best_out(
     model: &EnergyModel,
     s: &Services,
     opts: &Options,
+    out: super::Out,
+    rows: &mut [MaybeUninit<i8>],
     cancel: &Cancel,
     fast: bool,
-) -> Result<AssignedSelection, CoreError> {
+) -> Result<Option<FixedChoice>, CoreError> {
     let n = s.length_m.len();
     let parallel = n > 0 && n >= opts.parallel_threshold;
     let chunk = (n / 64).clamp(256, 16_384);
-    check_lengths(s)?;
     let report = |bad: Bad| -> CoreError {
         match validate(model, s, parallel) {
             Err(e) => e,
@@ -163,43 +250,27 @@ fn select_best_with(
         Fast::General
     };
     let nd = model.n_drones;
-    // uninitialised buffers (no zero fill): the kernel writes every entry of each, in
-    // parallel, so the pages are first touched by the thread that owns the chunk
-    let mut sel = Selection {
-        selected: Vec::with_capacity(n),
-        formation: Vec::with_capacity(n),
-        energy_j: Vec::with_capacity(n),
-        reason: Vec::with_capacity(n),
-        worst_fraction: Vec::with_capacity(n),
-        min_reserve_j: Vec::with_capacity(n),
-        drone_energy_j: opts.drone_energy.then(|| Vec::with_capacity(n * nd)),
-        fixed,
-    };
-    let mut assignment: Vec<i8> = Vec::with_capacity(n * nd);
     let step = if parallel { chunk } else { SEQ_BLOCK };
     let count = n.div_ceil(step);
-    let mut a = sel.selected.spare_capacity_mut()[..n].chunks_mut(step);
-    let mut b = sel.formation.spare_capacity_mut()[..n].chunks_mut(step);
-    let mut e = sel.energy_j.spare_capacity_mut()[..n].chunks_mut(step);
-    let mut r = sel.reason.spare_capacity_mut()[..n].chunks_mut(step);
-    let mut w = sel.worst_fraction.spare_capacity_mut()[..n].chunks_mut(step);
-    let mut m = sel.min_reserve_j.spare_capacity_mut()[..n].chunks_mut(step);
-    let mut x = assignment.spare_capacity_mut()[..n * nd].chunks_mut(step * nd);
-    let mut de = sel
-        .drone_energy_j
-        .as_mut()
-        .map(|v| v.spare_capacity_mut()[..n * nd].chunks_mut(step * nd));
+    let mut a = split(out.selected, step, count);
+    let mut b = split(out.formation, step, count);
+    let mut e = split(out.energy_j, step, count);
+    let mut r = split(out.reason, step, count);
+    let mut w = split(out.worst_fraction, step, count);
+    let mut m = split(out.min_reserve_j, step, count);
+    let mut de = split(out.drone_energy_j, step * nd, count);
+    let mut x = rows.chunks_mut(step * nd);
     let chunks: Vec<Out> = (0..count)
         .map(|c| Out {
             len: step.min(n - c * step),
-            selected: a.next().expect("count chunks"),
-            formation: b.next().expect("count chunks"),
-            energy_j: e.next().expect("count chunks"),
-            reason: r.next().expect("count chunks"),
-            worst_fraction: w.next().expect("count chunks"),
-            min_reserve_j: m.next().expect("count chunks"),
+            selected: a.next().flatten(),
+            formation: b.next().flatten(),
+            energy_j: e.next().flatten(),
+            reason: r.next().flatten(),
+            worst_fraction: w.next().flatten(),
+            min_reserve_j: m.next().flatten(),
             assignment: x.next().expect("count chunks"),
-            drone_energy_j: de.as_mut().map(|d| d.next().expect("count chunks")),
+            drone_energy_j: de.next().flatten(),
         })
         .collect();
     let choice = (fixed_arg, opts.objective);
@@ -222,24 +293,17 @@ fn select_best_with(
     if let Some(b) = bad {
         return Err(report(b));
     }
-    // SAFETY: no chunk was cancelled or met a bad service (checked just above), so the kernel
-    // wrote every entry of every chunk: the whole n (or n x drones) of each buffer.
-    unsafe {
-        sel.selected.set_len(n);
-        sel.formation.set_len(n);
-        sel.energy_j.set_len(n);
-        sel.reason.set_len(n);
-        sel.worst_fraction.set_len(n);
-        sel.min_reserve_j.set_len(n);
-        assignment.set_len(n * nd);
-        if let Some(d) = sel.drone_energy_j.as_mut() {
-            d.set_len(n * nd);
-        }
-    }
-    Ok(AssignedSelection {
-        selection: sel,
-        assignment: Some(assignment),
-    })
+    Ok(fixed)
+}
+
+/// An optional output in `count` chunks of `step` entries (None: `count` Nones).
+fn split<T>(
+    o: Option<&mut [T]>,
+    step: usize,
+    count: usize,
+) -> impl Iterator<Item = Option<&mut [T]>> {
+    let mut chunks = o.map(|v| v.chunks_mut(step.max(1)));
+    (0..count).map(move |_| chunks.as_mut().and_then(|c| c.next()))
 }
 
 #[cfg(test)]

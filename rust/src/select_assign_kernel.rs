@@ -9,6 +9,8 @@
 //! another swarm or scaling, the `K`-drone path or the general one computes it. Every path gives
 //! the general one's outputs bit for bit (tested: `fast_paths_equal_the_general_path`).
 
+use std::mem::MaybeUninit;
+
 use super::super::kernel::{put, read_block, BLOCK, READ_ONCE};
 use super::super::{best_formation, formation_for, Bad, Objective, Services};
 use super::super::{REASON_BATTERY, REASON_OK, REASON_UNSAFE_WIND};
@@ -20,19 +22,20 @@ use crate::energy::EnergyModel;
 use crate::formation::MAX_DRONES;
 use crate::wind::{self, UNSAFE_WIND_MPS};
 
-/// Output slices for one contiguous run of `len` services. The slices may be uninitialised:
-/// the kernel only writes them, every entry of each.
+/// Output slices for one contiguous run of `len` services; an output not asked for is None
+/// (not written). The slices may be uninitialised: the kernel only writes them, every entry of
+/// each.
 pub(super) struct Out<'a> {
     pub(super) len: usize,
-    pub(super) selected: &'a mut [std::mem::MaybeUninit<bool>],
-    pub(super) formation: &'a mut [std::mem::MaybeUninit<i8>],
-    pub(super) energy_j: &'a mut [std::mem::MaybeUninit<f64>],
-    pub(super) reason: &'a mut [std::mem::MaybeUninit<u8>],
-    pub(super) worst_fraction: &'a mut [std::mem::MaybeUninit<f64>],
-    pub(super) min_reserve_j: &'a mut [std::mem::MaybeUninit<f64>],
+    pub(super) selected: Option<&'a mut [MaybeUninit<bool>]>,
+    pub(super) formation: Option<&'a mut [MaybeUninit<i8>]>,
+    pub(super) energy_j: Option<&'a mut [MaybeUninit<f64>]>,
+    pub(super) reason: Option<&'a mut [MaybeUninit<u8>]>,
+    pub(super) worst_fraction: Option<&'a mut [MaybeUninit<f64>]>,
+    pub(super) min_reserve_j: Option<&'a mut [MaybeUninit<f64>]>,
     /// Services x drones.
-    pub(super) assignment: &'a mut [std::mem::MaybeUninit<i8>],
-    pub(super) drone_energy_j: Option<&'a mut [std::mem::MaybeUninit<f64>]>,
+    pub(super) assignment: &'a mut [MaybeUninit<i8>],
+    pub(super) drone_energy_j: Option<&'a mut [MaybeUninit<f64>]>,
 }
 
 /// The formation under `Reserve` with the best assignment: first argmax of the best-assignment
@@ -308,12 +311,12 @@ fn run_chunk_k<const K: usize>(
                 None => model.swarm_energy(f, d, tq, sf),
             };
         }
-        put(&mut Some(&mut *out.selected), j0, &sel[..m]);
-        put(&mut Some(&mut *out.formation), j0, &frm[..m]);
-        put(&mut Some(&mut *out.energy_j), j0, &en[..m]);
-        put(&mut Some(&mut *out.reason), j0, &rsn[..m]);
-        put(&mut Some(&mut *out.worst_fraction), j0, &wf[..m]);
-        put(&mut Some(&mut *out.min_reserve_j), j0, &mr[..m]);
+        put(&mut out.selected, j0, &sel[..m]);
+        put(&mut out.formation, j0, &frm[..m]);
+        put(&mut out.energy_j, j0, &en[..m]);
+        put(&mut out.reason, j0, &rsn[..m]);
+        put(&mut out.worst_fraction, j0, &wf[..m]);
+        put(&mut out.min_reserve_j, j0, &mr[..m]);
         for (slot, &p) in out.assignment[j0 * n..(j0 + m) * n]
             .iter_mut()
             .zip(&asg[..m * n])

@@ -203,6 +203,14 @@ fn run_chunk_generic<const READ: u8, const N: usize>(
         put(&mut out.reason, j0, &rsn[..m]);
         put(&mut out.worst_fraction, j0, &wf[..m]);
         put(&mut out.min_reserve_j, j0, &mr[..m]);
+        if let Some(rows) = out.identity.as_deref_mut() {
+            let rows = rows[j0 * n_drones..(j0 + m) * n_drones].chunks_exact_mut(n_drones);
+            for (row, &f) in rows.zip(&frm[..m]) {
+                for (i, x) in row.iter_mut().enumerate() {
+                    x.write(if f < 0 { -1 } else { i as i8 });
+                }
+            }
+        }
         j0 += m;
     }
     bad

@@ -359,6 +359,7 @@ mod timing {
                         worst_fraction: Some(as_slots(&mut sel.worst_fraction)),
                         min_reserve_j: Some(as_slots(&mut sel.min_reserve_j)),
                         drone_energy_j: None,
+                        identity: None,
                     };
                     let r = match read {
                         READ_ONCE => run_chunk_read::<READ_ONCE>(

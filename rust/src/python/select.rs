@@ -16,7 +16,7 @@ use crate::aggregate::{self, AggregateOptions, Scenarios};
 use crate::assign::Assignment;
 use crate::energy::EnergyModel;
 use crate::error::{threads_arg, Cancel, CoreError};
-use crate::select::assigned::select_assigned;
+use crate::select::assigned::{select_assigned_out, Paths};
 use crate::select::{self, Mode, Objective, Options, OutBuffers, Services};
 
 /// From this many values computed (services, or services x drones with `drone_energy`), a
@@ -82,46 +82,6 @@ pub(super) fn select<'py>(
     } else {
         n
     };
-    if assignment == Assignment::Best {
-        // the assigned kernel returns its own vectors (and the assignment)
-        let result = if values >= CANCELLABLE_FROM {
-            run_cancellable(py, pool.as_deref(), |cancel| {
-                select_assigned(model, &services, &opts, assignment, cancel)
-            })?
-        } else {
-            let run = || select_assigned(model, &services, &opts, assignment, &Cancel::new());
-            py.detach(|| match &pool {
-                Some(p) => p.install(run),
-                None => run(),
-            })
-        };
-        let assigned = result.or_raise(py)?;
-        let sel = assigned.selection;
-        let n = sel.selected.len();
-        let out = PyDict::new(py);
-        out.set_item("selected", sel.selected.into_pyarray(py))?;
-        out.set_item("formation", sel.formation.into_pyarray(py))?;
-        out.set_item("energy_j", sel.energy_j.into_pyarray(py))?;
-        out.set_item("reason", sel.reason.into_pyarray(py))?;
-        out.set_item("worst_fraction", sel.worst_fraction.into_pyarray(py))?;
-        out.set_item("min_reserve_j", sel.min_reserve_j.into_pyarray(py))?;
-        if let Some(de) = sel.drone_energy_j {
-            out.set_item(
-                "drone_energy_j",
-                de.into_pyarray(py).reshape([n, model.n_drones()])?,
-            )?;
-        }
-        if let Some(a) = assigned.assignment {
-            out.set_item(
-                "assignment",
-                a.into_pyarray(py).reshape([n, model.n_drones()])?,
-            )?;
-        }
-        if let Some(fc) = sel.fixed {
-            set_fixed(&out, &fc)?;
-        }
-        return Ok(out);
-    }
     // The outputs are numpy arrays, uninitialised (the kernel writes every entry, in parallel,
     // so first touch is spread over the threads) and from numpy's allocator, which asks for
     // transparent huge pages on large arrays as for any numpy array: 66,000 page faults fewer at
@@ -134,6 +94,8 @@ pub(super) fn select<'py>(
     let mr = unsafe { PyArray1::<f64>::new(py, n, false) };
     let nd = model.n_drones();
     let de = drone_energy.then(|| unsafe { PyArray2::<f64>::new(py, [n, nd], false) });
+    let best = assignment == Assignment::Best;
+    let asg = best.then(|| unsafe { PyArray2::<i8>::new(py, [n, nd], false) });
     let buffers = select::Out {
         len: n,
         selected: Some(unsafe { slots(&sel) }),
@@ -143,19 +105,22 @@ pub(super) fn select<'py>(
         worst_fraction: Some(unsafe { slots(&wf) }),
         min_reserve_j: Some(unsafe { slots(&mr) }),
         drone_energy_j: de.as_ref().map(|a| unsafe { slots(a) }),
+        identity: None,
     };
+    let rows = asg.as_ref().map(|a| unsafe { slots(a) });
+    let paths = (assignment, Paths::ALL);
     let result = if values >= CANCELLABLE_FROM {
         run_cancellable(py, pool.as_deref(), |cancel| {
-            select::select_out(model, &services, &opts, buffers, cancel)
+            select_assigned_out(model, &services, &opts, paths, buffers, rows, cancel)
         })?
     } else {
         py.detach(|| {
             let cancel = Cancel::new();
+            let run =
+                || select_assigned_out(model, &services, &opts, paths, buffers, rows, &cancel);
             match &pool {
-                Some(p) => {
-                    p.install(|| select::select_out(model, &services, &opts, buffers, &cancel))
-                }
-                None => select::select_out(model, &services, &opts, buffers, &cancel),
+                Some(p) => p.install(run),
+                None => run(),
             }
         })
     };
@@ -170,6 +135,9 @@ pub(super) fn select<'py>(
     out.set_item("min_reserve_j", mr)?;
     if let Some(de) = de {
         out.set_item("drone_energy_j", de)?;
+    }
+    if let Some(a) = asg {
+        out.set_item("assignment", a)?;
     }
     if let Some(fc) = fixed {
         set_fixed(&out, &fc)?;
