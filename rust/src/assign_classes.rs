@@ -29,6 +29,11 @@
 //! itself. The kernel then computes the service's energies with the chosen assignment, with the
 //! operations of [`super::check_assigned`], so every output is bit for bit the general path's
 //! (tested, with services placed on and next to the crossings).
+//!
+//! **The hot path.** Once a service has met its range's answer, the answer's address is kept in a
+//! flat table per class, formation and coarse cell of `t` (relative width `2^-4`), when the whole
+//! cell lies inside the range: later services of the cell take it with one load (acquire; the
+//! address is published with release after the answer is built), without the grid or ranges.
 
 // fixed-length indexed loops over drones and positions: the unrolled hot path
 #![allow(clippy::needless_range_loop)]
