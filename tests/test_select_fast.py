@@ -117,6 +117,44 @@ def test_out_errors_name_out() -> None:
         assert e.value.arg == "outputs"
 
 
+def test_out_and_outputs_with_the_best_assignment() -> None:
+    """``assignment="best"`` into an earlier result's arrays and with ``outputs=``: bit for bit
+    the default call, for alike drones (the fixed kernel writes the identity rows) and a
+    heterogeneous swarm (the assignment kernel), sequential and parallel; and the errors."""
+    hetero = sf.Swarm(battery_level=[0.5, 1.0, 0.8, 0.65, 0.9], payload_kg=[0.0, 0.5, 0.2, 0.0, 0.5])
+    L, W, D = services(20_000, 5)
+    for swarm in (sf.Swarm(), hetero):
+        for mode in MODES:
+            for threshold in (0, 10**9):
+                kw = dict(mode=mode, swarm=swarm, assignment="best", parallel_threshold=threshold)
+                want = sf.select(L, W, D, **kw)  # type: ignore[arg-type]
+                assert want.assignment is not None and (want.assignment[want.formation >= 0] >= 0).all()
+                prev = sf.select(*services(20_000, 6), **kw)  # type: ignore[arg-type]
+                rows = prev.assignment
+                got = sf.select(L, W, D, out=prev, **kw)  # type: ignore[arg-type]
+                assert got.assignment is rows and same(got.assignment, want.assignment)
+                for k in OUTPUTS:
+                    assert same(getattr(got, k), getattr(want, k)), k
+                part = sf.select(L, W, D, outputs=("energy_j",), **kw)  # type: ignore[arg-type]
+                assert isinstance(part, PartialSelection) and part.assignment_rule == "best"
+                assert same(part.assignment, want.assignment) and same(part.energy_j, want.energy_j)
+                assert part.selected is None
+    # heterogeneous drones move: some row is not the identity
+    r = sf.select(L, W, D, swarm=hetero, assignment="best")
+    assert r.assignment is not None and (r.assignment[r.formation >= 0] != np.arange(5)).any()
+    # an earlier "fixed" result has no assignment rows to reuse
+    fixed = sf.select(L, W, D, swarm=hetero)
+    with pytest.raises(InputError) as e:
+        sf.select(L, W, D, swarm=hetero, assignment="best", out=fixed)
+    assert e.value.arg == "out" and "assignment" in str(e.value)
+    # the core: rows with the fixed rule, or of the wrong shape, name out
+    m = sf.EnergyModel(swarm=hetero)
+    for rule, shape in (("fixed", (20_000, 5)), ("best", (20_000, 4)), ("best", (19_999, 5))):
+        with pytest.raises(InputError) as e:
+            m.select_into(L, W, D, "adaptive", "energy", {"assignment": np.zeros(shape, np.int8)}, assignment=rule)
+        assert e.value.arg == "out", (rule, shape)
+
+
 def test_out_keeps_the_race_guarantee_on_bad_input() -> None:
     L, W, D = services(1000)
     prev = sf.select(L, W, D)
@@ -226,21 +264,31 @@ def test_property_out_and_outputs_equal_default(data: st.DataObject) -> None:
     mode = data.draw(st.sampled_from(MODES))
     objective = data.draw(st.sampled_from(OBJECTIVES))
     asked = tuple(data.draw(st.lists(st.sampled_from(OUTPUTS), unique=True)))
+    assignment = data.draw(st.sampled_from(["fixed", "best"]))
+    event(f"assignment={assignment}")
     L, W, D = services(n, data.draw(st.integers(0, 2**32 - 1)), len(table.directions))
-    kw = dict(mode=mode, objective=objective, swarm=swarm, table=table)
+    kw = dict(mode=mode, objective=objective, swarm=swarm, table=table, assignment=assignment)
     want = sf.select(L, W, D, return_drone_energy=True, **kw)  # type: ignore[arg-type]
     ref = reference.select(L, W, D, return_drone_energy=True, **kw)  # type: ignore[arg-type]
     prev = sf.select(*services(n, 1, len(table.directions)), return_drone_energy=True, **kw)  # type: ignore[arg-type]
     got = sf.select(L, W, D, return_drone_energy=True, out=prev, **kw)  # type: ignore[arg-type]
     part = sf.select(L, W, D, outputs=asked, **kw)  # type: ignore[arg-type]
-    for k in ARRAYS:
+    rows = ("assignment",) if assignment == "best" else ()
+    for k in ARRAYS + rows:
         assert same(getattr(got, k), getattr(want, k)), k
+    assert got.assignment_rule == part.assignment_rule == assignment
     for k in OUTPUTS:
         assert (getattr(part, k) is None) == (k not in asked)
         if k in asked:
             assert same(getattr(part, k), getattr(want, k)), k
+    # with "best" the assignment rows are always written; with "fixed" there are none
+    assert (part.assignment is None) == (assignment == "fixed")
+    if rows:
+        assert same(part.assignment, want.assignment) and got.assignment is prev.assignment
     # the default is the reference (test_properties holds it in full; here the discrete outputs)
     assert same(want.formation, ref.formation) and same(want.selected, ref.selected)
+    if rows:
+        assert same(want.assignment, ref.assignment)
 
 
 @settings(max_examples=40, deadline=None)

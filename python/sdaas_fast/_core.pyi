@@ -192,10 +192,12 @@ class EnergyModel:
         out: dict[str, npt.NDArray[Any]],
         parallel_threshold: int = ...,
         threads: int | None = None,
+        assignment: Assignment = "fixed",
     ) -> FixedItems:
         """Runs the selection into the numpy arrays of `out` (a dict of output name -> writable,
-        C-contiguous array of the output's dtype, one entry per service): only those outputs are
-        computed and written. Returns the `fixed_*` items (Fixed only)."""
+        C-contiguous array of the output's dtype, one entry per service; `drone_energy_j` and
+        `assignment` services x drones): only those outputs are computed and written. Returns
+        the `fixed_*` items (Fixed only)."""
     def select_aggregate(
         self,
         length_m: npt.NDArray[np.float64],

@@ -47,7 +47,7 @@ pub use error::{check_threads, threads_arg, Cancel, CoreError, IntArg, MAX_THREA
 pub use formation::FormationTable;
 pub use select::assigned::{select_assigned, AssignedSelection};
 pub use select::{
-    select, select_cancellable, select_into, FixedChoice, Mode, Objective,
+    select, select_cancellable, select_into, select_into_assigned, FixedChoice, Mode, Objective,
     Options as SelectOptions, OutBuffers, Selection, Services,
 };
 pub use wind::{beaufort, beaufort_checked, Scaling};

@@ -836,8 +836,10 @@ pub(crate) fn select_out(
 }
 
 /// Output buffers for [`select_into`], each None (not asked for: not written, and not computed
-/// unless another output needs it) or one entry per service (`drone_energy_j`: services x
-/// drones, row-major). Every entry of each buffer given is overwritten.
+/// unless another output needs it) or one entry per service (`drone_energy_j` and `assignment`:
+/// services x drones, row-major). Every entry of each buffer given is overwritten.
+/// `assignment` (the position each drone flies) is for [`select_into_assigned`] with
+/// [`Assignment::Best`](crate::assign::Assignment::Best) only.
 #[derive(Debug, Default)]
 pub struct OutBuffers<'a> {
     pub selected: Option<&'a mut [bool]>,
@@ -847,6 +849,7 @@ pub struct OutBuffers<'a> {
     pub worst_fraction: Option<&'a mut [f64]>,
     pub min_reserve_j: Option<&'a mut [f64]>,
     pub drone_energy_j: Option<&'a mut [f64]>,
+    pub assignment: Option<&'a mut [i8]>,
 }
 
 /// `xs` as slots the kernel writes. Crate-private: sound because the kernel only ever writes
@@ -880,19 +883,38 @@ pub fn select_into(
     out: OutBuffers,
     cancel: &Cancel,
 ) -> Result<Option<FixedChoice>, CoreError> {
+    select_into_assigned(
+        model,
+        s,
+        opts,
+        crate::assign::Assignment::Fixed,
+        out,
+        cancel,
+    )
+}
+
+/// [`select_into`] with an assignment rule: the values written are bit for bit those of
+/// [`assigned::select_assigned`]; `out.assignment`, when given, takes the assignment (with
+/// [`Assignment::Best`](crate::assign::Assignment::Best) only).
+pub fn select_into_assigned(
+    model: &EnergyModel,
+    s: &Services,
+    opts: &Options,
+    assignment: crate::assign::Assignment,
+    out: OutBuffers,
+    cancel: &Cancel,
+) -> Result<Option<FixedChoice>, CoreError> {
     check_lengths(s)?;
     let n = s.length_m.len();
+    let nd = n.saturating_mul(model.n_drones);
     check_out(&out.selected, "selected", n)?;
     check_out(&out.formation, "formation", n)?;
     check_out(&out.energy_j, "energy_j", n)?;
     check_out(&out.reason, "reason", n)?;
     check_out(&out.worst_fraction, "worst_fraction", n)?;
     check_out(&out.min_reserve_j, "min_reserve_j", n)?;
-    check_out(
-        &out.drone_energy_j,
-        "drone_energy_j",
-        n.saturating_mul(model.n_drones),
-    )?;
+    check_out(&out.drone_energy_j, "drone_energy_j", nd)?;
+    check_out(&out.assignment, "assignment", nd)?;
     let o = Out {
         len: n,
         selected: out.selected.map(as_slots),
@@ -904,7 +926,9 @@ pub fn select_into(
         drone_energy_j: out.drone_energy_j.map(as_slots),
         identity: None,
     };
-    select_out(model, s, opts, o, cancel)
+    let paths = (assignment, assigned::Paths::ALL);
+    let rows = out.assignment.map(as_slots);
+    assigned::select_assigned_out(model, s, opts, paths, o, rows, cancel)
 }
 
 /// The per-service loop, in its own file.

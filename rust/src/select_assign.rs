@@ -128,8 +128,8 @@ fn select_vecs(
 }
 
 /// The selection with an assignment rule into the caller's slots (as [`super::select_out`]):
-/// `rows` (services x drones) takes the assignment, and is given exactly with
-/// [`Assignment::Best`]. On `Ok`, every entry of every slice given was written. Returns Fixed's
+/// `rows` (services x drones), when given, takes the assignment (with [`Assignment::Best`]
+/// only; without it the assignment is not written). On `Ok`, every entry of every slice given was written. Returns Fixed's
 /// choice (None for Adaptive).
 pub(crate) fn select_assigned_out<'a>(
     model: &EnergyModel,
@@ -142,28 +142,31 @@ pub(crate) fn select_assigned_out<'a>(
 ) -> Result<Option<FixedChoice>, CoreError> {
     check_lengths(s)?;
     let (n, nd) = (s.length_m.len(), model.n_drones);
-    match (assignment, rows) {
-        (Assignment::Fixed, None) => super::select_out(model, s, opts, out, cancel),
-        (Assignment::Best, Some(rows)) if rows.len() == n * nd => {
-            if paths.alike && alike(model) {
-                // every drone the same (battery above the reserve, base power): every
-                // assignment gives the same reserves, so the identity (the lexicographically
-                // smallest) is the best one, and the selection is the fixed kernel's, bit for
-                // bit (tested against the general path); the kernel writes the identity rows
-                out.identity = Some(rows);
-                super::select_out(model, s, opts, out, cancel)
-            } else {
-                select_best_out(model, s, opts, out, rows, cancel, paths.fast)
-            }
+    if let Some(r) = &rows {
+        if assignment != Assignment::Best || r.len() != n * nd {
+            return Err(CoreError::BadParameter {
+                arg: "out",
+                index: None,
+                message: format!(
+                    "assignment rows are written with assignment='best' only, {n} x {nd} \
+                     entries; got {} entries with assignment='{}'",
+                    r.len(),
+                    assignment.name()
+                ),
+            });
         }
-        _ => Err(CoreError::BadParameter {
-            arg: "out",
-            index: None,
-            message: format!(
-                "the assignment rows are given exactly with assignment='best', {n} x {nd} \
-                 entries"
-            ),
-        }),
+    }
+    match assignment {
+        Assignment::Fixed => super::select_out(model, s, opts, out, cancel),
+        Assignment::Best if paths.alike && alike(model) => {
+            // every drone the same (battery above the reserve, base power): every assignment
+            // gives the same reserves, so the identity (the lexicographically smallest) is the
+            // best one, and the selection is the fixed kernel's, bit for bit (tested against
+            // the general path); the kernel writes the identity rows
+            out.identity = rows;
+            super::select_out(model, s, opts, out, cancel)
+        }
+        Assignment::Best => select_best_out(model, s, opts, out, rows, cancel, paths.fast),
     }
 }
 
@@ -203,13 +206,13 @@ fn select_best(
 }
 
 /// The best assignment's run over the slots of `out` and `rows` (each output None or of one
-/// entry per service, `rows` and the drone energies services x drones).
+/// entry per service, `rows` and the drone energies services x drones; checked by the caller).
 fn select_best_out(
     model: &EnergyModel,
     s: &Services,
     opts: &Options,
     out: super::Out,
-    rows: &mut [MaybeUninit<i8>],
+    rows: Option<&mut [MaybeUninit<i8>]>,
     cancel: &Cancel,
     fast: bool,
 ) -> Result<Option<FixedChoice>, CoreError> {
@@ -259,7 +262,7 @@ fn select_best_out(
     let mut w = split(out.worst_fraction, step, count);
     let mut m = split(out.min_reserve_j, step, count);
     let mut de = split(out.drone_energy_j, step * nd, count);
-    let mut x = rows.chunks_mut(step * nd);
+    let mut x = split(rows, step * nd, count);
     let chunks: Vec<Out> = (0..count)
         .map(|c| Out {
             len: step.min(n - c * step),
@@ -269,7 +272,7 @@ fn select_best_out(
             reason: r.next().flatten(),
             worst_fraction: w.next().flatten(),
             min_reserve_j: m.next().flatten(),
-            assignment: x.next().expect("count chunks"),
+            assignment: x.next().flatten(),
             drone_energy_j: de.next().flatten(),
         })
         .collect();

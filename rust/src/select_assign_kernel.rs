@@ -34,7 +34,7 @@ pub(super) struct Out<'a> {
     pub(super) worst_fraction: Option<&'a mut [MaybeUninit<f64>]>,
     pub(super) min_reserve_j: Option<&'a mut [MaybeUninit<f64>]>,
     /// Services x drones.
-    pub(super) assignment: &'a mut [MaybeUninit<i8>],
+    pub(super) assignment: Option<&'a mut [MaybeUninit<i8>]>,
     pub(super) drone_energy_j: Option<&'a mut [MaybeUninit<f64>]>,
 }
 
@@ -317,11 +317,10 @@ fn run_chunk_k<const K: usize>(
         put(&mut out.reason, j0, &rsn[..m]);
         put(&mut out.worst_fraction, j0, &wf[..m]);
         put(&mut out.min_reserve_j, j0, &mr[..m]);
-        for (slot, &p) in out.assignment[j0 * n..(j0 + m) * n]
-            .iter_mut()
-            .zip(&asg[..m * n])
-        {
-            slot.write(p as i8);
+        if let Some(rows) = out.assignment.as_deref_mut() {
+            for (slot, &p) in rows[j0 * n..(j0 + m) * n].iter_mut().zip(&asg[..m * n]) {
+                slot.write(p as i8);
+            }
         }
         j0 += m;
     }

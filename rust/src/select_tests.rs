@@ -480,6 +480,7 @@ fn select_into_equals_select_bit_for_bit() {
                     worst_fraction: Some(&mut all.4),
                     min_reserve_j: Some(&mut all.5),
                     drone_energy_j: None,
+                    assignment: None,
                 },
                 &Cancel::new(),
             )

@@ -182,11 +182,13 @@ class EnergyModel:
 
     def select_into(self, length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, mode: Mode,
                     objective: Objective, out: dict[str, np.ndarray],
-                    parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD, threads: int | None = None) -> FixedItems:
+                    parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD, threads: int | None = None,
+                    assignment: Assignment = "fixed") -> FixedItems:
         """The core's selection into the arrays of ``out`` (output name -> writable C-contiguous
-        array); only those outputs are computed. Returns Fixed's choice (``fixed_*`` items)."""
+        array; ``drone_energy_j`` and ``assignment`` services x drones); only those outputs are
+        computed. Returns Fixed's choice (``fixed_*`` items)."""
         return self._handle.select_into(length_m, wind_speed, wind_dir, mode, objective, out,
-                                        parallel_threshold, threads)
+                                        parallel_threshold, threads, assignment)
 
     def select_aggregate(self, length_m: np.ndarray, wind_speed: np.ndarray, wind_dir: np.ndarray, mode: Mode,
                          objective: Objective, parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,

@@ -146,6 +146,9 @@ class PartialSelection:
         n_services: the number of services.
         selected, formation, energy_j, reason, worst_fraction, min_reserve_j, drone_energy_j:
             as in :class:`SelectionResult`, or None when not asked for.
+        assignment_rule: ``"fixed"`` or ``"best"``, as in :class:`SelectionResult`.
+        assignment: with ``assignment_rule="best"``, the (services, drones) positions flown, as in
+            :class:`SelectionResult` (always written with ``"best"``); else None.
         mode, objective, wind_scaling, formations, directions, fixed_*: as in
             :class:`SelectionResult` (Fixed's choice is always computed for Fixed).
     """
@@ -168,6 +171,8 @@ class PartialSelection:
     fixed_wind_speed: float | None = None
     fixed_wind_dir: int | None = None
     fixed_length_m: float | None = field(default=None, repr=False)
+    assignment_rule: Assignment = "fixed"
+    assignment: np.ndarray | None = field(default=None, repr=False)
 
     def __len__(self) -> int:
         return self.n_services

@@ -5,7 +5,7 @@ Rust core through the one :class:`~sdaas_fast.energy.EnergyModel`. See
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any, Literal, overload
+from typing import Any, overload
 
 import numpy as np
 
@@ -115,7 +115,7 @@ def select(
     return_drone_energy: bool = False,
     parallel_threshold: int = DEFAULT_PARALLEL_THRESHOLD,
     threads: int | None = None,
-    assignment: Literal["fixed"] = "fixed",
+    assignment: Assignment = "fixed",
     out: SelectionResult | PartialSelection | None = None,
     outputs: Iterable[OutputName],
 ) -> PartialSelection: ...
@@ -175,8 +175,9 @@ def select(
         outputs: the names of the per-service outputs to compute (from :data:`OUTPUTS`:
             ``"selected"``, ``"formation"``, ``"energy_j"``, ``"reason"``, ``"worst_fraction"``,
             ``"min_reserve_j"``); the others are neither computed nor written, and the result is
-            a :class:`PartialSelection`. Default: all, and a :class:`SelectionResult`. ``out`` and
-            ``outputs`` need ``assignment="fixed"``.
+            a :class:`PartialSelection`. Default: all, and a :class:`SelectionResult`. With
+            ``assignment="best"`` the assignment rows are always written (into ``out.assignment``
+            when ``out`` is given: it must then come from a ``"best"`` selection).
 
     Returns:
         A :class:`SelectionResult` (a :class:`PartialSelection` when ``outputs`` is given); the
@@ -207,11 +208,8 @@ def select(
     check_choice("assignment", assignment, ASSIGNMENTS)
     check_threads(threads)
     if out is not None or outputs is not None:
-        if assignment != "fixed":
-            raise InputError(f"assignment: out= and outputs= need assignment='fixed', got {assignment!r}",
-                             arg="assignment")
-        return _select_into(m, length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold),
-                            threads, out, outputs)
+        return _select_into(m, length, speed, codes, (mode, objective, assignment), bool(return_drone_energy),
+                            int(parallel_threshold), threads, out, outputs)
     arrays = m.select(length, speed, codes, mode, objective, bool(return_drone_energy), int(parallel_threshold), threads,
                       assignment)
     return _result(m, mode, objective, assignment, dict(arrays))
@@ -241,19 +239,22 @@ def _result(m: EnergyModel, mode: Mode, objective: Objective, assignment: Assign
     )
 
 
-def _select_into(m: EnergyModel, length: np.ndarray, speed: np.ndarray, codes: np.ndarray, mode: Mode,
-                 objective: Objective, drone_energy: bool, parallel_threshold: int, threads: int | None,
-                 out: SelectionResult | PartialSelection | None,
+def _select_into(m: EnergyModel, length: np.ndarray, speed: np.ndarray, codes: np.ndarray,
+                 rule: tuple[Mode, Objective, Assignment], drone_energy: bool, parallel_threshold: int,
+                 threads: int | None, out: SelectionResult | PartialSelection | None,
                  outputs: Iterable[OutputName] | None) -> SelectionResult | PartialSelection:
     """``select`` with ``out`` or ``outputs``: the core writes into the buffers of ``out`` (or
-    fresh uninitialised ones), only the outputs asked for."""
+    fresh uninitialised ones), only the outputs asked for; with ``assignment="best"`` the
+    assignment rows too, always."""
+    mode, objective, assignment = rule
     names = OUTPUTS if outputs is None else check_outputs(outputs)
     n = len(length)
+    rows = (("drone_energy_j",) if drone_energy else ()) + (("assignment",) if assignment == "best" else ())
     bufs: dict[str, np.ndarray] = {}
     if out is not None:
         if not isinstance(out, (SelectionResult, PartialSelection)):
             raise TypeError(f"out: expected a SelectionResult or PartialSelection, got {type(out).__name__}")
-        for name in names + (("drone_energy_j",) if drone_energy else ()):
+        for name in names + rows:
             a = getattr(out, name)
             if a is None:
                 raise InputError(f"out: has no {name} array to reuse (it was selected without that output)", arg="out")
@@ -262,9 +263,11 @@ def _select_into(m: EnergyModel, length: np.ndarray, speed: np.ndarray, codes: n
         bufs = {name: np.empty(n, dtype=DTYPES[name]) for name in names}
         if drone_energy:
             bufs["drone_energy_j"] = np.empty((n, m.n_drones), dtype=np.float64)
-    fixed = m.select_into(length, speed, codes, mode, objective, bufs, parallel_threshold, threads)
+        if assignment == "best":
+            bufs["assignment"] = np.empty((n, m.n_drones), dtype=np.int8)
+    fixed = m.select_into(length, speed, codes, mode, objective, bufs, parallel_threshold, threads, assignment)
     if outputs is None:
-        return _result(m, mode, objective, "fixed", {**bufs, **fixed})
+        return _result(m, mode, objective, assignment, {**bufs, **fixed})
     return PartialSelection(
         outputs=names, n_services=n, mode=mode, objective=objective, wind_scaling=m.wind_scaling,
         formations=m.table.formations, directions=m.table.directions,
@@ -272,5 +275,5 @@ def _select_into(m: EnergyModel, length: np.ndarray, speed: np.ndarray, codes: n
         reason=bufs.get("reason"), worst_fraction=bufs.get("worst_fraction"), min_reserve_j=bufs.get("min_reserve_j"),
         drone_energy_j=bufs.get("drone_energy_j"), fixed_formation=fixed.get("fixed_formation"),
         fixed_wind_speed=fixed.get("fixed_wind_speed"), fixed_wind_dir=fixed.get("fixed_wind_dir"),
-        fixed_length_m=fixed.get("fixed_length_m"),
+        fixed_length_m=fixed.get("fixed_length_m"), assignment_rule=assignment, assignment=bufs.get("assignment"),
     )

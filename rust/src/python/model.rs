@@ -287,10 +287,12 @@ impl PyEnergyModel {
     }
 
     /// Runs the selection into the numpy arrays of `out` (a dict of output name -> writable,
-    /// C-contiguous array of the output's dtype, one entry per service): only those outputs are
-    /// computed and written. Returns the `fixed_*` items (Fixed only).
+    /// C-contiguous array of the output's dtype, one entry per service; `drone_energy_j` and
+    /// `assignment` services x drones): only those outputs are computed and written. Returns
+    /// the `fixed_*` items (Fixed only).
     #[pyo3(signature = (length_m, wind_speed, wind_dir, mode, objective, out,
-                        parallel_threshold=Int::from(select::DEFAULT_PARALLEL_THRESHOLD), threads=None))]
+                        parallel_threshold=Int::from(select::DEFAULT_PARALLEL_THRESHOLD), threads=None,
+                        assignment="fixed"))]
     #[allow(clippy::too_many_arguments)]
     fn select_into<'py>(
         &self,
@@ -303,12 +305,13 @@ impl PyEnergyModel {
         out: &Bound<'py, PyDict>,
         parallel_threshold: Int,
         threads: Option<Int>,
+        assignment: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
         super::select::select_into(
             py,
             &self.inner,
             (&length_m, &wind_speed, &wind_dir),
-            (mode, objective),
+            (mode, objective, assignment),
             out,
             parallel_threshold,
             threads,

@@ -171,7 +171,7 @@ fn bad_out(py: Python<'_>, message: String) -> PyErr {
 }
 
 /// The names `select_into` accepts in `out`.
-const OUT_NAMES: [&str; 7] = [
+const OUT_NAMES: [&str; 8] = [
     "selected",
     "formation",
     "energy_j",
@@ -179,6 +179,7 @@ const OUT_NAMES: [&str; 7] = [
     "worst_fraction",
     "min_reserve_j",
     "drone_energy_j",
+    "assignment",
 ];
 
 /// `out[name]` borrowed for writing: a writable array of `T` with `ndim` dimensions (else
@@ -192,7 +193,11 @@ fn out_array<'py, T: Element, D: Dimension>(
     let Some(v) = out.get_item(name)? else {
         return Ok(None);
     };
-    let ndim = if name == "drone_energy_j" { 2 } else { 1 };
+    let ndim = if matches!(name, "drone_energy_j" | "assignment") {
+        2
+    } else {
+        1
+    };
     let a = v.cast::<PyArray<T, D>>().map_err(|_| {
         bad_out(
             py,
@@ -242,13 +247,14 @@ pub(super) fn select_into<'py>(
     py: Python<'py>,
     model: &EnergyModel,
     (length_m, wind_speed, wind_dir): Arrays<'_, 'py>,
-    (mode, objective): (&str, &str),
+    (mode, objective, assignment): (&str, &str, &str),
     out: &Bound<'py, PyDict>,
     parallel_threshold: Int,
     threads: Option<Int>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (mode, objective, parallel_threshold, threads) =
         run_args(py, (mode, objective), parallel_threshold, threads)?;
+    let assignment = Assignment::parse(assignment).or_raise(py)?;
     for key in out.keys() {
         let k: String = key
             .extract()
@@ -273,15 +279,28 @@ pub(super) fn select_into<'py>(
     let mut wf = out_array::<f64, Ix1>(py, out, "worst_fraction", "float64")?;
     let mut mr = out_array::<f64, Ix1>(py, out, "min_reserve_j", "float64")?;
     let mut de = out_array::<f64, Ix2>(py, out, "drone_energy_j", "float64")?;
-    if let Some(a) = &de {
-        let shape = a.shape();
+    let mut asg = out_array::<i8, Ix2>(py, out, "assignment", "int8")?;
+    let rows_shape = |name: &str, shape: &[usize]| -> PyResult<()> {
         if shape != [n, model.n_drones()] {
             return Err(bad_out(
                 py,
                 format!(
-                    "drone_energy_j has shape {shape:?}, expected [{n}, {}] (services, drones)",
+                    "{name} has shape {shape:?}, expected [{n}, {}] (services, drones)",
                     model.n_drones()
                 ),
+            ));
+        }
+        Ok(())
+    };
+    if let Some(a) = &de {
+        rows_shape("drone_energy_j", a.shape())?;
+    }
+    if let Some(a) = &asg {
+        rows_shape("assignment", a.shape())?;
+        if assignment != Assignment::Best {
+            return Err(bad_out(
+                py,
+                "assignment rows are written with assignment='best' only".to_string(),
             ));
         }
     }
@@ -293,8 +312,9 @@ pub(super) fn select_into<'py>(
         worst_fraction: out_slice(py, &mut wf, "worst_fraction")?,
         min_reserve_j: out_slice(py, &mut mr, "min_reserve_j")?,
         drone_energy_j: out_slice(py, &mut de, "drone_energy_j")?,
+        assignment: out_slice(py, &mut asg, "assignment")?,
     };
-    let values = if buffers.drone_energy_j.is_some() {
+    let values = if buffers.drone_energy_j.is_some() || assignment == Assignment::Best {
         n.saturating_mul(model.n_drones())
     } else {
         n
@@ -311,16 +331,17 @@ pub(super) fn select_into<'py>(
     };
     let result = if values >= CANCELLABLE_FROM {
         run_cancellable(py, pool.as_deref(), |cancel| {
-            select::select_into(model, &services, &opts, buffers, cancel)
+            select::select_into_assigned(model, &services, &opts, assignment, buffers, cancel)
         })?
     } else {
         py.detach(|| {
             let cancel = crate::error::Cancel::new();
+            let run = || {
+                select::select_into_assigned(model, &services, &opts, assignment, buffers, &cancel)
+            };
             match &pool {
-                Some(p) => {
-                    p.install(|| select::select_into(model, &services, &opts, buffers, &cancel))
-                }
-                None => select::select_into(model, &services, &opts, buffers, &cancel),
+                Some(p) => p.install(run),
+                None => run(),
             }
         })
     };
