@@ -661,19 +661,6 @@ pub(crate) struct Out<'a> {
     pub(crate) identity: Option<&'a mut [MaybeUninit<i8>]>,
 }
 
-/// An uninitialised output buffer of `n` entries (no zero-fill: the kernel writes every entry,
-/// in parallel, so the pages are first touched by the thread that owns the chunk). Madvising
-/// transparent huge pages was measured and dropped: with `defrag=madvise` the faults compact
-/// memory and got slower and erratic on the 2-core VM.
-fn buffer<T>(n: usize) -> Vec<T> {
-    Vec::with_capacity(n)
-}
-
-/// `v`'s `n` entries as uninitialised slots (its spare capacity; `v` is empty).
-fn slots<T>(v: &mut Vec<T>) -> &mut [MaybeUninit<T>] {
-    v.spare_capacity_mut()
-}
-
 /// Runs Fixed or Adaptive selection. The result does not depend on the number of threads.
 pub fn select(model: &EnergyModel, s: &Services, opts: &Options) -> Result<Selection, CoreError> {
     select_cancellable(model, s, opts, &Cancel::new())
@@ -695,46 +682,9 @@ pub fn select_cancellable(
     opts: &Options,
     cancel: &Cancel,
 ) -> Result<Selection, CoreError> {
-    check_lengths(s)?;
-    let n = s.length_m.len();
-    let mut sel = Selection {
-        selected: buffer(n),
-        formation: buffer(n),
-        energy_j: buffer(n),
-        reason: buffer(n),
-        worst_fraction: buffer(n),
-        min_reserve_j: buffer(n),
-        drone_energy_j: opts
-            .drone_energy
-            .then(|| buffer(n.saturating_mul(model.n_drones))),
-        fixed: None,
-    };
-    let out = Out {
-        len: n,
-        selected: Some(slots(&mut sel.selected)),
-        formation: Some(slots(&mut sel.formation)),
-        energy_j: Some(slots(&mut sel.energy_j)),
-        reason: Some(slots(&mut sel.reason)),
-        worst_fraction: Some(slots(&mut sel.worst_fraction)),
-        min_reserve_j: Some(slots(&mut sel.min_reserve_j)),
-        drone_energy_j: sel.drone_energy_j.as_mut().map(slots),
-        identity: None,
-    };
-    sel.fixed = select_out(model, s, opts, out, cancel)?;
-    // SAFETY: select_out returned Ok, so it wrote every entry of every slice it was given (the
-    // whole capacity of each buffer: n, or n x drones).
-    unsafe {
-        sel.selected.set_len(n);
-        sel.formation.set_len(n);
-        sel.energy_j.set_len(n);
-        sel.reason.set_len(n);
-        sel.worst_fraction.set_len(n);
-        sel.min_reserve_j.set_len(n);
-        if let Some(d) = sel.drone_energy_j.as_mut() {
-            d.set_len(n * model.n_drones);
-        }
-    }
-    Ok(sel)
+    // the vectors are allocated uninitialised and written by the kernel (assigned::select_vecs)
+    assigned::select_assigned(model, s, opts, crate::assign::Assignment::Fixed, cancel)
+        .map(|a| a.selection)
 }
 
 /// Splits an optional output into `count` chunks of `step` entries (None: `count` Nones).
@@ -743,6 +693,67 @@ fn split<T>(o: Option<&mut [T]>, step: usize, count: usize) -> Vec<Option<&mut [
         Some(v) => v.chunks_mut(step.max(1)).map(Some).collect(),
         None => (0..count).map(|_| None).collect(),
     }
+}
+
+impl<'a> Out<'a> {
+    /// The outputs in runs of `step` services (the last one shorter), for a swarm of `nd`
+    /// drones (the per-drone outputs: `step * nd` entries a run).
+    pub(crate) fn chunks(self, step: usize, nd: usize) -> Vec<Out<'a>> {
+        let (n, step) = (self.len, step.max(1));
+        let count = n.div_ceil(step);
+        let mut sel = split(self.selected, step, count).into_iter();
+        let mut frm = split(self.formation, step, count).into_iter();
+        let mut en = split(self.energy_j, step, count).into_iter();
+        let mut rsn = split(self.reason, step, count).into_iter();
+        let mut wf = split(self.worst_fraction, step, count).into_iter();
+        let mut mr = split(self.min_reserve_j, step, count).into_iter();
+        let mut de = split(self.drone_energy_j, step * nd, count).into_iter();
+        let mut id = split(self.identity, step * nd, count).into_iter();
+        (0..count)
+            .map(|c| Out {
+                len: step.min(n - c * step),
+                selected: sel.next().flatten(),
+                formation: frm.next().flatten(),
+                energy_j: en.next().flatten(),
+                reason: rsn.next().flatten(),
+                worst_fraction: wf.next().flatten(),
+                min_reserve_j: mr.next().flatten(),
+                drone_energy_j: de.next().flatten(),
+                identity: id.next().flatten(),
+            })
+            .collect()
+    }
+}
+
+/// Fixed's choice for a run (None for Adaptive), and the formation the kernels fly under Fixed
+/// (None for Adaptive). A bad service is reported through `report`.
+pub(crate) fn fixed_for_run(
+    model: &EnergyModel,
+    s: &Services,
+    opts: &Options,
+    parallel: bool,
+    report: impl Fn(Bad) -> CoreError,
+) -> Result<(Option<FixedChoice>, Option<usize>), CoreError> {
+    let fixed = match opts.mode {
+        Mode::Fixed => Some(
+            if parallel {
+                fixed_choice_parallel(model, s, opts.objective)
+            } else {
+                fixed_choice_blocks(model, s, opts.objective)
+            }
+            .map_err(report)?,
+        ),
+        Mode::Adaptive => None,
+    };
+    let fixed_f = fixed.and_then(|c| (c.formation >= 0).then_some(c.formation as usize));
+    // With Fixed and no safe service, every service is unsafe and the kernels never read the
+    // formation (a racing write that makes one safe is evaluated in formation 0, not out of
+    // range).
+    let fixed_arg = match opts.mode {
+        Mode::Fixed => Some(fixed_f.unwrap_or(0)),
+        Mode::Adaptive => None,
+    };
+    Ok((fixed, fixed_arg))
 }
 
 /// The selection into the slices of `out` (each of `out.len` entries, or services x drones for
@@ -769,50 +780,11 @@ pub(crate) fn select_out(
             Ok(()) => bad.error(model.n_directions),
         }
     };
-    let fixed = match opts.mode {
-        Mode::Fixed => Some(
-            if parallel {
-                fixed_choice_parallel(model, s, opts.objective)
-            } else {
-                fixed_choice_blocks(model, s, opts.objective)
-            }
-            .map_err(report)?,
-        ),
-        Mode::Adaptive => None,
-    };
+    let (fixed, fixed_arg) = fixed_for_run(model, s, opts, parallel, report)?;
     cancel.check()?;
-    let fixed_f = fixed.and_then(|c| (c.formation >= 0).then_some(c.formation as usize));
-    // With Fixed and no safe service, every service is unsafe and run_chunk never reads `fixed`
-    // (a racing write that makes one safe is evaluated in formation 0, not out of range).
-    let fixed_arg = match opts.mode {
-        Mode::Fixed => Some(fixed_f.unwrap_or(0)),
-        Mode::Adaptive => None,
-    };
     let tab = model.class_table();
-    let nd = model.n_drones;
     let step = if parallel { chunk } else { SEQ_BLOCK };
-    let count = n.div_ceil(step);
-    let mut sel = split(out.selected, step, count).into_iter();
-    let mut frm = split(out.formation, step, count).into_iter();
-    let mut en = split(out.energy_j, step, count).into_iter();
-    let mut rsn = split(out.reason, step, count).into_iter();
-    let mut wf = split(out.worst_fraction, step, count).into_iter();
-    let mut mr = split(out.min_reserve_j, step, count).into_iter();
-    let mut de = split(out.drone_energy_j, step * nd, count).into_iter();
-    let mut id = split(out.identity, step * nd, count).into_iter();
-    let chunks: Vec<Out> = (0..count)
-        .map(|c| Out {
-            len: step.min(n - c * step),
-            selected: sel.next().flatten(),
-            formation: frm.next().flatten(),
-            energy_j: en.next().flatten(),
-            reason: rsn.next().flatten(),
-            worst_fraction: wf.next().flatten(),
-            min_reserve_j: mr.next().flatten(),
-            drone_energy_j: de.next().flatten(),
-            identity: id.next().flatten(),
-        })
-        .collect();
+    let chunks = out.chunks(step, model.n_drones);
     let run = |(c, o): (usize, Out)| -> Option<Bad> {
         if cancel.is_cancelled() {
             return None;

@@ -18,8 +18,7 @@ use std::mem::MaybeUninit;
 use rayon::prelude::*;
 
 use super::{
-    check_lengths, fixed_choice_blocks, fixed_choice_parallel, validate, Bad, FixedChoice, Mode,
-    Options, Selection, Services,
+    check_lengths, fixed_for_run, validate, Bad, FixedChoice, Options, Selection, Services,
 };
 use crate::assign::fast::Fast;
 use crate::assign::{Assignment, PositionOrder};
@@ -65,7 +64,10 @@ impl Paths {
     };
 }
 
-/// [`select_assigned`] into fresh vectors (uninitialised until the kernel writes them).
+/// [`select_assigned`] into fresh vectors, uninitialised until the kernel writes them (no
+/// zero-fill: the kernel writes every entry, in parallel, so the pages are first touched by the
+/// thread that owns the chunk). Madvising transparent huge pages was measured and dropped: with
+/// `defrag=madvise` the faults compact memory and got slower and erratic on the 2-core VM.
 fn select_vecs(
     model: &EnergyModel,
     s: &Services,
@@ -226,26 +228,8 @@ fn select_best_out(
         }
     };
     // Fixed mode: the formation as today (identity at the averaged wind), see the module docs
-    let fixed = match opts.mode {
-        Mode::Fixed => Some(
-            if parallel {
-                fixed_choice_parallel(model, s, opts.objective)
-            } else {
-                fixed_choice_blocks(model, s, opts.objective)
-            }
-            .map_err(report)?,
-        ),
-        Mode::Adaptive => None,
-    };
+    let (fixed, fixed_arg) = fixed_for_run(model, s, opts, parallel, report)?;
     cancel.check()?;
-    let fixed_arg = match opts.mode {
-        Mode::Fixed => Some(
-            fixed
-                .and_then(|c| (c.formation >= 0).then_some(c.formation as usize))
-                .unwrap_or(0),
-        ),
-        Mode::Adaptive => None,
-    };
     let orders = PositionOrder::new(model);
     let fast = if fast {
         Fast::new(model, &orders)
@@ -254,26 +238,13 @@ fn select_best_out(
     };
     let nd = model.n_drones;
     let step = if parallel { chunk } else { SEQ_BLOCK };
-    let count = n.div_ceil(step);
-    let mut a = split(out.selected, step, count);
-    let mut b = split(out.formation, step, count);
-    let mut e = split(out.energy_j, step, count);
-    let mut r = split(out.reason, step, count);
-    let mut w = split(out.worst_fraction, step, count);
-    let mut m = split(out.min_reserve_j, step, count);
-    let mut de = split(out.drone_energy_j, step * nd, count);
-    let mut x = split(rows, step * nd, count);
-    let chunks: Vec<Out> = (0..count)
-        .map(|c| Out {
-            len: step.min(n - c * step),
-            selected: a.next().flatten(),
-            formation: b.next().flatten(),
-            energy_j: e.next().flatten(),
-            reason: r.next().flatten(),
-            worst_fraction: w.next().flatten(),
-            min_reserve_j: m.next().flatten(),
-            assignment: x.next().flatten(),
-            drone_energy_j: de.next().flatten(),
+    let mut rows = rows.map(|r| r.chunks_mut(step * nd));
+    let chunks: Vec<Out> = out
+        .chunks(step, nd)
+        .into_iter()
+        .map(|base| Out {
+            base,
+            assignment: rows.as_mut().and_then(|r| r.next()),
         })
         .collect();
     let choice = (fixed_arg, opts.objective);
@@ -299,22 +270,12 @@ fn select_best_out(
     Ok(fixed)
 }
 
-/// An optional output in `count` chunks of `step` entries (None: `count` Nones).
-fn split<T>(
-    o: Option<&mut [T]>,
-    step: usize,
-    count: usize,
-) -> impl Iterator<Item = Option<&mut [T]>> {
-    let mut chunks = o.map(|v| v.chunks_mut(step.max(1)));
-    (0..count).map(move |_| chunks.as_mut().and_then(|c| c.next()))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::energy::Swarm;
     use crate::formation::FormationTable;
-    use crate::select::Objective;
+    use crate::select::{Mode, Objective};
     use crate::wind::Scaling;
 
     /// Every mode, objective, thread setting and with or without the per-drone energies:

@@ -11,9 +11,8 @@
 
 use std::mem::MaybeUninit;
 
-use super::super::kernel::{put, read_block, BLOCK, READ_ONCE};
+use super::super::kernel::{put, read_block, Block, BLOCK, READ_ONCE};
 use super::super::{best_formation, formation_for, Bad, Objective, Services};
-use super::super::{REASON_BATTERY, REASON_OK, REASON_UNSAFE_WIND};
 use crate::assign::classes::{AssignClasses, Solved};
 use crate::assign::fast::{Fast, Swarm};
 use crate::assign::{self, LexCache, PositionOrder};
@@ -22,20 +21,12 @@ use crate::energy::EnergyModel;
 use crate::formation::MAX_DRONES;
 use crate::wind::{self, UNSAFE_WIND_MPS};
 
-/// Output slices for one contiguous run of `len` services; an output not asked for is None
-/// (not written). The slices may be uninitialised: the kernel only writes them, every entry of
-/// each.
+/// Output slices for one contiguous run of services: the selection's (`base`, each None when
+/// not asked for; its `identity` is not used here) and the assignment rows (services x drones).
+/// The slices may be uninitialised: the kernel only writes them, every entry of each.
 pub(super) struct Out<'a> {
-    pub(super) len: usize,
-    pub(super) selected: Option<&'a mut [MaybeUninit<bool>]>,
-    pub(super) formation: Option<&'a mut [MaybeUninit<i8>]>,
-    pub(super) energy_j: Option<&'a mut [MaybeUninit<f64>]>,
-    pub(super) reason: Option<&'a mut [MaybeUninit<u8>]>,
-    pub(super) worst_fraction: Option<&'a mut [MaybeUninit<f64>]>,
-    pub(super) min_reserve_j: Option<&'a mut [MaybeUninit<f64>]>,
-    /// Services x drones.
+    pub(super) base: super::super::Out<'a>,
     pub(super) assignment: Option<&'a mut [MaybeUninit<i8>]>,
-    pub(super) drone_energy_j: Option<&'a mut [MaybeUninit<f64>]>,
 }
 
 /// The formation under `Reserve` with the best assignment: first argmax of the best-assignment
@@ -259,18 +250,17 @@ fn run_chunk_k<const K: usize>(
         fixed,
         objective,
     };
-    let mut drone = out.drone_energy_j.take();
+    let mut drone = out.base.drone_energy_j.take();
     let mut bad = None;
     let mut cache = LexCache::new();
     let mut row_e = [0f64; MAX_DRONES];
     let (mut l, mut w, mut dc) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0i64; BLOCK]);
     let (mut t, mut beau) = ([0.0f64; BLOCK], [0usize; BLOCK]);
-    let (mut sel, mut frm, mut rsn) = ([false; BLOCK], [0i8; BLOCK], [0u8; BLOCK]);
-    let (mut en, mut wf, mut mr) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0.0f64; BLOCK]);
+    let mut o = Block::new();
     let mut asg = [0u8; BLOCK * MAX_DRONES];
     let mut j0 = 0;
-    while j0 < out.len {
-        let m = BLOCK.min(out.len - j0);
+    while j0 < out.base.len {
+        let m = BLOCK.min(out.base.len - j0);
         read_block::<READ_ONCE>(s, start + j0, m, nd, (&mut l, &mut w, &mut dc), &mut bad);
         // vectorised: the travel times (s) and the Beaufort classes
         for q in 0..BLOCK {
@@ -281,8 +271,7 @@ fn run_chunk_k<const K: usize>(
             let (wq, tq) = (w[q], t[q]);
             let sigma = &mut asg[q * n..(q + 1) * n];
             if wq >= UNSAFE_WIND_MPS {
-                (sel[q], frm[q], en[q]) = (false, -1, f64::NAN);
-                (rsn[q], wf[q], mr[q]) = (REASON_UNSAFE_WIND, f64::NAN, f64::NAN);
+                o.set_unsafe(q);
                 sigma.fill(u8::MAX); // -1 as i8
                 if drone.is_some() {
                     row_e[..n].fill(f64::NAN);
@@ -298,25 +287,18 @@ fn run_chunk_k<const K: usize>(
                 None => model.wind_factor(wq),
             };
             let row = drone.is_some().then_some(&mut row_e[..n]);
-            let (f, (ok, worst, res)) = cx.evaluate((b, d, tq, sf), sigma, &mut cache, row);
+            let (f, checked) = cx.evaluate((b, d, tq, sf), sigma, &mut cache, row);
             if drone.is_some() {
                 put(&mut drone, (j0 + q) * n, &row_e[..n]);
             }
-            sel[q] = ok;
-            frm[q] = f as i8;
-            rsn[q] = if ok { REASON_OK } else { REASON_BATTERY };
-            (wf[q], mr[q]) = (worst, res);
-            en[q] = match tab {
+            o.set_check(q, checked);
+            o.formation[q] = f as i8;
+            o.energy_j[q] = match tab {
                 Some(tab) => tq * tab.power(tab.class_of(b, d), f),
                 None => model.swarm_energy(f, d, tq, sf),
             };
         }
-        put(&mut out.selected, j0, &sel[..m]);
-        put(&mut out.formation, j0, &frm[..m]);
-        put(&mut out.energy_j, j0, &en[..m]);
-        put(&mut out.reason, j0, &rsn[..m]);
-        put(&mut out.worst_fraction, j0, &wf[..m]);
-        put(&mut out.min_reserve_j, j0, &mr[..m]);
+        o.write(&mut out.base, j0, m);
         if let Some(rows) = out.assignment.as_deref_mut() {
             for (slot, &p) in rows[j0 * n..(j0 + m) * n].iter_mut().zip(&asg[..m * n]) {
                 slot.write(p as i8);

@@ -27,6 +27,56 @@ pub(super) const READ_PLAIN: u8 = 1;
 /// Unchecked plain loads, the former kernel (timing probe only: it trusts a prior validation).
 pub(super) const READ_UNCHECKED: u8 = 2;
 
+/// One block's outputs, held locally until each is written with one loop ([`Block::write`]).
+pub(super) struct Block {
+    pub(super) selected: [bool; BLOCK],
+    pub(super) formation: [i8; BLOCK],
+    pub(super) reason: [u8; BLOCK],
+    pub(super) energy_j: [f64; BLOCK],
+    pub(super) worst_fraction: [f64; BLOCK],
+    pub(super) min_reserve_j: [f64; BLOCK],
+}
+
+impl Block {
+    pub(super) fn new() -> Block {
+        Block {
+            selected: [false; BLOCK],
+            formation: [0; BLOCK],
+            reason: [0; BLOCK],
+            energy_j: [0.0; BLOCK],
+            worst_fraction: [0.0; BLOCK],
+            min_reserve_j: [0.0; BLOCK],
+        }
+    }
+
+    /// Service `q` has unsafe wind: not selected, no formation, NaN values.
+    #[inline(always)]
+    pub(super) fn set_unsafe(&mut self, q: usize) {
+        (self.selected[q], self.formation[q], self.energy_j[q]) = (false, -1, f64::NAN);
+        self.reason[q] = REASON_UNSAFE_WIND;
+        (self.worst_fraction[q], self.min_reserve_j[q]) = (f64::NAN, f64::NAN);
+    }
+
+    /// Service `q`'s battery check: `(all drones fit, worst fraction, worst reserve (J))`.
+    #[inline(always)]
+    pub(super) fn set_check(&mut self, q: usize, (ok, worst, res): (bool, f64, f64)) {
+        self.selected[q] = ok;
+        self.reason[q] = if ok { REASON_OK } else { REASON_BATTERY };
+        (self.worst_fraction[q], self.min_reserve_j[q]) = (worst, res);
+    }
+
+    /// The first `m` services' outputs asked for in `out`, from its entry `j0` on.
+    #[inline(always)]
+    pub(super) fn write(&self, out: &mut Out, j0: usize, m: usize) {
+        put(&mut out.selected, j0, &self.selected[..m]);
+        put(&mut out.formation, j0, &self.formation[..m]);
+        put(&mut out.energy_j, j0, &self.energy_j[..m]);
+        put(&mut out.reason, j0, &self.reason[..m]);
+        put(&mut out.worst_fraction, j0, &self.worst_fraction[..m]);
+        put(&mut out.min_reserve_j, j0, &self.min_reserve_j[..m]);
+    }
+}
+
 /// `o[from..from + v.len()] = v` when the output is asked for.
 #[inline(always)]
 pub(super) fn put<T: Copy>(o: &mut Option<&mut [MaybeUninit<T>]>, from: usize, v: &[T]) {
@@ -123,8 +173,7 @@ fn run_chunk_generic<const READ: u8, const N: usize>(
     });
     let (mut l, mut w, mut dc) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0i64; BLOCK]);
     let (mut t, mut class, mut beau) = ([0.0f64; BLOCK], [0usize; BLOCK], [0usize; BLOCK]);
-    let (mut sel, mut frm, mut rsn) = ([false; BLOCK], [0i8; BLOCK], [0u8; BLOCK]);
-    let (mut en, mut wf, mut mr) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0.0f64; BLOCK]);
+    let mut o = Block::new();
     let mut j0 = 0;
     while j0 < out.len {
         let m = BLOCK.min(out.len - j0);
@@ -148,8 +197,7 @@ fn run_chunk_generic<const READ: u8, const N: usize>(
                 .map(|d| &mut d[j * n_drones..(j + 1) * n_drones]);
             let (wq, tq) = (w[q], t[q]);
             if wq >= UNSAFE_WIND_MPS {
-                (sel[q], frm[q], en[q]) = (false, -1, f64::NAN);
-                (rsn[q], wf[q], mr[q]) = (REASON_UNSAFE_WIND, f64::NAN, f64::NAN);
+                o.set_unsafe(q);
                 if let Some(r) = row {
                     r.fill(MaybeUninit::new(f64::NAN));
                 }
@@ -165,7 +213,7 @@ fn run_chunk_generic<const READ: u8, const N: usize>(
             };
             let f = formation_for(model, tab, fixed, objective, (k, d), tq, sf);
             if need_check {
-                let (ok, worst, res) = match (tab, arrays) {
+                let checked = match (tab, arrays) {
                     (Some(tab), Some((av, inv, _))) => {
                         // the two worst drones only, when the class's proof covers t (and the
                         // per-drone energies are not asked for)
@@ -187,25 +235,18 @@ fn run_chunk_generic<const READ: u8, const N: usize>(
                     }
                     (None, None) => model.check(f, d, tq, sf, row),
                 };
-                sel[q] = ok;
-                rsn[q] = if ok { REASON_OK } else { REASON_BATTERY };
-                (wf[q], mr[q]) = (worst, res);
+                o.set_check(q, checked);
             }
-            frm[q] = f as i8;
-            en[q] = match tab {
+            o.formation[q] = f as i8;
+            o.energy_j[q] = match tab {
                 Some(tab) => tq * tab.power(k, f),
                 None => model.swarm_energy(f, d, tq, sf),
             };
         }
-        put(&mut out.selected, j0, &sel[..m]);
-        put(&mut out.formation, j0, &frm[..m]);
-        put(&mut out.energy_j, j0, &en[..m]);
-        put(&mut out.reason, j0, &rsn[..m]);
-        put(&mut out.worst_fraction, j0, &wf[..m]);
-        put(&mut out.min_reserve_j, j0, &mr[..m]);
+        o.write(&mut out, j0, m);
         if let Some(rows) = out.identity.as_deref_mut() {
             let rows = rows[j0 * n_drones..(j0 + m) * n_drones].chunks_exact_mut(n_drones);
-            for (row, &f) in rows.zip(&frm[..m]) {
+            for (row, &f) in rows.zip(&o.formation[..m]) {
                 for (i, x) in row.iter_mut().enumerate() {
                     x.write(if f < 0 { -1 } else { i as i8 });
                 }
