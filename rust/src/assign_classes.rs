@@ -129,8 +129,8 @@ pub(crate) struct AssignClasses<const K: usize> {
     ranges: Vec<OnceLock<Ranges<K>>>,
     /// Per class, formation and flat cell (`table * FLAT_CELLS + cell`, [`flat_cell`]): the
     /// address of the cell's answer once known (0 before), for the cells that lie inside one
-    /// safe range. The hot path is then one load here and one in the answer. Empty for tables of more than
-    /// [`MAX_FLAT`] cells (the per-range path only).
+    /// safe range. The hot path is then one load here and one in the answer. Empty for tables
+    /// of more than [`MAX_FLAT`] cells (the per-range path only).
     flat: Vec<AtomicUsize>,
 }
 

@@ -131,8 +131,8 @@ fn select_vecs(
 
 /// The selection with an assignment rule into the caller's slots (as [`super::select_out`]):
 /// `rows` (services x drones), when given, takes the assignment (with [`Assignment::Best`]
-/// only; without it the assignment is not written). On `Ok`, every entry of every slice given was written. Returns Fixed's
-/// choice (None for Adaptive).
+/// only; without it the assignment is not written). On `Ok`, every entry of every slice given
+/// was written. Returns Fixed's choice (None for Adaptive).
 pub(crate) fn select_assigned_out<'a>(
     model: &EnergyModel,
     s: &Services,
