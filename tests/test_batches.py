@@ -31,6 +31,27 @@ def test_chunks_give_the_results_of_one_core_call(planner: Planner) -> None:
     assert [r.nodes for r in b] == [[planner.skyway.node_id(i) for i in d["nodes"]] for d in one["routes"]]
 
 
+def test_shared_targets_give_the_routes_of_single_requests(planner: Planner) -> None:
+    """Requests to the same target share its bounds (TargetBounds, computed once per target in a
+    core call; the chunks are cut from the requests sorted by target): the answers are those of
+    one request at a time, in request order, whatever the chunking."""
+    rng = np.random.default_rng(3)
+    n = planner.skyway.n_nodes
+    targets = rng.integers(0, n, 4)
+    pairs = np.stack([rng.integers(0, n, 600), targets[rng.integers(0, 4, 600)]], axis=1)
+    pairs[7] = (targets[2], targets[2])  # a trivial request inside a group
+    whole = planner.route_many(pairs, by_index=True, progress=False, chunk_size=600)
+    chunked = planner.route_many(pairs, by_index=True, progress=False, chunk_size=256)
+    for k in ("status", "total_time_s", "total_energy_j", "n_stops", "labels", "optimal", "lower_bound"):
+        np.testing.assert_array_equal(getattr(chunked, k), getattr(whole, k), err_msg=k)
+    assert [r.nodes for r in chunked] == [r.nodes for r in whole]
+    ids = planner.skyway.node_ids
+    for k in range(0, 600, 15):
+        one = planner.route(ids[pairs[k, 0]], ids[pairs[k, 1]])
+        assert whole[k].nodes == one.nodes and whole[k].labels == one.labels, k
+        assert whole[k].total_time_s == one.total_time_s and whole[k].optimal == one.optimal, k
+
+
 def test_progress_bar_after_a_second(planner: Planner, monkeypatch: pytest.MonkeyPatch,
                                      capsys: pytest.CaptureFixture[str]) -> None:
     calls: list[tuple[int, bool]] = []

@@ -408,6 +408,12 @@ class Planner:
             return one
         bar = None if tick is not None else _bar(n, bool(progress))
         parts: list[dict[str, Any]] = []
+        # the exact method shares the bounds of a target among the requests of a core call that
+        # go to it (rust/src/compose/search.rs, TargetBounds): the chunks are cut from the
+        # requests sorted by target (stable), and the answers put back in request order
+        perm = np.argsort(tgt, kind="stable") if method == "exact" else None
+        if perm is not None:
+            src, tgt = src[perm], tgt[perm]
         try:
             for a in range(0, n, size):
                 b = min(a + size, n)
@@ -423,6 +429,11 @@ class Planner:
         out: dict[str, Any] = {}
         for k, v in parts[0].items():
             out[k] = [x for p in parts for x in p[k]] if isinstance(v, list) else np.concatenate([p[k] for p in parts])
+        if perm is not None:
+            inv = np.empty_like(perm)
+            inv[perm] = np.arange(n)
+            for k, v in out.items():
+                out[k] = [v[j] for j in inv] if isinstance(v, list) else v[inv]
         return out
 
     def _batch(self, src: np.ndarray, tgt: np.ndarray, objective: RouteObjective, method: Method, full: bool,

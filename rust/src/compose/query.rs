@@ -1,5 +1,7 @@
 //! The public queries of a [`Composer`]: one route, or many in parallel.
 
+use std::cell::OnceCell;
+
 use rayon::prelude::*;
 
 use crate::error::{Cancel, CoreError};
@@ -8,6 +10,7 @@ use crate::shared::read_once;
 use super::network::Composer;
 use super::options::{Limits, Method, RouteObjective};
 use super::route::{Route, Status};
+use super::search::TargetBounds;
 
 impl Composer {
     pub(super) fn check_node(&self, arg: &'static str, node: usize) -> Result<(), CoreError> {
@@ -200,18 +203,62 @@ impl Composer {
                 });
             }
         }
-        let routes: Vec<Route> = pairs
+        if method != Method::Exact {
+            let routes: Vec<Route> = pairs
+                .par_iter()
+                .with_min_len(1)
+                .map(|&(s, t)| {
+                    if cancel.is_cancelled() {
+                        Route::failed(Status::LabelLimit, 0)
+                    } else {
+                        self.run(s, t, objective, method, limits, cancel)
+                    }
+                })
+                .collect();
+            cancel.check()?;
+            return Ok(routes);
+        }
+        // the exact method: the requests grouped by target, so that the bounds that depend on
+        // the target alone (its reverse Dijkstras, `TargetBounds`) are computed once per target
+        // and shared by its requests, in request order within a group; the routes are the same
+        // as one request at a time
+        let mut order: Vec<usize> = (0..pairs.len()).collect();
+        order.sort_by_key(|&k| (pairs[k].1, k));
+        let groups: Vec<&[usize]> = order.chunk_by(|&a, &b| pairs[a].1 == pairs[b].1).collect();
+        let done: Vec<Vec<Route>> = groups
             .par_iter()
             .with_min_len(1)
-            .map(|&(s, t)| {
-                if cancel.is_cancelled() {
-                    Route::failed(Status::LabelLimit, 0)
-                } else {
-                    self.run(s, t, objective, method, limits, cancel)
-                }
+            .map(|g| {
+                let shared = OnceCell::new();
+                g.iter()
+                    .map(|&k| {
+                        let (s, t) = pairs[k];
+                        if cancel.is_cancelled() {
+                            return Route::failed(Status::LabelLimit, 0);
+                        }
+                        let started = std::time::Instant::now();
+                        let mut r = if s == t {
+                            self.exact(s, t, objective, limits, cancel)
+                        } else {
+                            let tb = shared.get_or_init(|| TargetBounds::new(self, t, objective));
+                            self.exact_search_limited(s, tb, limits, cancel)
+                        };
+                        r.elapsed_s = started.elapsed().as_secs_f64();
+                        r
+                    })
+                    .collect()
             })
             .collect();
         cancel.check()?;
-        Ok(routes)
+        let mut routes: Vec<Option<Route>> = vec![None; pairs.len()];
+        for (g, rs) in groups.iter().zip(done) {
+            for (&k, r) in g.iter().zip(rs) {
+                routes[k] = Some(r);
+            }
+        }
+        Ok(routes
+            .into_iter()
+            .map(|r| r.expect("every request is answered"))
+            .collect())
     }
 }

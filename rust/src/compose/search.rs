@@ -1,7 +1,7 @@
 //! The exact search: multi-criteria label setting in A* order over (node, battery vector), with
 //! an incumbent from the baselines, and the per-label lower bound (`docs/compose.md`, "Bounds").
 
-use std::cell::RefCell;
+use std::cell::{OnceCell, RefCell};
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
@@ -20,23 +20,25 @@ const CANCEL_EVERY: usize = 1024;
 /// The epsilons of the warm start's weighted searches, in turn (see `exact_search_limited`).
 const WARM_EPSILON: &[f64] = &[0.02];
 
-/// Per-query lower bounds (see `Composer::lower_bound`).
-pub(super) struct Bounds {
+/// Per-query lower bounds (see `Composer::lower_bound`), borrowed from the [`TargetBounds`] of
+/// the query's target.
+#[derive(Clone, Copy)]
+pub(super) struct Bounds<'a> {
     /// Least travel time to the target (s).
-    h_t: Vec<f64>,
+    h_t: &'a [f64],
     /// Least travel time to the target through some station (s).
-    g_t: Vec<f64>,
+    g_t: &'a [f64],
     /// Least swarm energy to the target, and through some station (J); empty for `Time`.
-    h_e: Vec<f64>,
-    g_e: Vec<f64>,
+    h_e: &'a [f64],
+    g_e: &'a [f64],
     /// Per node and drone: the least energy that drone needs to reach the target (J), up to a
     /// full battery (INF beyond: more than a full battery).
-    target_j: Vec<f64>,
+    target_j: &'a [f64],
     /// The stop-aware bounds of `bounds.rs` (s): `h_S` per station index, and per node the four
-    /// of `Composer::node_stop_bounds`, computed when first needed (NaN: not yet); both empty
+    /// of `Composer::node_stop_bounds`, computed when first needed (NaN: not yet); `hs` is empty
     /// when not used (energy objective, no stations, or no charge needed from the start).
-    hs: Vec<f64>,
-    stop: RefCell<Vec<[f64; 4]>>,
+    hs: &'a [f64],
+    stop: &'a RefCell<Vec<[f64; 4]>>,
     /// The weight of the bound in the key (`1 + epsilon`; 1 for the exact search).
     weight: f64,
     /// With rotation: per node and `k = 1..=n`, a lower bound of the energy any `k` drones
@@ -45,7 +47,47 @@ pub(super) struct Bounds {
     /// (`Rotation::subset_weight`). The `k` drones with the least battery must cover it, which
     /// the per-drone bounds miss when each assumes its cheapest position (`k = n` is the
     /// swarm's energy, the same under every assignment); empty without rotation.
-    subset_j: Vec<f64>,
+    subset_j: &'a [f64],
+}
+
+/// `h_S` per station, and the per-node cache of `Composer::node_stop_bounds` over it.
+type StopBounds = (Vec<f64>, RefCell<Vec<[f64; 4]>>);
+
+/// The bounds of the exact search that depend on the target (and the objective) alone,
+/// computed when a query first needs them and shared by every query to the same target: the
+/// requests of a batch are grouped by target (`Composer::route_many_limited`), so a target's
+/// reverse Dijkstras run once per batch, not once per request. The answers are the same as
+/// with bounds of its own per request: the values are the same.
+pub(super) struct TargetBounds {
+    target: usize,
+    objective: RouteObjective,
+    /// `h_t`, always computed first (it decides whether the target is reachable at all).
+    h_t: Vec<f64>,
+    /// `g_t`, `h_e`, `g_e`, `target_j`, `subset_j`: on the first query that can reach the target.
+    rest: OnceCell<[Vec<f64>; 5]>,
+    /// `h_S` per station and the per-node cache of the stop-aware bounds: on the first query
+    /// that uses them (one that must charge, objective `time`, with the station graph).
+    stops: OnceCell<StopBounds>,
+    /// Shared by the queries that do not use the stop-aware bounds (never read then).
+    no_stops: RefCell<Vec<[f64; 4]>>,
+}
+
+impl TargetBounds {
+    pub(super) fn new(c: &Composer, target: usize, objective: RouteObjective) -> TargetBounds {
+        TargetBounds {
+            target,
+            objective,
+            h_t: c.reverse_multi(&[(target, 0.0)], |r| c.rev.time[r]),
+            rest: OnceCell::new(),
+            stops: OnceCell::new(),
+            no_stops: RefCell::new(vec![]),
+        }
+    }
+
+    fn rest(&self, c: &Composer) -> &[Vec<f64>; 5] {
+        self.rest
+            .get_or_init(|| c.target_rest(self.target, self.objective, &self.h_t))
+    }
 }
 
 impl Composer {
@@ -67,7 +109,8 @@ impl Composer {
             r.lower_bound = 0.0;
             return r;
         }
-        self.exact_search_limited(source, target, objective, limits, cancel)
+        let tb = TargetBounds::new(self, target, objective);
+        self.exact_search_limited(source, &tb, limits, cancel)
     }
 
     /// The full exact search (no shortcut for trivial requests).
@@ -79,7 +122,8 @@ impl Composer {
         objective: RouteObjective,
         cancel: &Cancel,
     ) -> Route {
-        self.exact_search_limited(source, target, objective, &Limits::default(), cancel)
+        let tb = TargetBounds::new(self, target, objective);
+        self.exact_search_limited(source, &tb, &Limits::default(), cancel)
     }
 
     /// The search with its [`Limits`]: labels in order of `cost + w * bound` (`w = 1 +
@@ -90,16 +134,15 @@ impl Composer {
     pub(super) fn exact_search_limited(
         &self,
         source: usize,
-        target: usize,
-        objective: RouteObjective,
+        tb: &TargetBounds,
         limits: &Limits,
         cancel: &Cancel,
     ) -> Route {
         let started = Instant::now();
+        let (target, objective) = (tb.target, tb.objective);
         let weight = 1.0 + limits.epsilon();
         let n = self.n_drones;
-        let tgt0 = [(target, 0.0)];
-        let h_t = self.reverse_multi(&tgt0, |r| self.rev.time[r]);
+        let h_t = &tb.h_t[..];
         if !h_t[source].is_finite() {
             return self.failure(source, target, 0);
         }
@@ -115,56 +158,18 @@ impl Composer {
         .into_iter()
         .filter(|r| r.status == Status::Ok)
         .min_by(|a, b| primary(a).total_cmp(&primary(b)));
+        let [g_t, h_e, g_e, target_j, subset_j] = tb.rest(self);
         let h = Bounds {
-            g_t: self.reverse_multi(&self.station_init(&h_t), |r| self.rev.time[r]),
-            h_e: match objective {
-                RouteObjective::Time => vec![],
-                RouteObjective::Energy => self.reverse_multi(&tgt0, |r| self.rev.energy[r]),
-            },
-            g_e: vec![],
-            target_j: {
-                // cut at a full battery: beyond it the value only says "more than a battery",
-                // and `lower_bound` reads it as that (a lower bound of the true value)
-                let mut d = vec![f64::INFINITY; self.n_nodes * n];
-                let mut sc = Scratch::new(self.n_nodes);
-                for i in 0..n {
-                    let lim = self.full_j[i] * (1.0 + 1e-9);
-                    self.reverse_limited(&mut sc, &tgt0, lim, |r| self.rev.drone(i)[r], |_| true);
-                    for &x in sc.touched() {
-                        d[x as usize * n + i] = sc.dist[x as usize];
-                    }
-                }
-                d
-            },
-            hs: vec![],
-            stop: RefCell::new(vec![]),
             h_t,
+            g_t,
+            h_e,
+            g_e,
+            target_j,
+            hs: &[],
+            stop: &tb.no_stops,
             weight,
-            subset_j: match &self.rot {
-                None => vec![],
-                Some(rot) => {
-                    let mut d = vec![f64::INFINITY; self.n_nodes * n];
-                    for k in 1..=n {
-                        let w = |r: usize| {
-                            rot.subset_weight(
-                                self.rev.svc[r] as usize,
-                                k,
-                                &self.time_s,
-                                &self.formation,
-                            )
-                        };
-                        for (x, v) in self.reverse_multi(&tgt0, w).into_iter().enumerate() {
-                            d[x * n + k - 1] = v;
-                        }
-                    }
-                    d
-                }
-            },
+            subset_j,
         };
-        // the stop-aware bounds of the station graph (time objective; bounds.rs and
-        // docs/compose.md, "Bounds"); not used when the start battery could fly every drone's own
-        // least-energy path to the target: the route rarely charges then, and the other bounds
-        // stay admissible
         let must_charge = (0..n)
             .any(|i| self.start_j[i] + 1e-9 * self.full_j[i] < h.target_j[source * n + i])
             || self.subset_deficit(&h, source, &self.start_j).0;
@@ -178,19 +183,15 @@ impl Composer {
                         Err(_) => return Route::failed(Status::LabelLimit, 0),
                     } =>
             {
-                let hs = self.station_bounds(&h.h_t, &h.target_j);
-                let stop = RefCell::new(vec![[f64::NAN; 4]; self.n_nodes]);
+                let (hs, stop) = tb.stops.get_or_init(|| {
+                    let hs = self.station_bounds(h.h_t, h.target_j);
+                    (hs, RefCell::new(vec![[f64::NAN; 4]; self.n_nodes]))
+                });
                 Bounds { hs, stop, ..h }
             }
             _ => h,
         };
-        let mut h = match objective {
-            RouteObjective::Time => h,
-            RouteObjective::Energy => {
-                let g_e = self.reverse_multi(&self.station_init(&h.h_e), |r| self.rev.energy[r]);
-                Bounds { g_e, ..h }
-            }
-        };
+        let mut h = h;
         // A warm start for the hard requests (those that must charge, with the stop-aware
         // bounds): a weighted search first finds a route within (1 + WARM_EPSILON) of the
         // optimum, in a fraction of the labels; as the incumbent it prunes every label of the
@@ -238,6 +239,55 @@ impl Composer {
             return self.rotate(source, target, objective, &h, r, limits, started, cancel);
         }
         r
+    }
+}
+
+impl Composer {
+    /// The target's bounds after `h_t` (see [`Bounds`]): `[g_t, h_e, g_e, target_j, subset_j]`.
+    fn target_rest(&self, target: usize, objective: RouteObjective, h_t: &[f64]) -> [Vec<f64>; 5] {
+        let n = self.n_drones;
+        let tgt0 = [(target, 0.0)];
+        let g_t = self.reverse_multi(&self.station_init(h_t), |r| self.rev.time[r]);
+        let (h_e, g_e) = match objective {
+            RouteObjective::Time => (vec![], vec![]),
+            RouteObjective::Energy => {
+                let h_e = self.reverse_multi(&tgt0, |r| self.rev.energy[r]);
+                let g_e = self.reverse_multi(&self.station_init(&h_e), |r| self.rev.energy[r]);
+                (h_e, g_e)
+            }
+        };
+        // cut at a full battery: beyond it the value only says "more than a battery", and
+        // `lower_bound` reads it as that (a lower bound of the true value)
+        let mut target_j = vec![f64::INFINITY; self.n_nodes * n];
+        let mut sc = Scratch::new(self.n_nodes);
+        for i in 0..n {
+            let lim = self.full_j[i] * (1.0 + 1e-9);
+            self.reverse_limited(&mut sc, &tgt0, lim, |r| self.rev.drone(i)[r], |_| true);
+            for &x in sc.touched() {
+                target_j[x as usize * n + i] = sc.dist[x as usize];
+            }
+        }
+        let subset_j = match &self.rot {
+            None => vec![],
+            Some(rot) => {
+                let mut d = vec![f64::INFINITY; self.n_nodes * n];
+                for k in 1..=n {
+                    let w = |r: usize| {
+                        rot.subset_weight(
+                            self.rev.svc[r] as usize,
+                            k,
+                            &self.time_s,
+                            &self.formation,
+                        )
+                    };
+                    for (x, v) in self.reverse_multi(&tgt0, w).into_iter().enumerate() {
+                        d[x * n + k - 1] = v;
+                    }
+                }
+                d
+            }
+        };
+        [g_t, h_e, g_e, target_j, subset_j]
     }
 }
 
@@ -787,7 +837,7 @@ impl Composer {
                 let [hn, hr, hc, hc2] = {
                     let mut cache = h.stop.borrow_mut();
                     if cache[x][0].is_nan() {
-                        cache[x] = self.node_stop_bounds(&h.hs, x);
+                        cache[x] = self.node_stop_bounds(h.hs, x);
                     }
                     cache[x]
                 };
@@ -812,7 +862,7 @@ impl Composer {
                     bt = bt.max(hc2 + small / self.max_power_w * (1.0 - 1e-10));
                 }
                 if self.is_station(x) {
-                    bt = bt.max(self.station_hs(&h.hs, x));
+                    bt = bt.max(self.station_hs(h.hs, x));
                 }
             }
             let ge = if h.g_e.is_empty() { 0.0 } else { h.g_e[x] };

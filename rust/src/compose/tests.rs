@@ -170,7 +170,8 @@ impl Net {
 }
 
 /// The stop-aware bounds change the search order, never the optimum: on random grids where
-/// trips need several stops, the exact search with them equals the one without them.
+/// trips need several stops, the exact search with them equals the one without them. And a
+/// batch with shared targets equals its requests one at a time.
 #[test]
 fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
     let mut seed = 4242u64;
@@ -182,6 +183,7 @@ fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
     };
     let mut compared = 0;
     let mut multi = 0;
+    let mut batched = 0;
     for case in 0..6 {
         let side = 8 + 2 * (case % 3);
         let n = side * side;
@@ -260,7 +262,32 @@ fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
                 multi += (r1.stops.len() >= 2) as usize;
             }
         }
+        // a batch whose requests share targets (their bounds are computed once per target and
+        // shared, `TargetBounds`), in mixed order and with a trivial request, equals one
+        // request at a time, field for field, with 1 and 2 threads
+        let targets: Vec<usize> = (0..3).map(|_| (rnd() % n as u64) as usize).collect();
+        let mut pairs: Vec<(usize, usize)> = (0..24)
+            .map(|k| ((rnd() % n as u64) as usize, targets[k % 3]))
+            .collect();
+        pairs.push((targets[1], targets[1]));
+        for obj in [RouteObjective::Time, RouteObjective::Energy] {
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let many = pool
+                    .install(|| with.route_many(&pairs, obj, Method::Exact))
+                    .unwrap();
+                for (k, &(a, b)) in pairs.iter().enumerate() {
+                    let one = with.route(a, b, obj, Method::Exact).unwrap();
+                    assert_eq!(many[k], one, "case {case} {a}->{b} {obj:?}");
+                    batched += (one.stops.len() >= 2) as usize;
+                }
+            }
+        }
     }
+    assert!(batched >= 20, "{batched}");
     assert!(compared >= 80, "{compared}");
     assert!(multi >= 20, "{multi}");
 }
