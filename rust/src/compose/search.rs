@@ -151,13 +151,6 @@ impl Composer {
         // remaining key exceeds it (the incumbent is then optimal), and at the label cap the
         // incumbent is returned, marked not proven optimal.
         let primary = |r: &Route| r.value(objective);
-        let mut incumbent = [
-            self.dijkstra_then_check(source, target),
-            self.dijkstra_node_time(source, target),
-        ]
-        .into_iter()
-        .filter(|r| r.status == Status::Ok)
-        .min_by(|a, b| primary(a).total_cmp(&primary(b)));
         let [g_t, h_e, g_e, target_j, subset_j] = tb.rest(self);
         let h = Bounds {
             h_t,
@@ -192,6 +185,17 @@ impl Composer {
             _ => h,
         };
         let mut h = h;
+        // The baselines' incumbent is computed up front for the requests that must charge (the
+        // hard ones, where its pruning pays) and for the rotating searches; for the others only
+        // when the search stops early (label cap, time limit), to return it then: their search
+        // rarely creates a label it would prune, and the baselines' two Dijkstras were a fifth of
+        // such a request's time (Copenhagen).
+        let lazy = !must_charge && self.rot.is_none();
+        let mut incumbent = if lazy {
+            None
+        } else {
+            self.baseline_incumbent(source, target, objective)
+        };
         // A warm start for the hard requests (those that must charge, with the stop-aware
         // bounds): a weighted search first finds a route within (1 + WARM_EPSILON) of the
         // optimum, in a fraction of the labels; as the incumbent it prunes every label of the
@@ -208,7 +212,7 @@ impl Composer {
                     objective,
                     &h,
                     incumbent.clone(),
-                    (Actions::Identity, cap),
+                    (Actions::Identity, cap, false),
                     limits,
                     started,
                     cancel,
@@ -229,7 +233,7 @@ impl Composer {
             objective,
             &h,
             incumbent,
-            (Actions::Identity, cap),
+            (Actions::Identity, cap, lazy),
             limits,
             started,
             cancel,
@@ -291,6 +295,24 @@ impl Composer {
     }
 }
 
+impl Composer {
+    /// The better feasible route of the two baselines (by the objective), if any.
+    fn baseline_incumbent(
+        &self,
+        source: usize,
+        target: usize,
+        objective: RouteObjective,
+    ) -> Option<Route> {
+        [
+            self.dijkstra_then_check(source, target),
+            self.dijkstra_node_time(source, target),
+        ]
+        .into_iter()
+        .filter(|r| r.status == Status::Ok)
+        .min_by(|a, b| a.value(objective).total_cmp(&b.value(objective)))
+    }
+}
+
 /// The label-setting loop itself.
 impl Composer {
     /// The label-setting loop of [`Composer::exact_search_limited`] over the bounds `h` (whose
@@ -303,7 +325,7 @@ impl Composer {
         objective: RouteObjective,
         h: &Bounds,
         mut incumbent: Option<Route>,
-        (actions, cap): (Actions, usize),
+        (actions, cap, lazy): (Actions, usize, bool),
         limits: &Limits,
         started: Instant,
         cancel: &Cancel,
@@ -396,15 +418,20 @@ impl Composer {
             r
         };
         // Stopped early (label cap, time limit): the incumbent with its proven bound, or no route.
-        let stopped = |ar: &Arena, k0: f64, inc: Option<Route>, status: Status| match inc {
-            Some(mut r) => {
-                r.lower_bound = proven(k0, &r);
-                r.optimal = false;
-                r.labels = ar.labels.len();
-                r
-            }
-            None => Route::failed(status, ar.labels.len()),
-        };
+        // (`lazy`: no incumbent was given, the baselines' is computed now)
+        let stopped =
+            |ar: &Arena, k0: f64, inc: Option<Route>, status: Status| match inc.or_else(|| {
+                lazy.then(|| self.baseline_incumbent(source, target, objective))
+                    .flatten()
+            }) {
+                Some(mut r) => {
+                    r.lower_bound = proven(k0, &r);
+                    r.optimal = false;
+                    r.labels = ar.labels.len();
+                    r
+                }
+                None => Route::failed(status, ar.labels.len()),
+            };
         while let Some(Key2(k0, _, l)) = heap.pop() {
             pops += 1;
             if pops % CANCEL_EVERY == 0 {
@@ -690,7 +717,7 @@ impl Composer {
                 objective,
                 h,
                 best.clone(),
-                (actions, self.options.max_labels()),
+                (actions, self.options.max_labels(), false),
                 limits,
                 started,
                 cancel,
@@ -724,7 +751,7 @@ impl Composer {
             objective,
             h,
             best,
-            (Actions::All, budget),
+            (Actions::All, budget, false),
             limits,
             started,
             cancel,

@@ -169,6 +169,49 @@ impl Net {
     }
 }
 
+/// A random grid of `8 + 2 (case % 3)` nodes a side (segments of 600-1,500 m, 10 % missing,
+/// winds up to 12 m/s, 30 % of the nodes stations of 1-3 pads at 60-160 W): trips that need
+/// several stops.
+fn multi_stop_grid(case: usize, rnd: &mut impl FnMut() -> u64) -> Net {
+    let side = 8 + 2 * (case % 3);
+    let n = side * side;
+    let mut net = Net {
+        n,
+        u: vec![],
+        v: vec![],
+        l: vec![],
+        w: vec![],
+        d: vec![],
+        pads: vec![0; n],
+        pw: vec![f64::NAN; n],
+    };
+    for r in 0..side {
+        for c in 0..side {
+            let a = r * side + c;
+            for b in [a + 1, a + side] {
+                if (b == a + 1 && c + 1 == side) || b >= n || rnd() % 10 == 0 {
+                    continue;
+                }
+                let len = 600.0 + (rnd() % 900) as f64;
+                net.u.extend([a as i64, b as i64]);
+                net.v.extend([b as i64, a as i64]);
+                net.l.extend([len, len]);
+                for _ in 0..2 {
+                    net.w.push((rnd() % 120) as f64 / 10.0);
+                    net.d.push((rnd() % 3) as i64);
+                }
+            }
+        }
+    }
+    for x in 0..n {
+        if rnd() % 100 < 30 {
+            net.pads[x] = 1 + (rnd() % 3) as i64;
+            net.pw[x] = 60.0 + (rnd() % 100) as f64;
+        }
+    }
+    net
+}
+
 /// The stop-aware bounds change the search order, never the optimum: on random grids where
 /// trips need several stops, the exact search with them equals the one without them. And a
 /// batch with shared targets equals its requests one at a time.
@@ -185,42 +228,8 @@ fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
     let mut multi = 0;
     let mut batched = 0;
     for case in 0..6 {
-        let side = 8 + 2 * (case % 3);
-        let n = side * side;
-        let mut net = Net {
-            n,
-            u: vec![],
-            v: vec![],
-            l: vec![],
-            w: vec![],
-            d: vec![],
-            pads: vec![0; n],
-            pw: vec![f64::NAN; n],
-        };
-        for r in 0..side {
-            for c in 0..side {
-                let a = r * side + c;
-                for b in [a + 1, a + side] {
-                    if (b == a + 1 && c + 1 == side) || b >= n || rnd() % 10 == 0 {
-                        continue;
-                    }
-                    let len = 600.0 + (rnd() % 900) as f64;
-                    net.u.extend([a as i64, b as i64]);
-                    net.v.extend([b as i64, a as i64]);
-                    net.l.extend([len, len]);
-                    for _ in 0..2 {
-                        net.w.push((rnd() % 120) as f64 / 10.0);
-                        net.d.push((rnd() % 3) as i64);
-                    }
-                }
-            }
-        }
-        for x in 0..n {
-            if rnd() % 100 < 30 {
-                net.pads[x] = 1 + (rnd() % 3) as i64;
-                net.pw[x] = 60.0 + (rnd() % 100) as f64;
-            }
-        }
+        let net = multi_stop_grid(case, &mut rnd);
+        let n = net.n;
         let mode = if case % 2 == 0 {
             Mode::Adaptive
         } else {
@@ -290,6 +299,76 @@ fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
     assert!(batched >= 20, "{batched}");
     assert!(compared >= 80, "{compared}");
     assert!(multi >= 20, "{multi}");
+}
+
+/// At the label cap the search returns the better baseline route, not proven optimal, with a
+/// proven bound: both for the requests that must charge (the baselines' incumbent computed up
+/// front) and for the others (computed only when the search stops early).
+#[test]
+fn a_capped_search_returns_the_better_baseline() {
+    let mut seed = 99u64;
+    let mut rnd = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let (mut direct, mut charging) = (0, 0);
+    for case in 0..3 {
+        let net = multi_stop_grid(case, &mut rnd);
+        let exact = net.composer(Mode::Adaptive);
+        let mut capped = exact.clone();
+        capped.options = Options::new(
+            Mode::Adaptive,
+            Objective::Energy,
+            None,
+            3,
+            super::DEFAULT_STATION_GRAPH_MAX_ENTRIES,
+        )
+        .unwrap();
+        for _ in 0..40 {
+            let (a, b) = (
+                (rnd() % net.n as u64) as usize,
+                (rnd() % net.n as u64) as usize,
+            );
+            let opt = exact
+                .route(a, b, RouteObjective::Time, Method::Exact)
+                .unwrap();
+            let r = capped
+                .route(a, b, RouteObjective::Time, Method::Exact)
+                .unwrap();
+            if opt.status != Status::Ok || opt.labels <= 3 {
+                continue;
+            }
+            let best = [Method::DijkstraThenCheck, Method::DijkstraNodeTime]
+                .into_iter()
+                .map(|m| exact.route(a, b, RouteObjective::Time, m).unwrap())
+                .filter(|x| x.status == Status::Ok)
+                .map(|x| x.total_time_s)
+                .fold(f64::INFINITY, f64::min);
+            if r.optimal {
+                // done within the cap (the labels of `opt` count its warm start's too)
+                assert_eq!(r.total_time_s, opt.total_time_s);
+                continue;
+            }
+            if best.is_finite() {
+                assert_eq!(r.status, Status::Ok, "case {case} {a}->{b}");
+                assert_eq!(r.total_time_s, best, "case {case} {a}->{b}");
+                assert!(r.lower_bound <= opt.total_time_s * (1.0 + 1e-12));
+            } else {
+                assert_eq!(r.status, Status::LabelLimit, "case {case} {a}->{b}");
+            }
+            if opt.stops.is_empty() {
+                direct += 1;
+            } else {
+                charging += 1;
+            }
+        }
+    }
+    assert!(
+        direct >= 10 && charging >= 10,
+        "{direct} direct, {charging} charging"
+    );
 }
 
 /// A line 0 - 1 - 2 - 3 with both directions; 3 km per segment in calm air.
