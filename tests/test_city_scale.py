@@ -242,3 +242,31 @@ def test_recorded_porto_runs_support_the_claims() -> None:
     ok = ~np.isnan(b)
     np.testing.assert_array_equal(np.isnan(a), ~ok)
     assert (a[ok] >= b[ok] * (1 - 1e-12)).all() and (a[ok] <= b[ok] * 1.01 * (1 + 1e-12)).all()
+
+
+def test_recorded_copenhagen_runs_support_the_claims() -> None:
+    """docs/compose.md ("City scale"), measured, not re-run here: side by side on one core each,
+    this version answers Copenhagen's 10,000 requests as 188bf25 did, request by request, in
+    the recorded times; and the first 60 Porto requests as 0.2.0 did."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    d = Path(__file__).resolve().parents[1] / "docs" / "city_scale"
+    old = json.loads((d / "copenhagen_10000_paired_188bf25.json").read_text())
+    new = json.loads((d / "copenhagen_10000_paired_this_version.json").read_text())
+    cmp = compare_answers(new, old)
+    assert cmp["compared"] == 10_000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert new["exact"]["proven_optimal"] == old["exact"]["proven_optimal"] == 10_000
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "compose.md").read_text()
+    for run in (old, new):
+        e = run["exact"]
+        row = f"| {e['batch_s']:.0f} s | {e['mean_ms']:.1f} ms | {e['p50_ms']:.1f} ms | {e['p90_ms']:.1f} ms |"
+        assert row in doc, row
+    assert f"{old['exact']['batch_s'] / new['exact']['batch_s']:.2f}x in all" in doc
+    porto = json.loads((d / "porto_60_paired_2026-12-14.json").read_text())
+    v020 = json.loads((d / "porto_1000_answers_v0.2.0.json").read_text())
+    for run in (porto["2d44b71"], porto["this_version"]):
+        cmp = compare_answers(run, {"status": v020["status"][:60], "total_time_s": v020["total_time_s"][:60]})
+        assert cmp["compared"] == 60 and not cmp["status_differs"] and not cmp["time_differs"]
