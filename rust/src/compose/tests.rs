@@ -11,6 +11,16 @@ use crate::formation::FormationTable;
 use crate::select::{Mode, Objective};
 use crate::wind::Scaling;
 
+/// A xorshift64 generator from `seed` (nonzero): the tests' seeded random numbers.
+fn xorshift(mut seed: u64) -> impl FnMut() -> u64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    }
+}
+
 fn phantom3() -> Swarm {
     Swarm::phantom3(5)
 }
@@ -76,13 +86,7 @@ fn brute_makespan(jobs: &[f64], k: usize) -> f64 {
 
 #[test]
 fn makespan_lower_bound_is_below_the_makespan() {
-    let mut seed = 7u64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        seed
-    };
+    let mut rnd = xorshift(7u64);
     let mut tight = 0;
     for _ in 0..2000 {
         let n = 1 + (rnd() % 8) as usize;
@@ -112,13 +116,7 @@ fn makespan_lower_bound_is_below_the_makespan() {
 
 #[test]
 fn makespan_is_exact_on_random_jobs() {
-    let mut seed = 12345u64;
-    let mut rnd = || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        seed
-    };
+    let mut rnd = xorshift(12345u64);
     for _ in 0..400 {
         let m = 1 + (rnd() % 7) as usize;
         let k = 1 + (rnd() % 5) as usize;
@@ -217,13 +215,7 @@ fn multi_stop_grid(case: usize, rnd: &mut impl FnMut() -> u64) -> Net {
 /// batch with shared targets equals its requests one at a time.
 #[test]
 fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
-    let mut seed = 4242u64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        seed
-    };
+    let mut rnd = xorshift(4242u64);
     let mut compared = 0;
     let mut multi = 0;
     let mut batched = 0;
@@ -306,13 +298,7 @@ fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
 /// front) and for the others (computed only when the search stops early).
 #[test]
 fn a_capped_search_returns_the_better_baseline() {
-    let mut seed = 99u64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        seed
-    };
+    let mut rnd = xorshift(99u64);
     let (mut direct, mut charging) = (0, 0);
     for case in 0..3 {
         let net = multi_stop_grid(case, &mut rnd);
@@ -634,13 +620,7 @@ fn brute(c: &Composer, src: usize, tgt: usize, obj: RouteObjective) -> Option<(f
 
 #[test]
 fn exact_equals_brute_force_on_random_graphs() {
-    let mut seed = 99u64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        seed
-    };
+    let mut rnd = xorshift(99u64);
     let mut checked = 0;
     let mut with_stops = 0;
     for case in 0..300 {
