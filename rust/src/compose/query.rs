@@ -221,10 +221,19 @@ impl Composer {
         // the exact method: the requests grouped by target, so that the bounds that depend on
         // the target alone (its reverse Dijkstras, `TargetBounds`) are computed once per target
         // and shared by its requests, in request order within a group; the routes are the same
-        // as one request at a time
+        // as one request at a time. A group runs on one thread, so a large one (a batch that
+        // mostly goes to one depot) is cut into pieces that keep every thread busy, each with
+        // bounds of its own
         let mut order: Vec<usize> = (0..pairs.len()).collect();
         order.sort_by_key(|&k| (pairs[k].1, k));
-        let groups: Vec<&[usize]> = order.chunk_by(|&a, &b| pairs[a].1 == pairs[b].1).collect();
+        let piece = pairs
+            .len()
+            .div_ceil(4 * rayon::current_num_threads())
+            .max(1);
+        let groups: Vec<&[usize]> = order
+            .chunk_by(|&a, &b| pairs[a].1 == pairs[b].1)
+            .flat_map(|g| g.chunks(piece))
+            .collect();
         let done: Vec<Vec<Route>> = groups
             .par_iter()
             .with_min_len(1)

@@ -271,6 +271,9 @@ fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
             .map(|k| ((rnd() % n as u64) as usize, targets[k % 3]))
             .collect();
         pairs.push((targets[1], targets[1]));
+        // and one target for 40 requests: its group is cut into pieces (one per few requests
+        // on 2 threads), each with bounds of its own
+        pairs.extend((0..40).map(|_| ((rnd() % n as u64) as usize, targets[0])));
         for obj in [RouteObjective::Time, RouteObjective::Energy] {
             for threads in [1, 2] {
                 let pool = rayon::ThreadPoolBuilder::new()
