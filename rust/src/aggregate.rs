@@ -487,7 +487,8 @@ pub fn aggregate_cancellable(
                         .map_err(|b| (i, b))
                 } else {
                     let s0 = i * GROUP;
-                    kernel::fixed_choices(model, sc, opts.objective, (s0, GROUP.min(ns - s0)))
+                    kernel::fixed_choices(model, sc, opts.objective, (s0, GROUP.min(ns - s0)), None)
+                        .map(|(c, _)| c)
                 })
             };
             let items = if one_each { ns } else { ns.div_ceil(GROUP) };
@@ -554,6 +555,7 @@ pub fn aggregate_cancellable(
                             wind_mps: sv.wind_mps,
                             wind_dir: sv.wind_dir,
                             keys: keys_of(s),
+                            classes: None,
                         }
                     })
                     .collect();
@@ -897,7 +899,7 @@ mod tests {
         for _ in 0..7 {
             let t0 = std::time::Instant::now();
             for g in 0..ns / GROUP {
-                let c = kernel::fixed_choices(&m, &sc, Objective::Energy, (g * GROUP, GROUP));
+                let c = kernel::fixed_choices(&m, &sc, Objective::Energy, (g * GROUP, GROUP), None);
                 assert!(c.is_ok());
             }
             best = best.min(t0.elapsed().as_secs_f64());

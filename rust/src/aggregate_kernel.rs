@@ -22,12 +22,12 @@ use rayon::prelude::*;
 use super::{
     finish, full_tab, worst_tab, Aggregate, AggregateOptions, Partial, Scenarios, AGGREGATE_CHUNK,
 };
-use crate::classes::{ClassTable, Packed};
+use crate::classes::{ClassTable, Packed, N_CLASSES};
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::select::{fixed_choice_checked, fixed_from_sums, valid, Bad, FixedChoice, Objective};
 use crate::shared::read_once;
-use crate::wind::{beaufort, UNSAFE_WIND_MPS};
+use crate::wind::{BEAUFORT_LOWER_MPS, UNSAFE_WIND_MPS};
 
 /// Scenarios evaluated side by side in one work item.
 pub(super) const GROUP: usize = 4;
@@ -97,6 +97,9 @@ pub(super) struct Lane<'a> {
     pub(super) wind_mps: &'a [f64],
     pub(super) wind_dir: &'a [i64],
     pub(super) keys: &'a KeySet,
+    /// Per service its class (see [`Classes`]), when Fixed's averaging pass has read the winds
+    /// and stored it: the winds are then not read again.
+    pub(super) classes: Option<&'a [u8]>,
 }
 
 /// What a work item of [`group_chunk`] reads: the model and its class table, the objective, the
@@ -184,7 +187,6 @@ fn group_generic<const G: usize, const AVX2: bool, const EXT: bool>(
         model,
         tab,
         objective,
-        length_m,
         lanes,
         times,
         ..
@@ -208,47 +210,31 @@ fn group_generic<const G: usize, const AVX2: bool, const EXT: bool>(
         let bt = k0..k0 + m;
         let tt = &times[bt.clone()];
         for (g, ln) in lanes.iter().enumerate().take(G) {
-            let (ws, ds) = (&ln.wind_mps[bt.clone()], &ln.wind_dir[bt.clone()]);
-            for q in 0..m {
-                (w[q], dc[q]) = (read_once(ws, q), read_once(ds, q));
-            }
-            let mut all_ok = true;
-            for q in 0..m {
-                all_ok &= (w[q] >= 0.0) & (w[q] < f64::INFINITY) & (dc[q] >= 0);
-                all_ok &= dc[q] < nd as i64;
-            }
-            if !all_ok {
-                // as in the selection kernel: the first bad value is recorded and replaced by a
-                // harmless one (the result is then discarded)
-                for q in 0..m {
-                    if !valid(0.0, w[q], dc[q], nd as i64) {
-                        if parts[g].bad.is_none() {
-                            parts[g].bad = Some(Bad {
-                                index: k0 + q,
-                                length_m: read_once(length_m, k0 + q),
-                                wind_mps: w[q],
-                                wind_dir: dc[q],
-                            });
-                        }
-                        (w[q], dc[q]) = (0.0, 0);
-                    }
-                }
-            }
             if g == 0 || !std::ptr::eq(ln.keys, lanes[g - 1].keys) {
                 bits[..m].copy_from_slice(&ln.keys.bits[bt.clone()]);
             }
-            let power = &ln.keys.power;
-            // classes (`nk` for unsafe wind), flies, slots and energies: vectorised loops
             let mut slow = 0u64;
-            for q in 0..m {
-                let k = beaufort(w[q]) as u32 * nd as u32 + dc[q] as u32;
-                key[q] = if w[q] >= UNSAFE_WIND_MPS {
-                    nk as u32
-                } else {
-                    k
-                } & 31;
-                slow |= bits[q] >> (32 + key[q]);
+            if let Some(cls) = ln.classes {
+                // read and checked by the averaging pass, which stored the classes
+                let cls = &cls[bt.clone()];
+                for q in 0..m {
+                    key[q] = key_of_byte(cls[q], nd, nk);
+                }
+                for q in 0..m {
+                    slow |= bits[q] >> (32 + key[q]);
+                }
+            } else {
+                slow = block_keys(
+                    ln,
+                    (k0, m),
+                    (&mut w, &mut dc),
+                    &mut parts[g],
+                    work,
+                    &bits,
+                    &mut key,
+                );
             }
+            let power = &ln.keys.power;
             let fin = FlyIn {
                 bits: &bits,
                 key: &key,
@@ -323,6 +309,93 @@ fn group_generic<const G: usize, const AVX2: bool, const EXT: bool>(
         p.reason[2] += count(2 * nk);
     }
     parts
+}
+
+/// The classes of services `k0..k0 + m` of lane `ln` from its winds, read once each, into
+/// `key` (`nk` for unsafe wind), with the word of "not covered" bits of those classes (bit 0
+/// set: some service takes the full computation). As in the selection kernel, the first bad
+/// value is recorded in `part` and replaced by a harmless one (the result is then discarded).
+#[inline(always)]
+fn block_keys(
+    ln: &Lane,
+    (k0, m): (usize, usize),
+    (w, dc): (&mut [f64; B], &mut [i64; B]),
+    part: &mut Partial,
+    work: &Work,
+    bits: &[u64; B],
+    key: &mut [u32; B],
+) -> u64 {
+    let (nd, nk) = (work.model.n_directions, ln.keys.packed.len());
+    let bt = k0..k0 + m;
+    let (ws, ds) = (&ln.wind_mps[bt.clone()], &ln.wind_dir[bt]);
+    for q in 0..m {
+        (w[q], dc[q]) = (read_once(ws, q), read_once(ds, q));
+    }
+    let mut all_ok = true;
+    for q in 0..m {
+        all_ok &= (w[q] >= 0.0) & (w[q] < f64::INFINITY) & (dc[q] >= 0);
+        all_ok &= dc[q] < nd as i64;
+    }
+    if !all_ok {
+        for q in 0..m {
+            if !valid(0.0, w[q], dc[q], nd as i64) {
+                if part.bad.is_none() {
+                    part.bad = Some(Bad {
+                        index: k0 + q,
+                        length_m: read_once(work.length_m, k0 + q),
+                        wind_mps: w[q],
+                        wind_dir: dc[q],
+                    });
+                }
+                (w[q], dc[q]) = (0.0, 0);
+            }
+        }
+    }
+    // classes (`nk` for unsafe wind): a vectorised loop
+    let mut slow = 0u64;
+    for q in 0..m {
+        key[q] = class_key(w[q], dc[q], nd, nk);
+        slow |= bits[q] >> (32 + key[q]);
+    }
+    slow
+}
+
+/// The class of a service of checked wind `w` (m/s) and direction code `d` (`nk` for unsafe
+/// wind), masked to `0..32`.
+#[inline(always)]
+fn class_key(w: f64, d: i64, nd: usize, nk: usize) -> u32 {
+    // `wind::beaufort` in 64-bit lanes, as wide as the speeds, so that loops of it vectorise
+    // without packing (about 1.5x faster than in 32-bit lanes, measured)
+    let mut b = 0i64;
+    for lo in BEAUFORT_LOWER_MPS {
+        b += i64::from(w >= lo);
+    }
+    let k = if w >= UNSAFE_WIND_MPS {
+        nk as i64
+    } else {
+        b * nd as i64 + d
+    };
+    (k & 31) as u32
+}
+
+/// A scenario-service's class as Fixed's averaging pass stores it ([`Classes`]): `8 B + d` for
+/// Beaufort class `B` (7: unsafe wind) and direction code `d` (`0..8`), of checked values.
+/// Cheaper than [`class_key`] (no multiply in 64-bit lanes), which [`key_of_byte`] completes.
+#[inline(always)]
+fn class_byte(w: f64, d: i64) -> u8 {
+    let mut b = 0i64;
+    for lo in BEAUFORT_LOWER_MPS {
+        b += i64::from(w >= lo);
+    }
+    let b = if w >= UNSAFE_WIND_MPS { 7 } else { b };
+    ((b << 3) | (d & 7)) as u8
+}
+
+/// The key ([`class_key`]) of a stored class byte ([`class_byte`]), in 32-bit lanes.
+#[inline(always)]
+fn key_of_byte(c: u8, nd: usize, nk: usize) -> u32 {
+    let (b, d) = (u32::from(c) >> 3, u32::from(c) & 7);
+    (if b == 7 { nk as u32 } else { b * nd as u32 + d }) & 31
 }
 
 /// `acc[g] += cols[g][q]` for `q` in `0..m`: each `g`'s adds in `q` order, the `G` add chains
@@ -405,16 +478,28 @@ unsafe fn fly_energy_avx2(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B]) {
 /// [`crate::select`]'s: each scenario's sums in service order, the sums of the group side by
 /// side. A bad value (or more than 8 directions) leaves the decision, and the report, to the
 /// one-pass [`fixed_choice_checked`]: the first scenario with a bad value is returned with it.
+///
+/// With `classes` (`ng * n` bytes), the pass also stores each scenario-service's class there
+/// (see [`Classes`]), from the values it read and checked; the flag returned says whether it
+/// did (not with more than 8 directions).
 pub(super) fn fixed_choices(
     model: &EnergyModel,
     sc: &Scenarios,
     objective: Objective,
     (s0, ng): (usize, usize),
-) -> Result<Vec<FixedChoice>, (usize, Bad)> {
+    classes: Option<&mut [u8]>,
+) -> Result<(Vec<FixedChoice>, bool), (usize, Bad)> {
+    if let Some(c) = &classes {
+        assert_eq!(
+            c.len(),
+            ng * sc.length_m.len(),
+            "a class per scenario-service"
+        );
+    }
     macro_rules! by_size {
         ($($g:literal)*) => {
             match ng {
-                $($g => fixed_dispatch::<$g>(model, sc, s0),)*
+                $($g => fixed_dispatch::<$g>(model, sc, s0, classes),)*
                 _ => unreachable!("a group has 1 to GROUP scenarios"),
             }
         };
@@ -425,18 +510,25 @@ pub(super) fn fixed_choices(
         None
     };
     match sums {
-        Some(sums) => Ok(sums
-            .iter()
-            .map(|(tw, tl, count, per_dir)| {
-                let per_dir = &per_dir[..model.n_directions];
-                fixed_from_sums(model, objective, *tw, *tl, *count, per_dir)
-            })
-            .collect()),
+        Some((sums, stored)) => Ok((
+            sums.iter()
+                .map(|(tw, tl, count, per_dir)| {
+                    let per_dir = &per_dir[..model.n_directions];
+                    fixed_from_sums(model, objective, *tw, *tl, *count, per_dir)
+                })
+                .collect(),
+            stored,
+        )),
         None => (s0..s0 + ng)
             .map(|s| fixed_choice_checked(model, &sc.services(s), objective).map_err(|b| (s, b)))
-            .collect(),
+            .collect::<Result<Vec<_>, _>>()
+            .map(|c| (c, false)),
     }
 }
+
+/// Per scenario-service its class as Fixed's averaging pass stores it ([`class_byte`]: Beaufort
+/// class and direction code in one byte).
+pub(super) type Classes = Vec<u8>;
 
 type Sums = (f64, f64, usize, [usize; 8]);
 
@@ -444,13 +536,14 @@ fn fixed_dispatch<const G: usize>(
     model: &EnergyModel,
     sc: &Scenarios,
     s0: usize,
-) -> Option<Vec<Sums>> {
+    classes: Option<&mut [u8]>,
+) -> Option<(Vec<Sums>, bool)> {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { fixed_avx2::<G>(model, sc, s0) };
+        return unsafe { fixed_avx2::<G>(model, sc, s0, classes) };
     }
-    fixed_generic::<G>(model, sc, s0)
+    fixed_generic::<G>(model, sc, s0, classes)
 }
 
 /// [`fixed_generic`] compiled for AVX2.
@@ -460,25 +553,33 @@ unsafe fn fixed_avx2<const G: usize>(
     model: &EnergyModel,
     sc: &Scenarios,
     s0: usize,
-) -> Option<Vec<Sums>> {
-    fixed_generic::<G>(model, sc, s0)
+    classes: Option<&mut [u8]>,
+) -> Option<(Vec<Sums>, bool)> {
+    fixed_generic::<G>(model, sc, s0, classes)
 }
 
 /// The sums of scenarios `s0..s0 + G`: `(sum of w, sum of l, count, count per direction)` over
-/// the services with safe wind; None at a bad value.
+/// the services with safe wind, and the classes stored into `classes` when given (with fewer
+/// than 32 classes; the flag says whether they were); None at a bad value.
 #[inline(always)]
 fn fixed_generic<const G: usize>(
     model: &EnergyModel,
     sc: &Scenarios,
     s0: usize,
-) -> Option<Vec<Sums>> {
+    mut classes: Option<&mut [u8]>,
+) -> Option<(Vec<Sums>, bool)> {
     let nd = model.n_directions;
     let n = sc.length_m.len();
+    if N_CLASSES * nd >= 32 {
+        classes = None;
+    }
+    let stored = classes.is_some();
     let lanes: [_; G] = std::array::from_fn(|g| sc.services(s0 + g));
     let (mut tw, mut tl) = ([0.0f64; G], [0.0f64; G]);
     let mut per_dir = [[[0u32; B]; 8]; G];
     let mut total = [[0usize; 8]; G];
     let (mut l, mut w, mut d) = ([0.0f64; B], [0.0f64; B], [0i64; B]);
+    let mut kb = [0u8; B];
     let (mut ws, mut ls) = ([[0.0f64; B]; G], [[0.0f64; B]; G]);
     let mut blocks = 0u32;
     let mut k0 = 0;
@@ -506,6 +607,17 @@ fn fixed_generic<const G: usize>(
             if !ok {
                 return None;
             }
+            if let Some(c) = classes.as_deref_mut() {
+                for q in 0..B {
+                    kb[q] = class_byte(w[q], d[q]);
+                }
+                let at = g * n + k0;
+                if m == B {
+                    c[at..at + B].copy_from_slice(&kb); // a fixed-size copy, inlined
+                } else {
+                    c[at..at + m].copy_from_slice(&kb[..m]);
+                }
+            }
             for (dd, counts) in per_dir[g].iter_mut().enumerate().take(nd) {
                 for q in 0..B {
                     counts[q] += u32::from((w[q] < UNSAFE_WIND_MPS) & (d[q] == dd as i64));
@@ -532,11 +644,12 @@ fn fixed_generic<const G: usize>(
             blocks = 0;
         }
     }
-    Some(
+    Some((
         (0..G)
             .map(|g| (tw[g], tl[g], total[g].iter().sum(), total[g]))
             .collect(),
-    )
+        stored,
+    ))
 }
 
 /// Fixed on the fast path, a group of scenarios per work item: its choices (the sums side by
@@ -564,10 +677,12 @@ pub(super) fn fixed_grouped(
         if cancel.is_cancelled() {
             return None;
         }
-        let choices = match fixed_choices(model, sc, opts.objective, (s0, ng)) {
-            Ok(c) => c,
-            Err(e) => return Some(Err(e)),
-        };
+        let mut classes: Classes = vec![0; ng * n];
+        let (choices, stored) =
+            match fixed_choices(model, sc, opts.objective, (s0, ng), Some(&mut classes)) {
+                Ok(c) => c,
+                Err(e) => return Some(Err(e)),
+            };
         let lanes: Vec<Lane> = choices
             .iter()
             .enumerate()
@@ -575,12 +690,16 @@ pub(super) fn fixed_grouped(
                 // no safe service: every service is unsafe, formation 0 is never read
                 let f = usize::try_from(c.formation).unwrap_or(0);
                 let sv = sc.services(s0 + j);
+                let keys = sets[f].get_or_init(|| {
+                    KeySet::new(tab, Some(f), times, false).expect("the classes fit a word")
+                });
+                // the stored classes use the key set's numbering (unsafe: one past the table's)
+                assert_eq!(keys.packed.len(), N_CLASSES * model.n_directions);
                 Lane {
                     wind_mps: sv.wind_mps,
                     wind_dir: sv.wind_dir,
-                    keys: sets[f].get_or_init(|| {
-                        KeySet::new(tab, Some(f), times, false).expect("the classes fit a word")
-                    }),
+                    keys,
+                    classes: stored.then(|| &classes[j * n..(j + 1) * n]),
                 }
             })
             .collect();

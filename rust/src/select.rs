@@ -558,9 +558,13 @@ pub(crate) fn fixed_choice_parallel(
     };
     let counts = || {
         let block = |b: usize| {
+            let range = b * BLOCK..((b + 1) * BLOCK).min(n);
+            if nd <= 8 {
+                return safe_dir_counts(s, range, nd);
+            }
             let mut per_dir = vec![0usize; nd];
             let mut ok = true;
-            for k in b * BLOCK..((b + 1) * BLOCK).min(n) {
+            for k in range {
                 let (w, d) = (read_once(s.wind_mps, k), read_once(s.wind_dir, k));
                 let valid_d = (d >= 0) & (d < nd as i64);
                 ok &= valid_d;
@@ -585,6 +589,71 @@ pub(crate) fn fixed_choice_parallel(
     Ok(fixed_from_sums(
         model, objective, total_w, total_l, count, &per_dir,
     ))
+}
+
+/// The safe services of `range` per direction (`nd <= 8`), and whether every code read was in
+/// `0..nd` (a bad code is not counted: the result is then discarded). Blocks of 64 services,
+/// each value read once, counted in vectorised lanes.
+fn safe_dir_counts(s: &Services, range: std::ops::Range<usize>, nd: usize) -> (Vec<usize>, bool) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { safe_dir_counts_avx2(s, range, nd) };
+    }
+    safe_dir_counts_generic(s, range, nd)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn safe_dir_counts_avx2(
+    s: &Services,
+    range: std::ops::Range<usize>,
+    nd: usize,
+) -> (Vec<usize>, bool) {
+    safe_dir_counts_generic(s, range, nd)
+}
+
+#[inline(always)]
+fn safe_dir_counts_generic(
+    s: &Services,
+    range: std::ops::Range<usize>,
+    nd: usize,
+) -> (Vec<usize>, bool) {
+    const B: usize = 64;
+    debug_assert!(nd <= 8);
+    // a lane counts at most one service a block; the lanes are summed every 2^24 blocks
+    let mut lanes = [[0u32; B]; 8];
+    let mut total = vec![0usize; nd];
+    let (mut w, mut d) = ([0.0f64; B], [0i64; B]);
+    let mut ok = true;
+    let (mut k0, mut blocks) = (range.start, 0u32);
+    while k0 < range.end {
+        let m = B.min(range.end - k0);
+        for q in 0..m {
+            (w[q], d[q]) = (read_once(s.wind_mps, k0 + q), read_once(s.wind_dir, k0 + q));
+        }
+        for q in m..B {
+            (w[q], d[q]) = (UNSAFE_WIND_MPS, 0);
+        }
+        for &d in &d {
+            ok &= (d >= 0) & (d < nd as i64);
+        }
+        for (dd, counts) in lanes.iter_mut().enumerate().take(nd) {
+            for q in 0..B {
+                counts[q] += u32::from((w[q] < UNSAFE_WIND_MPS) & (d[q] == dd as i64));
+            }
+        }
+        k0 += m;
+        blocks += 1;
+        if blocks == 1 << 24 || k0 >= range.end {
+            for (t, counts) in total.iter_mut().zip(lanes.iter_mut()) {
+                *t += counts.iter().map(|&c| c as usize).sum::<usize>();
+                *counts = [0; B];
+            }
+            blocks = 0;
+        }
+    }
+    (total, ok)
 }
 
 /// A service with a bad value, as the kernel read it.

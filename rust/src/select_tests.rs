@@ -541,17 +541,21 @@ fn parallel_fixed_choice_equals_the_sequential_one() {
                 assert_eq!(a.length_m.to_bits(), b.length_m.to_bits());
             }
         }
-        if n > 5 {
+        // a code past the directions, and a negative one, each in the last block
+        for code in [3, -1, i64::MIN] {
+            if n <= 5 {
+                break;
+            }
             let mut bad = d.clone();
-            bad[n - 2] = 3;
+            bad[n - 2] = code;
             let s = Services {
                 wind_dir: &bad,
                 ..s
             };
             let e = fixed_choice_parallel(&m, &s, Objective::Energy).unwrap_err();
-            assert_eq!(e.index, n - 2);
+            assert_eq!((e.index, e.wind_dir), (n - 2, code));
             let e = fixed_choice_blocks(&m, &s, Objective::Energy).unwrap_err();
-            assert_eq!(e.index, n - 2);
+            assert_eq!((e.index, e.wind_dir), (n - 2, code));
         }
     }
 }
