@@ -352,35 +352,24 @@ fn block_keys(
         }
     }
     // classes (`nk` for unsafe wind): a vectorised loop
+    let mut kb = [0u8; B];
+    for q in 0..B {
+        kb[q] = class_byte(w[q], dc[q]);
+    }
+    for q in 0..B {
+        key[q] = key_of_byte(kb[q], nd, nk);
+    }
     let mut slow = 0u64;
     for q in 0..m {
-        key[q] = class_key(w[q], dc[q], nd, nk);
         slow |= bits[q] >> (32 + key[q]);
     }
     slow
 }
 
-/// The class of a service of checked wind `w` (m/s) and direction code `d` (`nk` for unsafe
-/// wind), masked to `0..32`.
-#[inline(always)]
-fn class_key(w: f64, d: i64, nd: usize, nk: usize) -> u32 {
-    // `wind::beaufort` in 64-bit lanes, as wide as the speeds, so that loops of it vectorise
-    // without packing (about 1.5x faster than in 32-bit lanes, measured)
-    let mut b = 0i64;
-    for lo in BEAUFORT_LOWER_MPS {
-        b += i64::from(w >= lo);
-    }
-    let k = if w >= UNSAFE_WIND_MPS {
-        nk as i64
-    } else {
-        b * nd as i64 + d
-    };
-    (k & 31) as u32
-}
-
-/// A scenario-service's class as Fixed's averaging pass stores it ([`Classes`]): `8 B + d` for
-/// Beaufort class `B` (7: unsafe wind) and direction code `d` (`0..8`), of checked values.
-/// Cheaper than [`class_key`] (no multiply in 64-bit lanes), which [`key_of_byte`] completes.
+/// A service's class in one byte, `8 B + d` for Beaufort class `B` (7: unsafe wind) and
+/// direction code `d` (`0..8`), of checked values, as Fixed's averaging pass stores it
+/// ([`Classes`]). Computed in 64-bit lanes, as wide as the speeds, with no multiply (which
+/// AVX2 lacks for 64-bit lanes); [`key_of_byte`] completes it in 32-bit lanes.
 #[inline(always)]
 fn class_byte(w: f64, d: i64) -> u8 {
     let mut b = 0i64;
@@ -391,7 +380,8 @@ fn class_byte(w: f64, d: i64) -> u8 {
     ((b << 3) | (d & 7)) as u8
 }
 
-/// The key ([`class_key`]) of a stored class byte ([`class_byte`]), in 32-bit lanes.
+/// The key of a class byte ([`class_byte`]): `B * nd + d`, or `nk` for unsafe wind (the
+/// numbering of [`KeySet`]), masked to `0..32`.
 #[inline(always)]
 fn key_of_byte(c: u8, nd: usize, nk: usize) -> u32 {
     let (b, d) = (u32::from(c) >> 3, u32::from(c) & 7);
