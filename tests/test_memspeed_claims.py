@@ -56,3 +56,34 @@ def test_select_speedups_against_0_2_0_are_the_recorded_runs() -> None:
         for n in ("3744", "1000000", "10000000"):
             k = f"test_select[rust-{mode}-n={n}]"
             assert f"{old[k] / now[k]:.1f}x" in DOC, k
+
+
+def test_fixed_two_passes_ab_runs_are_the_recorded_ones() -> None:
+    """The A/B table of "Fixed's two passes, cheaper": every cell recomputed from the six raw
+    runs, the README's ratios, and the verdicts the doc draws from them."""
+    fixed_out, adaptive_sweep, fixed_sweep = [], [], []
+    for run in (1, 2, 3):
+        for build, label in (("base", "`74de4ac`"), ("new", "this version")):
+            m = medians(f"memspeed_ab_2026-12-14_run{run}_{build}.json")
+            cells = []
+            for mode in ("adaptive", "fixed"):
+                copy = m[f"test_memspeed_10m[copy_inputs-{mode}]"]
+                cells += [f"{m[f'test_memspeed_10m[{impl}-{mode}]'] / copy:.2f}x" for impl in ("default", "out")]
+            for mode in ("adaptive", "fixed"):
+                agg = m[f"test_porto_sweep_100[aggregate_x100-{mode}]"]
+                sel = m[f"test_porto_sweep_100[select_x100-{mode}]"]
+                cells.append(f"{agg * 1e3:.1f} ms ({sel / agg:.1f}x)")
+            row = f"| {run} | {label} | " + " | ".join(cells) + " |"
+            assert row in DOC, row
+            if build == "new":
+                fixed_out.append(m["test_memspeed_10m[out-fixed]"] / m["test_memspeed_10m[copy_inputs-fixed]"])
+                adaptive_sweep.append(m["test_porto_sweep_100[select_x100-adaptive]"]
+                                      / m["test_porto_sweep_100[aggregate_x100-adaptive]"])
+                fixed_sweep.append(m["test_porto_sweep_100[select_x100-fixed]"]
+                                   / m["test_porto_sweep_100[aggregate_x100-fixed]"])
+    assert sum(r <= 1.5 for r in fixed_out) == 2 and 1.5 < fixed_out[2] < 1.505  # "1.504x in run 3"
+    assert sum(r >= 5 for r in adaptive_sweep) == 2 and not any(r >= 5 for r in fixed_sweep)
+    readme = " ".join(README.split()).replace(" and ", ", ")
+    assert f"{fixed_out[0]:.2f}x, {fixed_out[1]:.2f}x, {fixed_out[2]:.3f}x" in readme
+    assert ", ".join(f"{r:.2f}x" for r in adaptive_sweep) in readme
+    assert ", ".join(f"{r:.1f}x" for r in fixed_sweep) in readme
