@@ -259,6 +259,31 @@ fn travel_times(model: &EnergyModel, length_m: &[f64], parallel: bool) -> Result
     }
 }
 
+/// As in the selection kernel: the first bad value of a block (winds `w`, codes `dc` of services
+/// `k0..`) is recorded in `bad` unless one is already, and every bad value is replaced by a
+/// harmless one (the result is then discarded).
+pub(super) fn replace_bad(
+    bad: &mut Option<Bad>,
+    (w, dc): (&mut [f64], &mut [i64]),
+    k0: usize,
+    nd: i64,
+    length_m: &[f64],
+) {
+    for (q, (w, dc)) in w.iter_mut().zip(dc.iter_mut()).enumerate() {
+        if !valid(0.0, *w, *dc, nd) {
+            if bad.is_none() {
+                *bad = Some(Bad {
+                    index: k0 + q,
+                    length_m: read_once(length_m, k0 + q),
+                    wind_mps: *w,
+                    wind_dir: *dc,
+                });
+            }
+            (*w, *dc) = (0.0, 0);
+        }
+    }
+}
+
 /// The aggregate of one chunk: services `start..start + len` of `sv`, whose travel times (s)
 /// are `times` (computed once for every scenario). Blocks of 64 services: the winds are read
 /// (each value once) and checked, and their classes computed, in vectorised loops; the counts
@@ -304,21 +329,7 @@ fn chunk_generic(
             all_ok &= (w[q] >= 0.0) & (w[q] < f64::INFINITY) & (dc[q] >= 0) & (dc[q] < nd);
         }
         if !all_ok {
-            // as in the selection kernel: the first bad value is recorded and replaced by a
-            // harmless one (the result is then discarded)
-            for q in 0..m {
-                if !valid(0.0, w[q], dc[q], nd) {
-                    if p.bad.is_none() {
-                        p.bad = Some(Bad {
-                            index: k0 + q,
-                            length_m: read_once(sv.length_m, k0 + q),
-                            wind_mps: w[q],
-                            wind_dir: dc[q],
-                        });
-                    }
-                    (w[q], dc[q]) = (0.0, 0);
-                }
-            }
+            replace_bad(&mut p.bad, (&mut w[..m], &mut dc[..m]), k0, nd, sv.length_m);
         }
         if let Some(tab) = tab {
             for q in 0..B {

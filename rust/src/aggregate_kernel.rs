@@ -337,19 +337,8 @@ fn block_keys(
         all_ok &= dc[q] < nd as i64;
     }
     if !all_ok {
-        for q in 0..m {
-            if !valid(0.0, w[q], dc[q], nd as i64) {
-                if part.bad.is_none() {
-                    part.bad = Some(Bad {
-                        index: k0 + q,
-                        length_m: read_once(work.length_m, k0 + q),
-                        wind_mps: w[q],
-                        wind_dir: dc[q],
-                    });
-                }
-                (w[q], dc[q]) = (0.0, 0);
-            }
-        }
+        let (w, dc) = (&mut w[..m], &mut dc[..m]);
+        super::replace_bad(&mut part.bad, (w, dc), k0, nd as i64, work.length_m);
     }
     // classes (`nk` for unsafe wind): a vectorised loop
     let mut kb = [0u8; B];
