@@ -23,7 +23,7 @@ use crate::select::{
     fixed_choice_parallel, formation_for, valid, validate, Bad, FixedChoice, Mode, Objective,
     Services,
 };
-use crate::shared::read_once;
+use crate::shared::{read_into, read_once};
 use crate::wind::UNSAFE_WIND_MPS;
 
 #[path = "aggregate_kernel.rs"]
@@ -318,12 +318,8 @@ fn chunk_generic(
     let mut k0 = start;
     while k0 < start + len {
         let m = B.min(start + len - k0);
-        for q in 0..m {
-            (w[q], dc[q]) = (
-                read_once(sv.wind_mps, k0 + q),
-                read_once(sv.wind_dir, k0 + q),
-            );
-        }
+        read_into(sv.wind_mps, k0, &mut w[..m]);
+        read_into(sv.wind_dir, k0, &mut dc[..m]);
         let mut all_ok = true;
         for q in 0..m {
             all_ok &= (w[q] >= 0.0) & (w[q] < f64::INFINITY) & (dc[q] >= 0) & (dc[q] < nd);
@@ -864,7 +860,8 @@ mod tests {
     }
 
     /// Timing probe (not a test): `SDAAS_TIME_PAR=0 cargo test --release --lib time_aggregate
-    /// -- --ignored --nocapture` (164,754 services x 100 scenarios; PAR: parallel threshold).
+    /// -- --ignored --nocapture` (164,754 services x 100 scenarios; PAR: parallel threshold;
+    /// `SDAAS_TIME_EXTREMES=0`: without the extremes, as `aggregate` runs by default).
     #[test]
     #[ignore]
     fn time_aggregate() {
@@ -891,7 +888,7 @@ mod tests {
                 mode,
                 objective: Objective::Energy,
                 parallel_threshold: par,
-                extremes: true,
+                extremes: std::env::var("SDAAS_TIME_EXTREMES").as_deref() != Ok("0"),
             };
             let mut best = f64::INFINITY;
             for _ in 0..7 {

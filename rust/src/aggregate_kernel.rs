@@ -26,7 +26,7 @@ use crate::classes::{ClassTable, Packed, N_CLASSES};
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::select::{fixed_choice_checked, fixed_from_sums, valid, Bad, FixedChoice, Objective};
-use crate::shared::read_once;
+use crate::shared::read_into;
 use crate::wind::{BEAUFORT_LOWER_MPS, UNSAFE_WIND_MPS};
 
 /// Scenarios evaluated side by side in one work item.
@@ -328,9 +328,8 @@ fn block_keys(
     let (nd, nk) = (work.model.n_directions, ln.keys.packed.len());
     let bt = k0..k0 + m;
     let (ws, ds) = (&ln.wind_mps[bt.clone()], &ln.wind_dir[bt]);
-    for q in 0..m {
-        (w[q], dc[q]) = (read_once(ws, q), read_once(ds, q));
-    }
+    read_into(ws, 0, &mut w[..m]);
+    read_into(ds, 0, &mut dc[..m]);
     let mut all_ok = true;
     for q in 0..m {
         all_ok &= (w[q] >= 0.0) & (w[q] < f64::INFINITY) & (dc[q] >= 0);
@@ -555,7 +554,9 @@ fn fixed_generic<const G: usize>(
     let stored = classes.is_some();
     let lanes: [_; G] = std::array::from_fn(|g| sc.services(s0 + g));
     let (mut tw, mut tl) = ([0.0f64; G], [0.0f64; G]);
-    let mut per_dir = [[[0u32; B]; 8]; G];
+    // per scenario and direction, the safe services counted in byte lanes (emptied into the
+    // totals every 255 blocks, before a lane could overflow)
+    let mut per_dir = [[[0u8; B]; 8]; G];
     let mut total = [[0usize; 8]; G];
     let (mut l, mut w, mut d) = ([0.0f64; B], [0.0f64; B], [0i64; B]);
     let mut kb = [0u8; B];
@@ -565,17 +566,14 @@ fn fixed_generic<const G: usize>(
     while k0 < n {
         let m = B.min(n - k0);
         let ls_ = &sc.length_m[k0..k0 + m];
-        for (q, x) in l.iter_mut().enumerate().take(m) {
-            *x = read_once(ls_, q);
-        }
+        read_into(ls_, 0, &mut l[..m]);
         for g in 0..G {
             let (ws_, ds_) = (
                 &lanes[g].wind_mps[k0..k0 + m],
                 &lanes[g].wind_dir[k0..k0 + m],
             );
-            for q in 0..m {
-                (w[q], d[q]) = (read_once(ws_, q), read_once(ds_, q));
-            }
+            read_into(ws_, 0, &mut w[..m]);
+            read_into(ds_, 0, &mut d[..m]);
             for q in m..B {
                 (l[q], w[q], d[q]) = (0.0, UNSAFE_WIND_MPS, 0);
             }
@@ -586,10 +584,10 @@ fn fixed_generic<const G: usize>(
             if !ok {
                 return None;
             }
+            for q in 0..B {
+                kb[q] = class_byte(w[q], d[q]);
+            }
             if let Some(c) = classes.as_deref_mut() {
-                for q in 0..B {
-                    kb[q] = class_byte(w[q], d[q]);
-                }
                 let at = g * n + k0;
                 if m == B {
                     c[at..at + B].copy_from_slice(&kb); // a fixed-size copy, inlined
@@ -597,9 +595,11 @@ fn fixed_generic<const G: usize>(
                     c[at..at + m].copy_from_slice(&kb[..m]);
                 }
             }
+            // the direction counts from the bytes (32 lanes to a vector, not 4): a byte below
+            // `7 << 3` is safe wind, and its low 3 bits are the direction code
             for (dd, counts) in per_dir[g].iter_mut().enumerate().take(nd) {
                 for q in 0..B {
-                    counts[q] += u32::from((w[q] < UNSAFE_WIND_MPS) & (d[q] == dd as i64));
+                    counts[q] += u8::from((kb[q] < 7 << 3) & (kb[q] & 7 == dd as u8));
                 }
             }
             for q in 0..B {
@@ -612,8 +612,8 @@ fn fixed_generic<const G: usize>(
         add_columns(&mut tl, &ls, m);
         k0 += m;
         blocks += 1;
-        // the u32 lanes are emptied into the totals before they could overflow
-        if blocks == 1 << 24 || k0 >= n {
+        // the byte lanes are emptied into the totals before they could overflow
+        if blocks == u32::from(u8::MAX) || k0 >= n {
             for g in 0..G {
                 for (dd, counts) in per_dir[g].iter_mut().enumerate().take(nd) {
                     total[g][dd] += counts.iter().map(|&c| c as usize).sum::<usize>();

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
-use crate::shared::read_once;
+use crate::shared::{read_into, read_once};
 use crate::wind::UNSAFE_WIND_MPS;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -399,9 +399,8 @@ fn safe_sums_generic(s: &Services) -> (f64, f64, usize, bool) {
     let mut k0 = 0;
     while k0 < n {
         let m = B.min(n - k0);
-        for q in 0..m {
-            (l[q], w[q]) = (read_once(s.length_m, k0 + q), read_once(s.wind_mps, k0 + q));
-        }
+        read_into(s.length_m, k0, &mut l[..m]);
+        read_into(s.wind_mps, k0, &mut w[..m]);
         for q in m..B {
             (l[q], w[q]) = (0.0, UNSAFE_WIND_MPS);
         }
@@ -629,9 +628,8 @@ fn safe_dir_counts_generic(
     let (mut k0, mut blocks) = (range.start, 0u32);
     while k0 < range.end {
         let m = B.min(range.end - k0);
-        for q in 0..m {
-            (w[q], d[q]) = (read_once(s.wind_mps, k0 + q), read_once(s.wind_dir, k0 + q));
-        }
+        read_into(s.wind_mps, k0, &mut w[..m]);
+        read_into(s.wind_dir, k0, &mut d[..m]);
         for q in m..B {
             (w[q], d[q]) = (UNSAFE_WIND_MPS, 0);
         }

@@ -10,10 +10,11 @@
 
 use std::mem::MaybeUninit;
 
-use super::{formation_for, read_service, valid, Bad, Objective, Out, Services};
+use super::{formation_for, valid, Bad, Objective, Out, Services};
 use super::{REASON_BATTERY, REASON_OK, REASON_UNSAFE_WIND};
 use crate::classes::ClassTable;
 use crate::energy::EnergyModel;
+use crate::shared::read_into;
 use crate::wind::{self, UNSAFE_WIND_MPS};
 
 /// Services per block.
@@ -100,13 +101,15 @@ pub(super) fn read_block<const READ: u8>(
     (l, w, dc): (&mut [f64; BLOCK], &mut [f64; BLOCK], &mut [i64; BLOCK]),
     bad: &mut Option<Bad>,
 ) {
-    for q in 0..m {
-        let k = from + q;
-        (l[q], w[q], dc[q]) = if READ == READ_ONCE {
-            read_service(s, k)
-        } else {
-            (s.length_m[k], s.wind_mps[k], s.wind_dir[k])
-        };
+    if READ == READ_ONCE {
+        read_into(s.length_m, from, &mut l[..m]);
+        read_into(s.wind_mps, from, &mut w[..m]);
+        read_into(s.wind_dir, from, &mut dc[..m]);
+    } else {
+        for q in 0..m {
+            let k = from + q;
+            (l[q], w[q], dc[q]) = (s.length_m[k], s.wind_mps[k], s.wind_dir[k]);
+        }
     }
     if READ == READ_UNCHECKED {
         return;
