@@ -266,7 +266,11 @@ class Composer:
         pads: npt.NDArray[np.int64],
         charge_power_w: npt.NDArray[np.float64],
         options: ComposeOptions,
-    ) -> Composer: ...
+        node_order: npt.NDArray[np.int64] | None = None,
+    ) -> Composer:
+        """``node_order``: the composer's own numbering of the nodes (a permutation of
+        ``0..n_nodes``, ``node_order[k]`` the node numbered ``k``; None: as given). It changes no
+        answer, only memory locality; queries take and return the caller's node indices."""
     @property
     def n_nodes(self) -> int: ...
     @property

@@ -41,6 +41,7 @@ from .._executor import (
     map_ordered,
     task_threads,
 )
+from .._geo import hilbert_order
 from .._types import ComposerServices, RouteArrays
 from .._input import check_choice, check_threads
 from ..energy.formation import FormationTable
@@ -67,6 +68,17 @@ from .stations import Stations, resolve_stations
 
 __all__ = ["PLANNER_CACHE_SIZE", "Planner", "cached_planner", "clear_planner_cache", "compose", "compose_many", "index_pairs",
            "planner_cache_info", "service_wind"]
+
+
+def node_order(skyway: Skyway) -> np.ndarray | None:
+    """The planner's own numbering of the skyway's nodes: along a Hilbert curve over their
+    coordinates (None, the given numbering, without coordinates). It changes no answer (routes
+    come back in the skyway's node indices); nodes close on the map then sit close in memory, so
+    the searches touch fewer cache lines: on Porto the station graph was built 1.4x faster and
+    60 exact requests ran 1.2x faster, with the same labels (``docs/compose.md``)."""
+    if not skyway.has_coordinates or skyway.n_nodes < 2:
+        return None
+    return hilbert_order(skyway.lat, skyway.lon)
 
 
 def service_wind(skyway: Skyway, wind: ServiceWind | None, table: FormationTable) -> tuple[np.ndarray, np.ndarray]:
@@ -282,7 +294,7 @@ class Planner:
             np.ascontiguousarray(skyway.u, dtype=np.int64), np.ascontiguousarray(skyway.v, dtype=np.int64),
             np.ascontiguousarray(skyway.length_m, dtype=np.float64), speed, codes,
             np.ascontiguousarray(st.pads, dtype=np.int64), np.ascontiguousarray(st.charge_power_w, dtype=np.float64),
-            self.options,
+            self.options, node_order(skyway),
         )
         with _LOCK:
             _STATS["builds"] += 1

@@ -90,6 +90,12 @@ pub struct Composer {
     /// Rotation in flight (`Assignment::Best`; None for `Fixed`): the bounds then use each
     /// drone's cheapest position, and the searches may reassign positions (`rotation.rs`).
     pub(super) rot: Option<Box<Rotation>>,
+    /// The composer's own numbering of the nodes ([`Composer::new_ordered`]): `node_in[x]` is
+    /// the internal index of the caller's node `x`, `node_of[k]` the caller's node of internal
+    /// index `k`; both empty when the numberings are the same. Every array above is in the
+    /// internal numbering; the queries translate at the boundary (`query.rs`).
+    pub(super) node_in: Vec<u32>,
+    pub(super) node_of: Vec<u32>,
 }
 
 /// The per-service arrays of a [`Composer`] (borrowed).
@@ -124,6 +130,40 @@ fn check_len(
         });
     }
     Ok(())
+}
+
+/// The internal numbering of [`Composer::new_ordered`], checked: `(node_in, node_of)`, both
+/// empty for the caller's own numbering (None, or the identity).
+fn numbering(order: Option<&[i64]>, nn: usize) -> Result<(Vec<u32>, Vec<u32>), CoreError> {
+    let Some(order) = order else {
+        return Ok((vec![], vec![]));
+    };
+    check_len("node_order", order.len(), nn, "node_ids")?;
+    let mut node_in = vec![NONE; nn];
+    for (k, &x) in order.iter().enumerate() {
+        if x < 0 || x as usize >= nn {
+            return Err(CoreError::BadNode {
+                arg: "node_order",
+                index: Some(k),
+                node: x,
+                n_nodes: nn,
+            });
+        }
+        if node_in[x as usize] != NONE {
+            return Err(bad_element(
+                "node_order",
+                k,
+                format!(
+                    "= {x}: node listed twice (node_order must be a permutation of 0..n_nodes)"
+                ),
+            ));
+        }
+        node_in[x as usize] = k as u32;
+    }
+    if order.iter().enumerate().all(|(k, &x)| x as usize == k) {
+        return Ok((vec![], vec![]));
+    }
+    Ok((node_in, order.iter().map(|&x| x as u32).collect()))
 }
 
 /// The flyable services in reverse adjacency order (by end node `v`, then service index), with
@@ -233,6 +273,25 @@ impl Composer {
         options: Options,
         cancel: &Cancel,
     ) -> Result<Composer, CoreError> {
+        Composer::new_ordered(model, net, stations, options, None, cancel)
+    }
+
+    /// [`Composer::new_cancellable`] with the nodes numbered internally in `order` (a
+    /// permutation of `0..n_nodes`: `order[k]` is the node numbered `k`; None: as given).
+    ///
+    /// The numbering changes no answer, only where in memory the searches find a node's data:
+    /// nodes close on the map numbered close together (a space-filling curve over their
+    /// coordinates, as `sdaas_fast.routing.Planner` passes) keep a search's working set in
+    /// fewer cache lines. Queries take and return the caller's node indices.
+    pub fn new_ordered(
+        model: &EnergyModel,
+        net: &Network,
+        stations: &Stations,
+        options: Options,
+        order: Option<&[i64]>,
+        cancel: &Cancel,
+    ) -> Result<Composer, CoreError> {
+        let order = order.map(<[i64]>::to_vec);
         let (u, v) = (net.u.to_vec(), net.v.to_vec());
         let (length_m, wind_mps, wind_dir) = (
             net.length_m.to_vec(),
@@ -401,8 +460,28 @@ impl Composer {
             }
             flyable[k] = ok;
         }
-        let u: Vec<u32> = net.u.iter().map(|&x| x as u32).collect();
-        let v: Vec<u32> = net.v.iter().map(|&x| x as u32).collect();
+        let (node_in, node_of) = numbering(order.as_deref(), nn)?;
+        let inside = |x: i64| -> u32 {
+            match node_in.is_empty() {
+                true => x as u32,
+                false => node_in[x as usize],
+            }
+        };
+        // per node, in the internal numbering
+        let by_node = |xs: &[i64]| -> Vec<u32> {
+            let mut out = vec![0u32; nn];
+            for (x, &k) in xs.iter().enumerate() {
+                out[inside(x as i64) as usize] = k as u32;
+            }
+            out
+        };
+        let pads = by_node(stations.pads);
+        let mut power_w = vec![0.0; nn];
+        for (x, &p) in stations.power_w.iter().enumerate() {
+            power_w[inside(x as i64) as usize] = p;
+        }
+        let u: Vec<u32> = net.u.iter().map(|&x| inside(x)).collect();
+        let v: Vec<u32> = net.v.iter().map(|&x| inside(x)).collect();
         let (indptr, adj) = csr(nn, &u);
         let (rindptr, radj) = csr(nn, &v);
         let rot = match rule.assignment() {
@@ -444,8 +523,8 @@ impl Composer {
             formation,
             safe,
             flyable,
-            pads: stations.pads.iter().map(|&k| k as u32).collect(),
-            power_w: stations.power_w.to_vec(),
+            pads,
+            power_w,
             start_j: model.available_j.clone(),
             full_j,
             reserve_j,
@@ -458,6 +537,8 @@ impl Composer {
             max_pads: 0,
             station_graph: Default::default(),
             rot,
+            node_in,
+            node_of,
         };
         // per drone, the least energy to reach any station (0 at a station)
         let zero: Vec<(usize, f64)> = (0..nn)

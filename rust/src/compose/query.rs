@@ -134,9 +134,29 @@ impl Composer {
     ) -> Result<Route, CoreError> {
         self.check_node("source", source)?;
         self.check_node("target", target)?;
-        let r = self.run(source, target, objective, method, limits, cancel);
+        let (s, t) = (self.inside(source), self.inside(target));
+        let r = self.run(s, t, objective, method, limits, cancel);
         cancel.check()?;
-        Ok(r)
+        Ok(self.outside(r))
+    }
+
+    /// The internal index of the caller's node `x` (see `Composer::new_ordered`).
+    #[inline]
+    pub(super) fn inside(&self, x: usize) -> usize {
+        match self.node_in.is_empty() {
+            true => x,
+            false => self.node_in[x] as usize,
+        }
+    }
+
+    /// `r` with its nodes in the caller's numbering.
+    fn outside(&self, mut r: Route) -> Route {
+        if !self.node_of.is_empty() {
+            for x in &mut r.nodes {
+                *x = self.node_of[*x] as usize;
+            }
+        }
+        r
     }
 
     pub(super) fn run(
@@ -203,6 +223,17 @@ impl Composer {
                 });
             }
         }
+        let inner: Vec<(usize, usize)>;
+        let pairs = match self.node_in.is_empty() {
+            true => pairs,
+            false => {
+                inner = pairs
+                    .iter()
+                    .map(|&(s, t)| (self.inside(s), self.inside(t)))
+                    .collect();
+                &inner[..]
+            }
+        };
         if method != Method::Exact {
             let routes: Vec<Route> = pairs
                 .par_iter()
@@ -211,7 +242,7 @@ impl Composer {
                     if cancel.is_cancelled() {
                         Route::failed(Status::LabelLimit, 0)
                     } else {
-                        self.run(s, t, objective, method, limits, cancel)
+                        self.outside(self.run(s, t, objective, method, limits, cancel))
                     }
                 })
                 .collect();
@@ -253,7 +284,7 @@ impl Composer {
                             self.exact_search_limited(s, tb, limits, cancel)
                         };
                         r.elapsed_s = started.elapsed().as_secs_f64();
-                        r
+                        self.outside(r)
                     })
                     .collect()
             })

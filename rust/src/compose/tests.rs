@@ -296,6 +296,102 @@ fn stop_bounds_keep_the_optimum_on_multi_stop_grids() {
     assert!(multi >= 20, "{multi}");
 }
 
+/// The composer's own numbering of the nodes (`Composer::new_ordered`) changes no answer: on
+/// random multi-stop grids, a random permutation gives the same routes, field for field (in the
+/// caller's numbering), as the given one, for every method, both objectives, one request at a
+/// time and in a batch, with the fixed assignment and with rotation in flight. A bad order is an
+/// error naming `node_order`.
+#[test]
+fn a_node_numbering_changes_no_answer() {
+    let mut rnd = xorshift(977u64);
+    let mut served = 0;
+    for case in 0..4 {
+        let net = multi_stop_grid(case, &mut rnd);
+        let n = net.n;
+        let mode = [Mode::Adaptive, Mode::Fixed][case % 2];
+        let opts = match case {
+            3 => rule(mode).with_assignment(crate::assign::Assignment::Best, 200),
+            _ => rule(mode),
+        };
+        // a random permutation (Fisher-Yates)
+        let mut order: Vec<i64> = (0..n as i64).collect();
+        for k in (1..n).rev() {
+            order.swap(k, (rnd() % (k as u64 + 1)) as usize);
+        }
+        let m = model();
+        let network = Network {
+            n_nodes: n,
+            u: &net.u,
+            v: &net.v,
+            length_m: &net.l,
+            wind_mps: &net.w,
+            wind_dir: &net.d,
+        };
+        let st = Stations {
+            pads: &net.pads,
+            power_w: &net.pw,
+        };
+        let cancel = crate::error::Cancel::new();
+        let given = Composer::new_ordered(&m, &network, &st, opts, None, &cancel).unwrap();
+        let mixed = Composer::new_ordered(&m, &network, &st, opts, Some(&order), &cancel).unwrap();
+        assert!(mixed.node_in.len() == n && given.node_in.is_empty());
+        let pairs: Vec<(usize, usize)> = (0..12)
+            .map(|_| ((rnd() % n as u64) as usize, (rnd() % n as u64) as usize))
+            .collect();
+        for obj in [RouteObjective::Time, RouteObjective::Energy] {
+            for method in [
+                Method::Exact,
+                Method::DijkstraThenCheck,
+                Method::DijkstraNodeTime,
+            ] {
+                let many = mixed.route_many(&pairs, obj, method).unwrap();
+                for (k, &(a, b)) in pairs.iter().enumerate() {
+                    let one = given.route(a, b, obj, method).unwrap();
+                    assert_eq!(mixed.route(a, b, obj, method).unwrap(), one, "case {case}");
+                    assert_eq!(many[k], one, "case {case} {a}->{b} {obj:?} {method:?}");
+                    if one.status == Status::Ok && !one.nodes.is_empty() {
+                        assert_eq!((one.nodes[0], *one.nodes.last().unwrap()), (a, b));
+                        served += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(served >= 60, "{served}");
+    // bad orders
+    let net = multi_stop_grid(0, &mut rnd);
+    let n = net.n as i64;
+    let network = Network {
+        n_nodes: net.n,
+        u: &net.u,
+        v: &net.v,
+        length_m: &net.l,
+        wind_mps: &net.w,
+        wind_dir: &net.d,
+    };
+    let st = Stations {
+        pads: &net.pads,
+        power_w: &net.pw,
+    };
+    let mut twice: Vec<i64> = (0..n).collect();
+    twice[5] = 4;
+    let mut past: Vec<i64> = (0..n).collect();
+    past[0] = n;
+    let short: Vec<i64> = (0..n - 1).collect();
+    for bad in [twice, past, short] {
+        let e = Composer::new_ordered(
+            &model(),
+            &network,
+            &st,
+            rule(Mode::Adaptive),
+            Some(&bad),
+            &crate::error::Cancel::new(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("node_order"), "{e}");
+    }
+}
+
 /// At the label cap the search returns the better baseline route, not proven optimal, with a
 /// proven bound: both for the requests that must charge (the baselines' incumbent computed up
 /// front) and for the others (computed only when the search stops early).

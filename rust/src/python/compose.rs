@@ -192,7 +192,7 @@ pub struct PyComposer {
 #[pymethods]
 impl PyComposer {
     #[new]
-    #[pyo3(signature = (model, n_nodes, u, v, length_m, wind_speed, wind_dir, pads, charge_power_w, options))]
+    #[pyo3(signature = (model, n_nodes, u, v, length_m, wind_speed, wind_dir, pads, charge_power_w, options, node_order=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -206,6 +206,7 @@ impl PyComposer {
         pads: PyReadonlyArray1<'_, i64>,
         charge_power_w: PyReadonlyArray1<'_, f64>,
         options: &Bound<'_, PyComposeOptions>,
+        node_order: Option<PyReadonlyArray1<'_, i64>>,
     ) -> PyResult<Self> {
         let n_nodes = n_nodes
             .0
@@ -225,8 +226,12 @@ impl PyComposer {
         };
         let model = &*model.get().inner;
         let opts = options.get().inner;
+        let order = match &node_order {
+            Some(o) => Some(slice(py, "node_order", o)?),
+            None => None,
+        };
         let inner = run_cancellable(py, None, |cancel| {
-            Composer::new_cancellable(model, &net, &st, opts, cancel)
+            Composer::new_ordered(model, &net, &st, opts, order, cancel)
         })?
         .or_raise(py)?;
         Ok(PyComposer { inner })
