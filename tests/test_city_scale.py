@@ -270,3 +270,94 @@ def test_recorded_copenhagen_runs_support_the_claims() -> None:
     for run in (porto["2d44b71"], porto["this_version"]):
         cmp = compare_answers(run, {"status": v020["status"][:60], "total_time_s": v020["total_time_s"][:60]})
         assert cmp["compared"] == 60 and not cmp["status_differs"] and not cmp["time_differs"]
+
+
+def test_recorded_node_numbering_runs_support_the_claims() -> None:
+    """docs/compose.md ("The nodes numbered along a Hilbert curve"), measured, not re-run here:
+    the 1,000 Porto answers with the new numbering are 0.2.0's, request by request; side by
+    side, the two builds give the same labels, statuses and delivery times, and the table
+    quotes the recorded times."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "city_scale"
+    doc = (root / "docs" / "compose.md").read_text()
+    new = json.loads((d / "porto_1000_exact_hilbert.json").read_text())
+    v020 = json.loads((d / "porto_1000_answers_v0.2.0.json").read_text())
+    cmp = compare_answers(new, v020)
+    assert cmp["compared"] == 1000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert new["exact"]["status"]["label limit"] == 0 and new["exact"]["proven_optimal"] == 994
+    assert f"{new['exact']['ms_per_request']:.0f} ms a request in the batch" in doc
+    base = json.loads((d / "porto_72_paired_hilbert_base.json").read_text())
+    this = json.loads((d / "porto_72_paired_hilbert_new.json").read_text())
+    for kind in ("light", "heavy"):
+        assert base[kind]["index"] == this[kind]["index"]
+        assert base[kind]["labels"] == this[kind]["labels"]
+        assert base[kind]["status"] == this[kind]["status"]
+        np.testing.assert_array_equal(base[kind]["total_time_s"], this[kind]["total_time_s"])
+    assert (len(this["light"]["index"]), len(this["heavy"]["index"])) == (60, 12)
+    for run, name in ((base, "`a4e7eef`"), (this, "this version")):
+        row = f"| {name} | {run['prepare_s']:.2f} s | {run['light']['wall_s']:.2f} s | {run['heavy']['wall_s']:.2f} s |"
+        assert row in doc, row
+    assert f"preparation is {base['prepare_s'] / this['prepare_s']:.2f}x faster" in doc
+    labels = f"{sum(this['light']['labels']):,} and {sum(this['heavy']['labels']):,}"
+    assert labels in doc, labels
+    cb = json.loads((d / "copenhagen_10000_paired_hilbert_base.json").read_text())
+    cn = json.loads((d / "copenhagen_10000_paired_hilbert_new.json").read_text())
+    cmp = compare_answers(cn, cb)
+    assert cmp["compared"] == 10_000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert cn["answers"]["labels"] == cb["answers"]["labels"]
+    assert f"{cn['exact']['batch_s']:.1f} s against {cb['exact']['batch_s']:.1f} s" in doc
+
+
+def test_the_planners_node_numbering_changes_no_route() -> None:
+    """The planner hands the core a Hilbert numbering of the nodes (routing.planner.node_order);
+    a core built in the skyway's own numbering gives the same routes, field for field, and a
+    bad numbering is an InputError naming node_order."""
+    import pytest
+
+    from sdaas_fast import _core
+    from sdaas_fast.errors import InputError
+    from sdaas_fast.routing.planner import node_order, service_wind
+
+    p = _planner()
+    sky = p.skyway
+    order = node_order(sky)
+    assert order is not None and sorted(order.tolist()) == list(range(sky.n_nodes))
+    assert not np.array_equal(order, np.arange(sky.n_nodes))
+    speed, codes = service_wind(sky, None, p.table)
+
+    def core(node_order_arg: np.ndarray | None) -> _core.Composer:
+        return _core.Composer(p.model.handle, sky.n_nodes, np.asarray(sky.u, dtype=np.int64),
+                              np.asarray(sky.v, dtype=np.int64), np.asarray(sky.length_m, dtype=np.float64),
+                              speed, codes, np.asarray(p.stations.pads, dtype=np.int64),
+                              np.asarray(p.stations.charge_power_w, dtype=np.float64), p.options, node_order_arg)
+
+    given = core(None)
+    pairs = _requests(40, 11)
+    for method in ("exact", "dijkstra_check", "dijkstra_node_time"):
+        for objective in ("time", "energy"):
+            a = p._core.route_many(pairs[:, 0].copy(), pairs[:, 1].copy(), objective, method, True, None, 0.0, None)
+            b = given.route_many(pairs[:, 0].copy(), pairs[:, 1].copy(), objective, method, True, None, 0.0, None)
+            for ra, rb in zip(a["routes"], b["routes"]):
+                assert ra.keys() == rb.keys()
+                for key in ra:
+                    if key == "stops":
+                        assert len(ra[key]) == len(rb[key])
+                        for sa, sb in zip(ra[key], rb[key]):
+                            assert sa.keys() == sb.keys()
+                            for f in sa:
+                                np.testing.assert_array_equal(np.asarray(sa[f]), np.asarray(sb[f]), err_msg=f)
+                    elif key != "elapsed_s":
+                        np.testing.assert_array_equal(np.asarray(ra[key]), np.asarray(rb[key]), err_msg=key)
+            assert sum(len(r["nodes"]) > 1 for r in a["routes"]) >= 20
+    r = p._core.route(int(pairs[0, 0]), int(pairs[0, 1]))
+    assert r["nodes"][0] == pairs[0, 0] and r["nodes"][-1] == pairs[0, 1]
+    bad = order.copy()
+    bad[3] = bad[4]
+    for arg in (bad, order[:-1], np.where(order == 0, sky.n_nodes, order)):
+        with pytest.raises(InputError, match="node_order"):
+            core(np.ascontiguousarray(arg))
