@@ -219,6 +219,13 @@ def test_city_scale_scaling_figure(tmp_path) -> None:  # type: ignore[no-untyped
     rows = json.loads(out.read_text())["rows"]
     assert [r["label"] for r in rows] == ["ball 800", "ball 1600", "whole", "tiled 2x2"]
     assert rows[-1]["nodes"] == 4 * 2732 and fig.stat().st_size > 10_000
+    # the per-request time limit and the station-graph budget reach every network's planner
+    assert city_scale.main(["--network", "copenhagen-2732", "--sizes", "800", "--no-whole", "--requests", "4",
+                            "--time-limit", "30", "--station-graph-max-entries", "12345",
+                            "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["label"] for r in rows] == ["ball 800"]
+    assert rows[0]["time_limit_s"] == 30 and rows[0]["station_graph_max_entries"] == 12345
 
 
 def test_recorded_porto_runs_support_the_claims() -> None:

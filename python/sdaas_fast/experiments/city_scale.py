@@ -160,19 +160,22 @@ def _dist(t: np.ndarray) -> dict[str, float]:
 
 def measure(sky: Skyway, *, n_requests: int, seed: int = 0, wind_seed: int = 0, threads: int | None = None,
             networkx_requests: int = 200, baselines: bool = True, epsilon: float = 0.0,
-            time_limit_s: float | None = None, answers: bool = True) -> dict[str, Any]:
+            time_limit_s: float | None = None, answers: bool = True,
+            station_graph_max_entries: int | None = None) -> dict[str, Any]:
     """The exact planner on ``n_requests`` seeded requests of ``sky`` (its largest component,
     the paper's wind with ``wind_seed``, the default stations with ``seed``): preparation time
     and peak memory, the per-request time distribution and labels, the batch throughput, with
     networkx Dijkstra on the first ``networkx_requests`` pairs and the two baselines on all of
-    them. With ``answers`` the result holds every request's status and delivery time."""
+    them. With ``answers`` the result holds every request's status and delivery time.
+    ``station_graph_max_entries``: the planner's station-graph budget (None: its default)."""
     if sky.n_components > 1:
         sky = sky.largest_component()
     if sky.wind is None:
         sky = sky.paper_wind(seed=wind_seed)
     rss0 = _peak_rss_mb()
     t0 = time.perf_counter()
-    planner = Planner(sky, stations=Stations.random(sky, seed=seed))
+    budget = {} if station_graph_max_entries is None else {"station_graph_max_entries": station_graph_max_entries}
+    planner = Planner(sky, stations=Stations.random(sky, seed=seed), **budget)
     build_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     legs = planner.prepare()
@@ -191,6 +194,7 @@ def measure(sky: Skyway, *, n_requests: int, seed: int = 0, wind_seed: int = 0, 
         "stations": planner.stations.n_stations, "requests": n_requests, "seed": seed, "wind_seed": wind_seed,
         "epsilon": epsilon, "time_limit_s": time_limit_s,
         "planner_build_s": build_s, "prepare_s": prepare_s, "station_legs": legs,
+        "station_graph_max_entries": planner.options.station_graph_max_entries,
         "peak_rss_mb_before_prepare": rss0, "peak_rss_mb_after_prepare": rss1,
         "exact": {
             "batch_s": wall, "ms_per_request": wall / max(n_requests, 1) * 1e3,
@@ -241,18 +245,24 @@ def compare_answers(new: dict[str, Any], old: dict[str, Any], rel: float = 1e-9)
 
 
 def scaling(sky: Skyway, *, sizes: Sequence[int], tiles: Sequence[int], n_requests: int, seed: int = 0,
-            threads: int | None = None) -> list[dict[str, Any]]:
-    """:func:`measure` (no answers, networkx on 50 pairs, no baselines) on balls of ``sky`` of
-    the given node counts, on ``sky`` itself, and on ``sky`` tiled ``k x k`` for each ``k``."""
+            threads: int | None = None, time_limit_s: float | None = None,
+            station_graph_max_entries: int | None = None, whole: bool = True,
+            networkx_requests: int = 50) -> list[dict[str, Any]]:
+    """:func:`measure` (no answers, networkx on ``networkx_requests`` pairs, no baselines) on
+    balls of ``sky`` of the given node counts, on ``sky`` itself (unless not ``whole``), and on
+    ``sky`` tiled ``k x k`` for each ``k``; ``time_limit_s`` and ``station_graph_max_entries``
+    as in :func:`measure`."""
     from tqdm import tqdm  # type: ignore[import-untyped, unused-ignore]
 
     nets: list[tuple[str, Skyway]] = [(f"ball {n}", ball(sky, n)) for n in sorted(sizes) if n < sky.n_nodes]
-    nets.append(("whole", sky))
+    if whole:
+        nets.append(("whole", sky))
     nets += [(f"tiled {k}x{k}", tile(sky, k)) for k in tiles if k > 1]
     rows = []
     for label, net in tqdm(nets, desc="networks", unit="network"):
-        r = measure(net, n_requests=n_requests, seed=seed, threads=threads, networkx_requests=50, baselines=False,
-                    answers=False)
+        r = measure(net, n_requests=n_requests, seed=seed, threads=threads, networkx_requests=networkx_requests,
+                    baselines=False, answers=False, time_limit_s=time_limit_s,
+                    station_graph_max_entries=station_graph_max_entries)
         r["label"] = label
         rows.append(r)
     return rows
@@ -289,7 +299,7 @@ def _fmt(res: dict[str, Any]) -> str:
              f"  exact: {e['ms_per_request']:.1f} ms/request (batch), per request mean {e['mean_ms']:.1f} "
              f"p50 {e['p50_ms']:.1f} p90 {e['p90_ms']:.1f} p99 {e['p99_ms']:.1f} max {e['max_ms']:.1f} ms; "
              f"labels p50 {e['labels_p50']:.0f} max {e['labels_max']}; {e['status']}, "
-             f"{e['proven_optimal']} proven optimal"]
+             f"{e['proven_optimal']} proven optimal, largest gap {e['max_gap']:.4f}"]
     for m in ("dijkstra_check", "dijkstra_node_time"):
         if m in res:
             lines.append(f"  {m}: {res[m]['ms_per_request']:.2f} ms/request, served {res[m]['share_served']:.1%}")
@@ -313,6 +323,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--networkx-requests", type=int, default=200, help="pairs networkx Dijkstra also runs")
     ap.add_argument("--sizes", default="", help="comma-separated node counts of sub-networks: run the scaling")
     ap.add_argument("--tile", default="", help="comma-separated k: the network tiled k x k, in the scaling")
+    ap.add_argument("--station-graph-max-entries", type=int, default=None,
+                    help="the planner's station-graph budget in entries (default: the planner's, 100,000,000)")
+    ap.add_argument("--no-whole", action="store_true", help="with --sizes/--tile: skip the network itself")
     ap.add_argument("--compare", type=Path, default=None, help="an earlier --json: compare answers request by request")
     ap.add_argument("--json", type=Path, default=None, help="write the numbers as JSON")
     ap.add_argument("--plot", type=Path, default=None, help="the scaling figure (with --sizes/--tile)")
@@ -321,7 +334,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if a.sizes or a.tile:
         sizes = [int(x) for x in a.sizes.split(",") if x]
         tiles = [int(x) for x in a.tile.split(",") if x]
-        rows = scaling(sky, sizes=sizes, tiles=tiles, n_requests=a.requests, seed=a.seed, threads=a.threads)
+        rows = scaling(sky, sizes=sizes, tiles=tiles, n_requests=a.requests, seed=a.seed, threads=a.threads,
+                       time_limit_s=a.time_limit, station_graph_max_entries=a.station_graph_max_entries,
+                       whole=not a.no_whole, networkx_requests=min(50, a.networkx_requests))
         for r in rows:
             print(f"[{r['label']}]\n" + _fmt(r))
         if a.json:
@@ -330,7 +345,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print("figure:", plot_scaling(rows, a.plot))
         return 0
     res = measure(sky, n_requests=a.requests, seed=a.seed, threads=a.threads, networkx_requests=a.networkx_requests,
-                  epsilon=a.epsilon, time_limit_s=a.time_limit)
+                  epsilon=a.epsilon, time_limit_s=a.time_limit, station_graph_max_entries=a.station_graph_max_entries)
     print(_fmt(res))
     if a.compare is not None:
         cmp = compare_answers(res, json.loads(a.compare.read_text()))
