@@ -174,7 +174,7 @@ def measure(sky: Skyway, *, n_requests: int, seed: int = 0, wind_seed: int = 0, 
         sky = sky.paper_wind(seed=wind_seed)
     rss0 = _peak_rss_mb()
     t0 = time.perf_counter()
-    from ..routing.planner import DEFAULT_STATION_GRAPH_MAX_ENTRIES
+    from ..routing.defaults import DEFAULT_STATION_GRAPH_MAX_ENTRIES
 
     budget = DEFAULT_STATION_GRAPH_MAX_ENTRIES if station_graph_max_entries is None else station_graph_max_entries
     planner = Planner(sky, stations=Stations.random(sky, seed=seed), station_graph_max_entries=budget)
