@@ -368,3 +368,25 @@ def test_the_planners_node_numbering_changes_no_route() -> None:
     for arg in (bad, order[:-1], np.where(order == 0, sky.n_nodes, order)):
         with pytest.raises(InputError, match="node_order"):
             core(np.ascontiguousarray(arg))
+
+
+def test_recorded_million_node_run_supports_the_claims() -> None:
+    """docs/compose.md ("A city of a million nodes") and the README, measured, not re-run here:
+    Porto tiled 4 x 4, a 10 s limit per request, every request routed with a proven gap."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    row = json.loads((root / "docs" / "city_scale" / "tiled_4x4_time_limit_10s.json").read_text())["rows"][0]
+    e = row["exact"]
+    assert row["nodes"] == 1_004_224 and row["label"] == "tiled 4x4" and row["time_limit_s"] == 10
+    assert e["status"]["ok"] == row["requests"] == 20 and e["proven_optimal"] == 5
+    doc = (root / "docs" / "compose.md").read_text()
+    readme = (root / "README.md").read_text()
+    gap = f"{100 * e['max_gap']:.2f} %"
+    for text in (doc, readme):
+        assert gap in text and f"{row['prepare_s']:.0f} s" in text
+        assert f"peak {row['peak_rss_mb_after_prepare'] / 1000:.1f} GB" in text or \
+            f"peaked at {row['peak_rss_mb_after_prepare'] / 1000:.1f} GB" in text
+    assert f"{row['station_legs']:,}" in doc
+    assert f"{row['networkx_dijkstra']['mean_ms'] / 1000:.2f} s a request" in doc

@@ -398,6 +398,7 @@ impl Composer {
         }
         let mut buf = Vec::with_capacity(n);
         let mut nb = vec![0.0; n];
+        let mut cur: Vec<f64> = Vec::with_capacity(n);
         // The first target label popped is optimal in the primary criterion. Labels whose
         // primary key is within TIE_REL of it are still popped, and the target label with the
         // least secondary criterion among them wins: floating-point sums in a different order
@@ -511,14 +512,14 @@ impl Composer {
                 let bat = ar.battery(l);
                 if bat.iter().zip(&self.full_j).any(|(b, f)| b < f) {
                     let ct = self.node_time(node, bat, &mut buf);
-                    let full = self.full_j.clone();
+                    let full = &self.full_j[..];
                     if self
-                        .lower_bound(h, objective, node, lab.t + ct, lab.e, &full)
+                        .lower_bound(h, objective, node, lab.t + ct, lab.e, full)
                         .is_some_and(|(a, _)| a <= ub)
                     {
                         let step = match (&self.rot, rotating) {
                             (Some(rot), true) => Step {
-                                dom: Some(rot.canon(&full, &mut canon_buf)),
+                                dom: Some(rot.canon(full, &mut canon_buf)),
                                 sigma: Some(&free),
                                 code: code_of(&free, 0),
                             },
@@ -533,7 +534,7 @@ impl Composer {
                             CHARGE,
                             lab.t + ct,
                             lab.e,
-                            &full,
+                            full,
                             step,
                         ) {
                             heap.extend(key(&ar, c));
@@ -541,7 +542,10 @@ impl Composer {
                     }
                 }
             }
-            let cur = ar.battery(l).to_vec();
+            // the popped label's battery, copied into a buffer kept across pops (the arena grows
+            // as its successors are inserted)
+            cur.clear();
+            cur.extend_from_slice(ar.battery(l));
             // the assignment the swarm flies on arrival (FREE: any, at no cost)
             prev.clear();
             if costly {
