@@ -7,6 +7,7 @@ use super::{
     Status,
 };
 use crate::energy::{EnergyModel, Swarm};
+use crate::error::Cancel;
 use crate::formation::FormationTable;
 use crate::select::{Mode, Objective};
 use crate::wind::Scaling;
@@ -146,24 +147,29 @@ struct Net {
 
 impl Net {
     fn composer(&self, mode: Mode) -> Composer {
-        let m = model();
-        Composer::new(
-            &m,
-            &Network {
-                n_nodes: self.n,
-                u: &self.u,
-                v: &self.v,
-                length_m: &self.l,
-                wind_mps: &self.w,
-                wind_dir: &self.d,
-            },
-            &Stations {
-                pads: &self.pads,
-                power_w: &self.pw,
-            },
-            rule(mode),
-        )
-        .unwrap()
+        self.ordered(rule(mode), None).unwrap()
+    }
+
+    /// The composer of these arrays with `opts`, its nodes numbered in `order`
+    /// (`Composer::new_ordered`; None: as given).
+    fn ordered(
+        &self,
+        opts: Options,
+        order: Option<&[i64]>,
+    ) -> Result<Composer, crate::error::CoreError> {
+        let network = Network {
+            n_nodes: self.n,
+            u: &self.u,
+            v: &self.v,
+            length_m: &self.l,
+            wind_mps: &self.w,
+            wind_dir: &self.d,
+        };
+        let st = Stations {
+            pads: &self.pads,
+            power_w: &self.pw,
+        };
+        Composer::new_ordered(&model(), &network, &st, opts, order, &Cancel::new())
     }
 }
 
@@ -318,22 +324,8 @@ fn a_node_numbering_changes_no_answer() {
         for k in (1..n).rev() {
             order.swap(k, (rnd() % (k as u64 + 1)) as usize);
         }
-        let m = model();
-        let network = Network {
-            n_nodes: n,
-            u: &net.u,
-            v: &net.v,
-            length_m: &net.l,
-            wind_mps: &net.w,
-            wind_dir: &net.d,
-        };
-        let st = Stations {
-            pads: &net.pads,
-            power_w: &net.pw,
-        };
-        let cancel = crate::error::Cancel::new();
-        let given = Composer::new_ordered(&m, &network, &st, opts, None, &cancel).unwrap();
-        let mixed = Composer::new_ordered(&m, &network, &st, opts, Some(&order), &cancel).unwrap();
+        let given = net.ordered(opts, None).unwrap();
+        let mixed = net.ordered(opts, Some(&order)).unwrap();
         assert!(mixed.node_in.len() == n && given.node_in.is_empty());
         let pairs: Vec<(usize, usize)> = (0..12)
             .map(|_| ((rnd() % n as u64) as usize, (rnd() % n as u64) as usize))
@@ -361,33 +353,13 @@ fn a_node_numbering_changes_no_answer() {
     // bad orders
     let net = multi_stop_grid(0, &mut rnd);
     let n = net.n as i64;
-    let network = Network {
-        n_nodes: net.n,
-        u: &net.u,
-        v: &net.v,
-        length_m: &net.l,
-        wind_mps: &net.w,
-        wind_dir: &net.d,
-    };
-    let st = Stations {
-        pads: &net.pads,
-        power_w: &net.pw,
-    };
     let mut twice: Vec<i64> = (0..n).collect();
     twice[5] = 4;
     let mut past: Vec<i64> = (0..n).collect();
     past[0] = n;
     let short: Vec<i64> = (0..n - 1).collect();
     for bad in [twice, past, short] {
-        let e = Composer::new_ordered(
-            &model(),
-            &network,
-            &st,
-            rule(Mode::Adaptive),
-            Some(&bad),
-            &crate::error::Cancel::new(),
-        )
-        .unwrap_err();
+        let e = net.ordered(rule(Mode::Adaptive), Some(&bad)).unwrap_err();
         assert!(e.to_string().contains("node_order"), "{e}");
     }
 }
