@@ -74,8 +74,9 @@ def node_order(skyway: Skyway) -> np.ndarray | None:
     """The planner's own numbering of the skyway's nodes: along a Hilbert curve over their
     coordinates (None, the given numbering, without coordinates). It changes no answer (routes
     come back in the skyway's node indices); nodes close on the map then sit close in memory, so
-    the searches touch fewer cache lines: on Porto the station graph was built 1.4x faster and
-    60 exact requests ran 1.2x faster, with the same labels (``docs/compose.md``)."""
+    the searches touch fewer cache lines: on Porto, side by side on one core each, the station
+    graph was built 1.29x faster and exact requests ran 1.04-1.06x faster, with the same labels
+    (``docs/compose.md``, "City scale")."""
     if not skyway.has_coordinates or skyway.n_nodes < 2:
         return None
     return hilbert_order(skyway.lat, skyway.lon)
