@@ -65,16 +65,7 @@ impl KeySet {
             *p = c.power;
         }
         let mut bits = vec![0u64; times.len()];
-        // class by class over a run of services (a vectorised loop per class)
-        let fill = |(b, t): (&mut [u64], &[f64])| {
-            for (k, c) in packed.iter().enumerate() {
-                for (b, &t) in b.iter_mut().zip(t) {
-                    let covered = (t >= c.lo) & (t <= c.hi);
-                    *b |= u64::from(covered & (t <= c.t_fly)) << k;
-                    *b |= u64::from(!covered) << (32 + k);
-                }
-            }
-        };
+        let fill = |(b, t): (&mut [u64], &[f64])| fill_bits(&packed, b, t);
         const C: usize = 1 << 14;
         if parallel {
             bits.par_chunks_mut(C)
@@ -89,6 +80,38 @@ impl KeySet {
             bits,
             fixed,
         })
+    }
+}
+
+/// The words of [`KeySet`] of services of travel times `t` (s) into `b`: class by class over
+/// runs of services that stay in the first-level cache (a vectorised loop per class).
+fn fill_bits(packed: &[Packed], b: &mut [u64], t: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if avx512() {
+        // SAFETY: the CPU has these AVX-512 extensions, checked just above.
+        return unsafe { fill_bits_avx512(packed, b, t) };
+    }
+    fill_bits_generic(packed, b, t)
+}
+
+/// [`fill_bits_generic`] compiled for AVX-512.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+unsafe fn fill_bits_avx512(packed: &[Packed], b: &mut [u64], t: &[f64]) {
+    fill_bits_generic(packed, b, t)
+}
+
+#[inline(always)]
+fn fill_bits_generic(packed: &[Packed], b: &mut [u64], t: &[f64]) {
+    const RUN: usize = 512;
+    for (b, t) in b.chunks_mut(RUN).zip(t.chunks(RUN)) {
+        for (k, c) in packed.iter().enumerate() {
+            for (b, &t) in b.iter_mut().zip(t) {
+                let covered = (t >= c.lo) & (t <= c.hi);
+                *b |= u64::from(covered & (t <= c.t_fly)) << k;
+                *b |= u64::from(!covered) << (32 + k);
+            }
+        }
     }
 }
 
@@ -153,6 +176,16 @@ pub(super) fn group_chunk(w: &Work, range: (usize, usize)) -> Vec<Partial> {
 
 fn group_dispatch<const G: usize>(w: &Work, range: (usize, usize)) -> [Partial; G] {
     #[cfg(target_arch = "x86_64")]
+    if avx512() {
+        // SAFETY: the CPU has these AVX-512 extensions, checked just above.
+        return unsafe {
+            match w.extremes {
+                true => group_avx512::<G, true>(w, range),
+                false => group_avx512::<G, false>(w, range),
+            }
+        };
+    }
+    #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
         return unsafe {
@@ -163,9 +196,33 @@ fn group_dispatch<const G: usize>(w: &Work, range: (usize, usize)) -> [Partial; 
         };
     }
     match w.extremes {
-        true => group_generic::<G, false, true>(w, range),
-        false => group_generic::<G, false, false>(w, range),
+        true => group_generic::<G, ISA_BASE, true>(w, range),
+        false => group_generic::<G, ISA_BASE, false>(w, range),
     }
+}
+
+/// The instruction sets [`group_generic`] is compiled for.
+const ISA_BASE: u8 = 0;
+const ISA_AVX2: u8 = 1;
+const ISA_AVX512: u8 = 2;
+
+/// Whether the CPU has the AVX-512 extensions the kernels are compiled for (F, BW, DQ, VL).
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn avx512() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512bw")
+        && std::arch::is_x86_feature_detected!("avx512dq")
+        && std::arch::is_x86_feature_detected!("avx512vl")
+}
+
+/// [`group_generic`] compiled for AVX-512 (no FMA: bit for bit the baseline results).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+unsafe fn group_avx512<const G: usize, const EXT: bool>(
+    w: &Work,
+    range: (usize, usize),
+) -> [Partial; G] {
+    group_generic::<G, ISA_AVX512, EXT>(w, range)
 }
 
 /// [`group_generic`] compiled for AVX2 (no FMA: bit for bit the baseline results).
@@ -175,11 +232,11 @@ unsafe fn group_avx2<const G: usize, const EXT: bool>(
     w: &Work,
     range: (usize, usize),
 ) -> [Partial; G] {
-    group_generic::<G, true, EXT>(w, range)
+    group_generic::<G, ISA_AVX2, EXT>(w, range)
 }
 
 #[inline(always)]
-fn group_generic<const G: usize, const AVX2: bool, const EXT: bool>(
+fn group_generic<const G: usize, const ISA: u8, const EXT: bool>(
     work: &Work,
     (start, len): (usize, usize),
 ) -> [Partial; G] {
@@ -242,8 +299,11 @@ fn group_generic<const G: usize, const AVX2: bool, const EXT: bool>(
                 power,
             };
             #[cfg(target_arch = "x86_64")]
-            if AVX2 {
-                // SAFETY: AVX2 is only set by `group_avx2`, which runs on CPUs that have it.
+            if ISA == ISA_AVX512 {
+                // SAFETY: set only by `group_avx512`, which runs on CPUs that have AVX-512.
+                unsafe { fly_energy_avx512(&fin, &mut slot, &mut add[g]) };
+            } else if ISA == ISA_AVX2 {
+                // SAFETY: set only by `group_avx2`, which runs on CPUs that have AVX2.
                 unsafe { fly_energy_avx2(&fin, &mut slot, &mut add[g]) };
             } else {
                 fly_energy(&fin, &mut slot, &mut add[g], 0);
@@ -328,6 +388,8 @@ fn block_keys(
     let (nd, nk) = (work.model.n_directions, ln.keys.packed.len());
     let bt = k0..k0 + m;
     let (ws, ds) = (&ln.wind_mps[bt.clone()], &ln.wind_dir[bt]);
+    prefetch(ln.wind_mps, k0 + AHEAD);
+    prefetch(ln.wind_dir, k0 + AHEAD);
     read_into(ws, 0, &mut w[..m]);
     read_into(ds, 0, &mut dc[..m]);
     let mut all_ok = true;
@@ -388,6 +450,27 @@ fn add_columns<const G: usize>(acc: &mut [f64; G], cols: &[[f64; B]; G], m: usiz
         }
     }
     *acc = a;
+}
+
+/// [`add_columns`] of two sets of chains at once (`a` from `ca`, `b` from `cb`), each chain's
+/// adds in `q` order: the `2 G` chains side by side.
+#[inline(never)]
+#[allow(clippy::needless_range_loop)] // q outer, g inner: the chains side by side
+fn add_columns_2<const G: usize>(
+    a: &mut [f64; G],
+    ca: &[[f64; B]; G],
+    b: &mut [f64; G],
+    cb: &[[f64; B]; G],
+    m: usize,
+) {
+    let (mut x, mut y) = (*a, *b);
+    for q in 0..m.min(B) {
+        for g in 0..G {
+            x[g] += ca[g][q];
+            y[g] += cb[g][q];
+        }
+    }
+    (*a, *b) = (x, y);
 }
 
 /// A block's inputs of [`fly_energy`]: per service its word and class, its travel time (s), and
@@ -452,6 +535,60 @@ unsafe fn fly_energy_avx2(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B]) {
     fly_energy(i, slot, add, q);
 }
 
+/// [`fly_energy`] in AVX-512 lanes of 8, the same bits. The power of a class is picked from the
+/// 32 entries of `power` by two two-table permutes and a blend, not a gather (a gather of 4
+/// lanes cost more than the rest of the block's work together in a profile).
+///
+/// # Safety
+/// The CPU must have AVX-512 F, BW, DQ and VL.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+unsafe fn fly_energy_avx512(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B]) {
+    let FlyIn {
+        bits,
+        key,
+        tt,
+        power,
+    } = *i;
+    use std::arch::x86_64::*;
+    let m = tt.len().min(B);
+    let (one, k31, k16) = (
+        _mm512_set1_epi64(1),
+        _mm256_set1_epi32(31),
+        _mm512_set1_epi64(16),
+    );
+    // SAFETY: `power` has 32 values: four loads of 8 are in bounds.
+    let (p0, p1, p2, p3) = unsafe {
+        (
+            _mm512_loadu_pd(power.as_ptr()),
+            _mm512_loadu_pd(power.as_ptr().add(8)),
+            _mm512_loadu_pd(power.as_ptr().add(16)),
+            _mm512_loadu_pd(power.as_ptr().add(24)),
+        )
+    };
+    let mut q = 0;
+    while q + 8 <= m {
+        // SAFETY: q + 8 <= m <= B and <= tt.len(): every load and store is in bounds.
+        unsafe {
+            let k32 = _mm256_and_si256(_mm256_loadu_si256(key.as_ptr().add(q).cast()), k31);
+            let k = _mm512_cvtepu32_epi64(k32);
+            let b = _mm512_loadu_si512(bits.as_ptr().add(q).cast());
+            let fly = _mm512_and_si512(_mm512_srlv_epi64(b, k), one);
+            let s = _mm512_add_epi64(_mm512_add_epi64(k, k), fly);
+            _mm256_storeu_si256(slot.as_mut_ptr().add(q).cast(), _mm512_cvtepi64_epi32(s));
+            // entries 0..16 and 16..32 by the low 4 bits of k, then bit 4 picks one
+            let lo = _mm512_permutex2var_pd(p0, k, p1);
+            let hi = _mm512_permutex2var_pd(p2, k, p3);
+            let pw = _mm512_mask_blend_pd(_mm512_test_epi64_mask(k, k16), lo, hi);
+            let e = _mm512_mul_pd(_mm512_loadu_pd(tt.as_ptr().add(q)), pw);
+            let flies = _mm512_test_epi64_mask(fly, one);
+            _mm512_storeu_pd(add.as_mut_ptr().add(q), _mm512_maskz_mov_pd(flies, e));
+        }
+        q += 8;
+    }
+    fly_energy(i, slot, add, q);
+}
+
 /// Fixed's choice for each scenario `s0..s0 + ng` (`ng <= GROUP`), the same bits as
 /// [`crate::select`]'s: each scenario's sums in service order, the sums of the group side by
 /// side. A bad value (or more than 8 directions) leaves the decision, and the report, to the
@@ -504,6 +641,26 @@ pub(super) fn fixed_choices(
     }
 }
 
+/// Services ahead of the block being read whose winds are prefetched.
+const AHEAD: usize = 4 * B;
+
+/// A hint to bring the cache lines of `xs[k..k + B]` (8-byte values) into cache: no effect on
+/// any value, nothing past the end.
+#[inline(always)]
+fn prefetch<T>(xs: &[T], k: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if k < xs.len() {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let end = (k + B).min(xs.len());
+        let mut j = k;
+        while j < end {
+            // SAFETY: a prefetch reads no memory architecturally; the address is in `xs`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(xs.as_ptr().add(j).cast()) };
+            j += 8;
+        }
+    }
+}
+
 /// Per scenario-service its class as Fixed's averaging pass stores it ([`class_byte`]: Beaufort
 /// class and direction code in one byte).
 pub(super) type Classes = Vec<u8>;
@@ -517,10 +674,27 @@ fn fixed_dispatch<const G: usize>(
     classes: Option<&mut [u8]>,
 ) -> Option<(Vec<Sums>, bool)> {
     #[cfg(target_arch = "x86_64")]
+    if avx512() {
+        // SAFETY: the CPU has these AVX-512 extensions, checked just above.
+        return unsafe { fixed_avx512::<G>(model, sc, s0, classes) };
+    }
+    #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
         return unsafe { fixed_avx2::<G>(model, sc, s0, classes) };
     }
+    fixed_generic::<G>(model, sc, s0, classes)
+}
+
+/// [`fixed_generic`] compiled for AVX-512.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+unsafe fn fixed_avx512<const G: usize>(
+    model: &EnergyModel,
+    sc: &Scenarios,
+    s0: usize,
+    classes: Option<&mut [u8]>,
+) -> Option<(Vec<Sums>, bool)> {
     fixed_generic::<G>(model, sc, s0, classes)
 }
 
@@ -572,6 +746,8 @@ fn fixed_generic<const G: usize>(
                 &lanes[g].wind_mps[k0..k0 + m],
                 &lanes[g].wind_dir[k0..k0 + m],
             );
+            prefetch(lanes[g].wind_mps, k0 + AHEAD);
+            prefetch(lanes[g].wind_dir, k0 + AHEAD);
             read_into(ws_, 0, &mut w[..m]);
             read_into(ds_, 0, &mut d[..m]);
             for q in m..B {
@@ -608,8 +784,7 @@ fn fixed_generic<const G: usize>(
                 (ws[g][q], ls[g][q]) = if safe { (w[q], l[q]) } else { (0.0, 0.0) };
             }
         }
-        add_columns(&mut tw, &ws, m);
-        add_columns(&mut tl, &ls, m);
+        add_columns_2(&mut tw, &ws, &mut tl, &ls, m);
         k0 += m;
         blocks += 1;
         // the byte lanes are emptied into the totals before they could overflow
@@ -715,3 +890,7 @@ pub(super) fn fixed_grouped(
     }
     finish(model, (ns, n, opts.extremes), Some(fixed), parts, report)
 }
+
+#[cfg(test)]
+#[path = "aggregate_isa_tests.rs"]
+mod isa_tests;

@@ -339,7 +339,7 @@ fn random_instance(rng: &mut Rng, case_no: usize, alike: bool) -> (EnergyModel, 
     let n = 2 + rng.below(2);
     let m = random_model(rng, n, alike);
     let case = Case::random(rng, m.n_directions);
-    let mode = if case_no % 2 == 0 {
+    let mode = if case_no.is_multiple_of(2) {
         Mode::Adaptive
     } else {
         Mode::Fixed

@@ -435,7 +435,7 @@ impl Composer {
             };
         while let Some(Key2(k0, _, l)) = heap.pop() {
             pops += 1;
-            if pops % CANCEL_EVERY == 0 {
+            if pops.is_multiple_of(CANCEL_EVERY) {
                 if cancel.is_cancelled() {
                     return Route::failed(Status::LabelLimit, ar.labels.len());
                 }

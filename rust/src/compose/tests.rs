@@ -94,7 +94,7 @@ fn makespan_lower_bound_is_below_the_makespan() {
         let k = 1 + (rnd() % 4) as usize;
         let jobs: Vec<f64> = (0..n)
             .map(|_| {
-                if rnd() % 5 == 0 {
+                if rnd().is_multiple_of(5) {
                     0.0
                 } else {
                     (rnd() % 1000) as f64 / 7.0
@@ -193,7 +193,7 @@ fn multi_stop_grid(case: usize, rnd: &mut impl FnMut() -> u64) -> Net {
         for c in 0..side {
             let a = r * side + c;
             for b in [a + 1, a + side] {
-                if (b == a + 1 && c + 1 == side) || b >= n || rnd() % 10 == 0 {
+                if (b == a + 1 && c + 1 == side) || b >= n || rnd().is_multiple_of(10) {
                     continue;
                 }
                 let len = 600.0 + (rnd() % 900) as f64;
@@ -737,7 +737,7 @@ fn exact_equals_brute_force_on_random_graphs() {
         let mut s = phantom3();
         for i in 0..5 {
             s.battery_level[i] = 0.3 + (rnd() % 70) as f64 / 100.0;
-            s.reserve[i] = if rnd() % 2 == 0 {
+            s.reserve[i] = if rnd().is_multiple_of(2) {
                 0.0
             } else {
                 0.1 * s.battery_level[i]
