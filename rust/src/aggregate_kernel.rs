@@ -26,6 +26,8 @@ use crate::classes::{ClassTable, Packed, N_CLASSES};
 use crate::energy::EnergyModel;
 use crate::error::{Cancel, CoreError};
 use crate::select::{fixed_choice_checked, fixed_from_sums, valid, Bad, FixedChoice, Objective};
+#[cfg(target_arch = "x86_64")]
+use crate::shared::avx512;
 use crate::shared::read_into;
 use crate::wind::{BEAUFORT_LOWER_MPS, UNSAFE_WIND_MPS};
 
@@ -205,15 +207,6 @@ fn group_dispatch<const G: usize>(w: &Work, range: (usize, usize)) -> [Partial; 
 const ISA_BASE: u8 = 0;
 const ISA_AVX2: u8 = 1;
 const ISA_AVX512: u8 = 2;
-
-/// Whether the CPU has the AVX-512 extensions the kernels are compiled for (F, BW, DQ, VL).
-#[cfg(target_arch = "x86_64")]
-pub(crate) fn avx512() -> bool {
-    std::arch::is_x86_feature_detected!("avx512f")
-        && std::arch::is_x86_feature_detected!("avx512bw")
-        && std::arch::is_x86_feature_detected!("avx512dq")
-        && std::arch::is_x86_feature_detected!("avx512vl")
-}
 
 /// [`group_generic`] compiled for AVX-512 (no FMA: bit for bit the baseline results).
 #[cfg(target_arch = "x86_64")]

@@ -274,6 +274,20 @@ unsafe fn run_chunk_avx2<const READ: u8, const N: usize>(
     run_chunk_generic::<READ, N>(model, s, start, fixed, objective, tab, out)
 }
 
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+unsafe fn run_chunk_avx512<const READ: u8, const N: usize>(
+    model: &EnergyModel,
+    s: &Services,
+    start: usize,
+    fixed: Option<usize>,
+    objective: Objective,
+    tab: Option<&ClassTable>,
+    out: Out,
+) -> Option<Bad> {
+    run_chunk_generic::<READ, N>(model, s, start, fixed, objective, tab, out)
+}
+
 /// The per-service loop, compiled for AVX2 too and chosen at run time. No FMA is enabled, so
 /// every result is bit for bit the baseline one (and the Python reference's).
 pub(super) fn run_chunk(
@@ -315,9 +329,18 @@ pub(super) fn run_chunk_read<const READ: u8>(
         };
     }
     #[cfg(target_arch = "x86_64")]
+    if crate::shared::avx512() {
+        // SAFETY: the CPU has these AVX-512 extensions, checked just above.
+        return unsafe { by_size!(run_chunk_avx512) };
+    }
+    #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
         return unsafe { by_size!(run_chunk_avx2) };
     }
     by_size!(run_chunk_generic)
 }
+
+#[cfg(test)]
+#[path = "select_isa_tests.rs"]
+mod isa_tests;
