@@ -60,10 +60,15 @@ fn fly_energy_is_the_same_in_every_instruction_set() {
                 assert_eq!(bits_of(&add), bits_of(&add0), "AVX2 energies, m = {m}");
             }
             if avx512() {
-                let (mut slot, mut add) = ([0u32; B], [0.0f64; B]);
+                let (mut slot, mut fslot, mut add) = ([0u32; B], [0u8; B], [0.0f64; B]);
+                let form_slot: [u64; 32] = std::array::from_fn(|k| 2 * (k as u64 % 5));
                 // SAFETY: the CPU has AVX-512, checked just above.
-                unsafe { fly_energy_avx512(&fin, &mut slot, &mut add) };
+                unsafe { fly_energy_avx512(&fin, &form_slot, &mut slot, &mut fslot, &mut add) };
                 assert_eq!(slot[..m], slot0[..m], "AVX-512 slots, m = {m}");
+                let want: Vec<u8> = (0..m)
+                    .map(|q| (form_slot[key[q] as usize & 31] + u64::from(slot0[q] & 1)) as u8)
+                    .collect();
+                assert_eq!(fslot[..m], want[..], "AVX-512 formation slots, m = {m}");
                 assert_eq!(bits_of(&add), bits_of(&add0), "AVX-512 energies, m = {m}");
             }
         }
@@ -129,7 +134,15 @@ fn group_chunks_and_key_words_are_the_same_in_every_instruction_set() {
     let model = paper_model();
     let tab = model.class_table().expect("the paper's table has classes");
     let (n, ns) = (64 * 40 + 29, 4);
-    let (l, mut w, d) = inputs(n, ns, 9);
+    let (mut l, mut w, d) = inputs(n, ns, 9);
+    // travel times outside the class proofs' ranges: the full computation decides there
+    for (k, x) in [0.0, 5e-324, 1e-310, 1e300, f64::MAX]
+        .into_iter()
+        .enumerate()
+    {
+        l[97 * k + 3] = x;
+        l[97 * k + 1500] = x;
+    }
     // a bad value in scenario 1: recorded in its partial, the same by every build
     w[n + 100] = -1.0;
     let times: Vec<f64> = l.iter().map(|x| x / model.speed_mps).collect();
@@ -152,6 +165,10 @@ fn group_chunks_and_key_words_are_the_same_in_every_instruction_set() {
         .into_iter()
         .map(|f| KeySet::new(tab, f, &times, false).expect("3 directions fit a word"))
         .collect();
+    // so some services take the full computation in Adaptive (its class's shortcut does not
+    // cover them; Fixed's classes here cover every time)
+    let slow = |k: &KeySet| k.bits.iter().filter(|&&b| b >> 32 != 0).count();
+    assert!(slow(&sets[0]) > 0, "{}", slow(&sets[0]));
     // classes as the averaging pass stores them (valid scenarios only)
     let sc_ok = Scenarios {
         wind_mps: &w[2 * n..],

@@ -47,6 +47,11 @@ pub(super) struct KeySet {
     bits: Vec<u64>,
     /// Fixed's formation, or None for Adaptive + energy.
     pub(super) fixed: Option<usize>,
+    /// Per class, `2 f` for its formation `f`, and `2 nf` for the unsafe class and past it: a
+    /// service's formation slot is this plus 1 when it flies (see [`count_slots_avx512`]).
+    form_slot: [u64; 32],
+    /// The formation slots a service can take (Fixed: 3), or empty when they do not fit in 64.
+    live: Vec<u8>,
 }
 
 impl KeySet {
@@ -76,11 +81,30 @@ impl KeySet {
         } else {
             bits.chunks_mut(C).zip(times.chunks(C)).for_each(fill);
         }
+        let nf = tab.n_formations();
+        let mut form_slot = [2 * nf as u64; 32];
+        for (s, c) in form_slot.iter_mut().zip(&packed) {
+            *s = 2 * c.formation as u64;
+        }
+        let live = if 2 * nf < 64 {
+            let mut l: Vec<u8> = packed
+                .iter()
+                .flat_map(|c| [2 * c.formation as u8, 2 * c.formation as u8 + 1])
+                .collect();
+            l.push(2 * nf as u8);
+            l.sort_unstable();
+            l.dedup();
+            l
+        } else {
+            Vec::new()
+        };
         Some(KeySet {
             packed,
             power,
             bits,
             fixed,
+            form_slot,
+            live,
         })
     }
 }
@@ -254,6 +278,11 @@ fn group_generic<const G: usize, const ISA: u8, const EXT: bool>(
     let (mut w, mut dc) = ([0.0f64; B], [0i64; B]);
     let (mut key, mut slot) = ([0u32; B], [0u32; B]);
     let mut bits = [0u64; B];
+    // AVX-512 with no extremes (those need each class's largest t): the counts per formation
+    // slot (see `KeySet::form_slot`), in vector compares, not per class in the scalar loop
+    let vector_counts = ISA == ISA_AVX512 && !EXT && lanes.iter().all(|l| !l.keys.live.is_empty());
+    let mut fslot = [0u8; B];
+    let mut fcount = [[0u32; 64]; G];
     let mut k0 = start;
     while k0 < start + len {
         let m = B.min(start + len - k0);
@@ -294,7 +323,9 @@ fn group_generic<const G: usize, const ISA: u8, const EXT: bool>(
             #[cfg(target_arch = "x86_64")]
             if ISA == ISA_AVX512 {
                 // SAFETY: set only by `group_avx512`, which runs on CPUs that have AVX-512.
-                unsafe { fly_energy_avx512(&fin, &mut slot, &mut add[g]) };
+                unsafe {
+                    fly_energy_avx512(&fin, &ln.keys.form_slot, &mut slot, &mut fslot, &mut add[g])
+                };
             } else if ISA == ISA_AVX2 {
                 // SAFETY: set only by `group_avx2`, which runs on CPUs that have AVX2.
                 unsafe { fly_energy_avx2(&fin, &mut slot, &mut add[g]) };
@@ -304,12 +335,19 @@ fn group_generic<const G: usize, const ISA: u8, const EXT: bool>(
             #[cfg(not(target_arch = "x86_64"))]
             fly_energy(&fin, &mut slot, &mut add[g], 0);
             let (h, tm) = (&mut hist[g], &mut t_max[g]);
-            for q in 0..m {
-                let j = slot[q] as usize & 63;
-                h[q & 3][j] += 1;
-                if EXT {
-                    let x = &mut tm[q & 3][j];
-                    *x = if tt[q] > *x { tt[q] } else { *x };
+            #[cfg(target_arch = "x86_64")]
+            if vector_counts {
+                // SAFETY: set only with ISA_AVX512, by `group_avx512` on CPUs that have it.
+                unsafe { count_slots_avx512(&fslot, m, &ln.keys.live, &mut fcount[g]) };
+            }
+            if !vector_counts {
+                for q in 0..m {
+                    let j = slot[q] as usize & 63;
+                    h[q & 3][j] += 1;
+                    if EXT {
+                        let x = &mut tm[q & 3][j];
+                        *x = if tt[q] > *x { tt[q] } else { *x };
+                    }
                 }
             }
             if slow & 1 != 0 {
@@ -319,7 +357,11 @@ fn group_generic<const G: usize, const ISA: u8, const EXT: bool>(
                         continue;
                     }
                     // not covered: counted again here, with the full computation
-                    h[q & 3][slot[q] as usize & 63] -= 1;
+                    if vector_counts {
+                        fcount[g][fslot[q] as usize & 63] -= 1;
+                    } else {
+                        h[q & 3][slot[q] as usize & 63] -= 1;
+                    }
                     let (d, b) = (k % nd, k / nd);
                     let (fly, e, f, frac, res) =
                         full_tab(model, tab, ln.keys.fixed, objective, (b, d), tt[q]);
@@ -341,6 +383,18 @@ fn group_generic<const G: usize, const ISA: u8, const EXT: bool>(
     }
     for (g, p) in parts.iter_mut().enumerate() {
         p.energy_j = energy[g];
+        if vector_counts {
+            let (c, nf) = (&fcount[g], model.n_formations);
+            for f in 0..nf {
+                let (stay, fly) = (u64::from(c[2 * f]), u64::from(c[2 * f + 1]));
+                p.formation[f] += stay + fly;
+                p.selected_formation[f] += fly;
+                p.reason[0] += fly;
+                p.reason[1] += stay;
+            }
+            p.reason[2] += u64::from(c[2 * nf]);
+            continue;
+        }
         let h = &hist[g];
         let count = |slot: usize| -> u64 { h.iter().map(|c| u64::from(c[slot])).sum() };
         for (k, c) in lanes[g].keys.packed.iter().enumerate() {
@@ -536,7 +590,13 @@ unsafe fn fly_energy_avx2(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B]) {
 /// The CPU must have AVX-512 F, BW, DQ and VL.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
-unsafe fn fly_energy_avx512(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B]) {
+unsafe fn fly_energy_avx512(
+    i: &FlyIn,
+    form_slot: &[u64; 32],
+    slot: &mut [u32; B],
+    fslot: &mut [u8; B],
+    add: &mut [f64; B],
+) {
     let FlyIn {
         bits,
         key,
@@ -559,6 +619,15 @@ unsafe fn fly_energy_avx512(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B]) 
             _mm512_loadu_pd(power.as_ptr().add(24)),
         )
     };
+    // SAFETY: as above, `form_slot` has 32 values.
+    let (f0, f1, f2, f3) = unsafe {
+        (
+            _mm512_loadu_si512(form_slot.as_ptr().cast()),
+            _mm512_loadu_si512(form_slot.as_ptr().add(8).cast()),
+            _mm512_loadu_si512(form_slot.as_ptr().add(16).cast()),
+            _mm512_loadu_si512(form_slot.as_ptr().add(24).cast()),
+        )
+    };
     let mut q = 0;
     while q + 8 <= m {
         // SAFETY: q + 8 <= m <= B and <= tt.len(): every load and store is in bounds.
@@ -572,7 +641,15 @@ unsafe fn fly_energy_avx512(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B]) 
             // entries 0..16 and 16..32 by the low 4 bits of k, then bit 4 picks one
             let lo = _mm512_permutex2var_pd(p0, k, p1);
             let hi = _mm512_permutex2var_pd(p2, k, p3);
-            let pw = _mm512_mask_blend_pd(_mm512_test_epi64_mask(k, k16), lo, hi);
+            let high = _mm512_test_epi64_mask(k, k16);
+            let pw = _mm512_mask_blend_pd(high, lo, hi);
+            let fs = _mm512_mask_blend_epi64(
+                high,
+                _mm512_permutex2var_epi64(f0, k, f1),
+                _mm512_permutex2var_epi64(f2, k, f3),
+            );
+            let fs = _mm512_add_epi64(fs, fly);
+            _mm_storel_epi64(fslot.as_mut_ptr().add(q).cast(), _mm512_cvtepi64_epi8(fs));
             let e = _mm512_mul_pd(_mm512_loadu_pd(tt.as_ptr().add(q)), pw);
             let flies = _mm512_test_epi64_mask(fly, one);
             _mm512_storeu_pd(add.as_mut_ptr().add(q), _mm512_maskz_mov_pd(flies, e));
@@ -580,6 +657,28 @@ unsafe fn fly_energy_avx512(i: &FlyIn, slot: &mut [u32; B], add: &mut [f64; B]) 
         q += 8;
     }
     fly_energy(i, slot, add, q);
+    for q in q..m {
+        let k = i.key[q] as usize & 31;
+        fslot[q] = (form_slot[k] + u64::from(slot[q] & 1)) as u8;
+    }
+}
+
+/// `count[j] += ` the number of `q < m` with `fslot[q] == j`, for each `j` of `live`: per slot
+/// a compare of the block's 64 bytes and a population count.
+///
+/// # Safety
+/// The CPU must have AVX-512 F and BW.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+unsafe fn count_slots_avx512(fslot: &[u8; B], m: usize, live: &[u8], count: &mut [u32; 64]) {
+    use std::arch::x86_64::*;
+    let valid: u64 = if m >= 64 { u64::MAX } else { (1u64 << m) - 1 };
+    // SAFETY: `fslot` has 64 bytes: one 64-byte load.
+    let v = unsafe { _mm512_loadu_si512(fslot.as_ptr().cast()) };
+    for &j in live {
+        let hit = _mm512_cmpeq_epi8_mask(v, _mm512_set1_epi8(j as i8)) & valid;
+        count[j as usize & 63] += hit.count_ones();
+    }
 }
 
 /// Fixed's choice for each scenario `s0..s0 + ng` (`ng <= GROUP`), the same bits as

@@ -193,6 +193,11 @@ fn largest_fitting(y: f64, avail: f64) -> f64 {
 }
 
 impl ClassTable {
+    /// The number of formations.
+    pub(crate) fn n_formations(&self) -> usize {
+        self.nf
+    }
+
     /// The table of `model`, or None when the model's scaling is not the paper's.
     pub(crate) fn new(model: &EnergyModel) -> Option<ClassTable> {
         if model.scaling != Scaling::Paper {
