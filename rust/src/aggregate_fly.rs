@@ -73,7 +73,7 @@ pub(super) unsafe fn fly_energy_avx2(i: &FlyIn, slot: &mut [u32; B], add: &mut [
 /// # Safety
 /// The CPU must have AVX-512 F, BW, DQ and VL.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+#[target_feature(enable = "avx2,popcnt,avx512f,avx512bw,avx512dq,avx512vl")]
 pub(super) unsafe fn fly_energy_avx512(
     i: &FlyIn,
     form_slot: &[u64; 32],
@@ -153,7 +153,7 @@ pub(super) unsafe fn fly_energy_avx512(
 /// # Safety
 /// The CPU must have AVX-512 F and BW.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+#[target_feature(enable = "avx2,popcnt,avx512f,avx512bw,avx512dq,avx512vl")]
 pub(super) unsafe fn count_slots_avx512(
     fslot: &[u8; B],
     m: usize,

@@ -122,7 +122,7 @@ fn fill_bits(packed: &[Packed], b: &mut [u64], t: &[f64]) {
 
 /// [`fill_bits_generic`] compiled for AVX-512.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+#[target_feature(enable = "avx2,popcnt,avx512f,avx512bw,avx512dq,avx512vl")]
 unsafe fn fill_bits_avx512(packed: &[Packed], b: &mut [u64], t: &[f64]) {
     fill_bits_generic(packed, b, t)
 }
@@ -234,7 +234,7 @@ const ISA_AVX512: u8 = 2;
 
 /// [`group_generic`] compiled for AVX-512 (no FMA: bit for bit the baseline results).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+#[target_feature(enable = "avx2,popcnt,avx512f,avx512bw,avx512dq,avx512vl")]
 unsafe fn group_avx512<const G: usize, const EXT: bool>(
     w: &Work,
     range: (usize, usize),
@@ -619,7 +619,7 @@ fn fixed_dispatch<const G: usize>(
 
 /// [`fixed_generic`] compiled for AVX-512.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+#[target_feature(enable = "avx2,popcnt,avx512f,avx512bw,avx512dq,avx512vl")]
 unsafe fn fixed_avx512<const G: usize>(
     model: &EnergyModel,
     sc: &Scenarios,

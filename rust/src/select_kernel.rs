@@ -275,7 +275,7 @@ unsafe fn run_chunk_avx2<const READ: u8, const N: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512bw,avx512dq,avx512vl")]
+#[target_feature(enable = "avx2,popcnt,avx512f,avx512bw,avx512dq,avx512vl")]
 unsafe fn run_chunk_avx512<const READ: u8, const N: usize>(
     model: &EnergyModel,
     s: &Services,

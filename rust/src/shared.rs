@@ -39,10 +39,11 @@ pub(crate) fn read_into<T: Copy>(xs: &[T], k0: usize, out: &mut [T]) {
 }
 
 /// Whether the CPU has the AVX-512 extensions the kernels' widest builds are compiled for (F,
-/// BW, DQ and VL; the kernels choose their build at run time).
+/// BW, DQ and VL, with POPCNT; the kernels choose their build at run time).
 #[cfg(target_arch = "x86_64")]
 pub(crate) fn avx512() -> bool {
-    std::arch::is_x86_feature_detected!("avx512f")
+    std::arch::is_x86_feature_detected!("popcnt")
+        && std::arch::is_x86_feature_detected!("avx512f")
         && std::arch::is_x86_feature_detected!("avx512bw")
         && std::arch::is_x86_feature_detected!("avx512dq")
         && std::arch::is_x86_feature_detected!("avx512vl")
