@@ -87,3 +87,53 @@ def test_fixed_two_passes_ab_runs_are_the_recorded_ones() -> None:
     assert f"{fixed_out[0]:.2f}x, {fixed_out[1]:.2f}x, {fixed_out[2]:.3f}x" in readme
     assert ", ".join(f"{r:.2f}x" for r in adaptive_sweep) in readme
     assert ", ".join(f"{r:.1f}x" for r in fixed_sweep) in readme
+
+
+def test_avx512_runs_are_the_recorded_ones() -> None:
+    """The table of "AVX-512 builds, and the counts per formation slot": every cell recomputed
+    from the eight raw runs, the README's sweep ratios, and the verdicts the doc draws."""
+    runs = [(r, b, f"memspeed_ab_avx512_run{r}_{b}.json") for r in (1, 2, 3) for b in ("base", "new")]
+    runs += [(r, "new", f"memspeed_avx512_run{r}_new.json") for r in (4, 5)]
+    sweeps: dict[str, list[float]] = {"adaptive": [], "fixed": []}
+    all_hold = []
+    for run, build, name in runs:
+        m = medians(name)
+        cells, ratios = [], {}
+        for mode in ("adaptive", "fixed"):
+            copy = m[f"test_memspeed_10m[copy_inputs-{mode}]"]
+            for impl in ("default", "out"):
+                ratios[impl, mode] = m[f"test_memspeed_10m[{impl}-{mode}]"] / copy
+                cells.append(f"{ratios[impl, mode]:.2f}x")
+        for mode in ("adaptive", "fixed"):
+            agg = m[f"test_porto_sweep_100[aggregate_x100-{mode}]"]
+            sel = m[f"test_porto_sweep_100[select_x100-{mode}]"]
+            ratios["sweep", mode] = sel / agg
+            cells.append(f"{agg * 1e3:.1f} ms ({sel / agg:.2f}x)")
+        label = "`b0ae2f8`" if build == "base" else "this version"
+        row = f"| {run} | {label} | " + " | ".join(cells) + " |"
+        assert row in DOC, row
+        if build == "new":
+            for mode in ("adaptive", "fixed"):
+                sweeps[mode].append(ratios["sweep", mode])
+            all_hold.append(all(ratios["default", md] <= 2.0 and ratios["out", md] <= 1.5
+                                and ratios["sweep", md] >= 5 for md in ("adaptive", "fixed")))
+    readme = " ".join(README.split())
+    for mode in ("adaptive", "fixed"):
+        listed = ", ".join(f"{r:.2f}x" for r in sweeps[mode][:-1]) + f" and {sweeps[mode][-1]:.2f}x"
+        assert listed in readme, (mode, listed)
+    assert sum(r >= 5 for r in sweeps["adaptive"]) == 5 and sum(r >= 5 for r in sweeps["fixed"]) == 4
+    assert "target in five and four runs of five" in readme
+    assert all_hold == [False, False, False, False, True] and "in run 5 every memory-speed target held" in readme
+
+
+def test_avx512_probe_table_is_the_recorded_output() -> None:
+    """The one-thread probe table of the AVX-512 section: each build's times as the raw output
+    has them, in order."""
+    raw = (ROOT / "docs" / "memspeed" / "time_aggregate_ab_avx512.txt").read_text()
+    blocks = raw.split("== ")[1:]
+    for build, label in (("base", "`b0ae2f8`"), ("new", "this version")):
+        mine = [b for b in blocks if b.startswith(build)]
+        assert len(mine) == 3
+        ad = [b.split("Adaptive: best ")[1].split(" ms")[0] for b in mine]
+        fx = [b.split("Fixed: best ")[1].split(" ms")[0] for b in mine]
+        assert f"| {label} | {', '.join(ad)} ms | {', '.join(fx)} ms |" in DOC, build
