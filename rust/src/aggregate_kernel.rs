@@ -579,7 +579,12 @@ const AHEAD: usize = 4 * B;
 /// any value, nothing past the end.
 #[inline(always)]
 fn prefetch<T>(xs: &[T], k: usize) {
-    const { assert!(std::mem::size_of::<T>() == 8, "8-byte values: 8 to a cache line") };
+    const {
+        assert!(
+            std::mem::size_of::<T>() == 8,
+            "8-byte values: 8 to a cache line"
+        )
+    };
     #[cfg(target_arch = "x86_64")]
     if k < xs.len() {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
