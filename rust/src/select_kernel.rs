@@ -288,8 +288,8 @@ unsafe fn run_chunk_avx512<const READ: u8, const N: usize>(
     run_chunk_generic::<READ, N>(model, s, start, fixed, objective, tab, out)
 }
 
-/// The per-service loop, compiled for AVX2 too and chosen at run time. No FMA is enabled, so
-/// every result is bit for bit the baseline one (and the Python reference's).
+/// The per-service loop, compiled for AVX2 and AVX-512 too and chosen at run time. No FMA is
+/// enabled, so every result is bit for bit the baseline one (and the Python reference's).
 pub(super) fn run_chunk(
     model: &EnergyModel,
     s: &Services,
