@@ -39,6 +39,8 @@
 //! * `search.rs`: the exact label-setting search and its per-label lower bound;
 //! * `baselines.rs`: the two Dijkstra baselines;
 //! * `bounds.rs`: the station graph and its stop-aware bounds, [`makespan_lb`];
+//! * `pendant.rs`: the pendant trees without a station, which the search enters only on the
+//!   way out of its source or into its target;
 //! * `route.rs`: [`Route`], [`Stop`], [`Status`] and the reconstruction of a label chain;
 //! * `query.rs`: the public queries [`Composer::route`] and [`Composer::route_many`].
 
@@ -47,6 +49,9 @@ mod bounds;
 mod labels;
 mod network;
 mod options;
+mod pendant;
+#[cfg(test)]
+mod pendant_tests;
 mod query;
 #[cfg(test)]
 mod reliability_tests;

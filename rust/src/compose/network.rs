@@ -96,6 +96,12 @@ pub struct Composer {
     /// internal numbering; the queries translate at the boundary (`query.rs`).
     pub(super) node_in: Vec<u32>,
     pub(super) node_of: Vec<u32>,
+    /// Per node, its parent in the pendant trees no optimal walk needs to enter (`pendant.rs`),
+    /// NONE for the others; empty: no pruning (for cross-checks).
+    pub(super) pendant: Vec<u32>,
+    /// Per service, the next service of its chain (`pendant.rs`, `chain_next`), NONE when it
+    /// ends at no chain node; empty: no chains (for cross-checks).
+    pub(super) chain: Vec<u32>,
 }
 
 /// The per-service arrays of a [`Composer`] (borrowed).
@@ -539,7 +545,12 @@ impl Composer {
             rot,
             node_in,
             node_of,
+            pendant: Vec::new(),
+            chain: Vec::new(),
         };
+        let station: Vec<bool> = (0..nn).map(|x| c.is_station(x)).collect();
+        c.pendant = super::pendant::pendant_parents(nn, &c.u, &c.v, &station);
+        c.chain = super::pendant::chain_next(nn, &c.u, &c.v, &station, &c.pendant);
         // per drone, the least energy to reach any station (0 at a station)
         let zero: Vec<(usize, f64)> = (0..nn)
             .filter(|&x| c.is_station(x))

@@ -227,13 +227,26 @@ impl Composer {
                 r.node_time_s += span;
                 before = None;
             } else {
-                let s = lab.via as usize;
-                r.nodes.push(lab.node as usize);
-                r.services.push(s);
-                r.formation.push(self.formation[s]);
-                r.energy_j.push(self.energy_j[s]);
-                r.travel_s.push(self.time_s[s]);
-                r.travel_time_s += self.time_s[s];
+                // a flight through a chain (`pendant.rs`) stored one label at its end: its
+                // services before the last, with the batteries after each (the same sums)
+                let mut s = lab.via as usize;
+                if self.v[s] != lab.node {
+                    buf.clear();
+                    buf.extend_from_slice(ar.battery(p));
+                    while self.v[s] != lab.node {
+                        for (b, e) in buf.iter_mut().zip(self.e(s)) {
+                            *b -= e;
+                        }
+                        self.push_hop(&mut r, s);
+                        if self.rot.is_some() {
+                            r.assignment.extend(0..n as u8);
+                        }
+                        r.battery_j
+                            .extend(buf.iter().zip(&self.reserve_j).map(|(a, r)| a + r));
+                        s = self.chain[s] as usize;
+                    }
+                }
+                self.push_hop(&mut r, s);
                 if self.rot.is_some() {
                     match ar.sigma(c) {
                         Some(sg) => {
@@ -255,5 +268,17 @@ impl Composer {
             }
         }
         r
+    }
+}
+
+impl Composer {
+    /// Appends the flight of service `s` to `r` (node, service, formation, energy, time).
+    fn push_hop(&self, r: &mut Route, s: usize) {
+        r.nodes.push(self.v[s] as usize);
+        r.services.push(s);
+        r.formation.push(self.formation[s]);
+        r.energy_j.push(self.energy_j[s]);
+        r.travel_s.push(self.time_s[s]);
+        r.travel_time_s += self.time_s[s];
     }
 }

@@ -366,6 +366,13 @@ impl Composer {
                 1 << 62 | id as u64
             }
         };
+        // the stripped nodes of the pendant trees this request may enter, and where its flights
+        // through chains stop (pendant.rs); the fixed assignment's search flies no U-turn and
+        // flies chains in one step (the rotating phases neither; an empty `pendant` turns all
+        // three off, for cross-checks)
+        let reach = self.reach(source, target);
+        let plain = actions == Actions::Identity && !self.pendant.is_empty();
+        let chains = plain && !self.chain.is_empty();
         let mut canon_buf: Vec<f64> = Vec::with_capacity(n);
         let mut sigmas: Vec<u8> = Vec::new();
         let mut outs: Vec<f64> = Vec::new();
@@ -552,12 +559,21 @@ impl Composer {
                 prev.extend_from_slice(ar.sigma(l).unwrap_or(&free));
             }
             let rotates = |sigma: &[u8]| costly && prev[0] != FREE && sigma != &prev[..];
+            // no U-turn right after a flight (pendant.rs): flying straight back to the node it
+            // came from is a closed excursion with no charge, never needed
+            let back = match lab.via {
+                NONE | CHARGE => NONE,
+                _ if !plain => NONE,
+                s => self.u[self.last_service(s, node) as usize],
+            };
             for &s in &self.adj[self.indptr[node]..self.indptr[node + 1]] {
                 let su = s as usize;
-                let y = self.v[su] as usize;
-                if !h.h_t[y].is_finite() {
+                let mut y = self.v[su] as usize;
+                if !h.h_t[y].is_finite() || self.pruned(y, &reach.keep) || y as u32 == back {
                     continue;
                 }
+                let mut t0 = lab.t + self.time_s[su];
+                let mut en = lab.e + self.energy_j[su];
                 // the successors' batteries (and assignments) in `outs` (`sigmas`), n each
                 sigmas.clear();
                 outs.clear();
@@ -572,7 +588,34 @@ impl Composer {
                             ok &= e[i] <= cur[i];
                             nb[i] = cur[i] - e[i];
                         }
-                        if !ok {
+                        // on through a chain to its end (pendant.rs): service by service, in
+                        // the order of the labels it stands for, so the sums are theirs
+                        let mut next = if chains { self.chain[su] } else { NONE };
+                        // (a ring of chain nodes holds the source or the target, a stop; the
+                        // count only guards against looping)
+                        let mut steps = 0;
+                        while ok && next != NONE && !reach.stops.contains(&(y as u32)) {
+                            steps += 1;
+                            if steps > self.n_nodes {
+                                ok = false;
+                                break;
+                            }
+                            let sn = next as usize;
+                            if !self.flyable[sn] {
+                                ok = false;
+                                break;
+                            }
+                            let e = self.e(sn);
+                            for i in 0..n {
+                                ok &= e[i] <= nb[i];
+                                nb[i] -= e[i];
+                            }
+                            t0 += self.time_s[sn];
+                            en += self.energy_j[sn];
+                            y = self.v[sn] as usize;
+                            next = self.chain[sn];
+                        }
+                        if !ok || !h.h_t[y].is_finite() {
                             continue;
                         }
                         outs.extend_from_slice(&nb);
@@ -620,8 +663,6 @@ impl Composer {
                         );
                     }
                 }
-                let t0 = lab.t + self.time_s[su];
-                let en = lab.e + self.energy_j[su];
                 for (j, nb) in outs.chunks_exact(n).enumerate() {
                     let sg = sigmas.get(j * n..(j + 1) * n);
                     let t = if sg.is_some_and(rotates) {

@@ -13,7 +13,7 @@ use crate::select::{Mode, Objective};
 use crate::wind::Scaling;
 
 /// A xorshift64 generator from `seed` (nonzero): the tests' seeded random numbers.
-fn xorshift(mut seed: u64) -> impl FnMut() -> u64 {
+pub(super) fn xorshift(mut seed: u64) -> impl FnMut() -> u64 {
     move || {
         seed ^= seed << 13;
         seed ^= seed >> 7;
@@ -30,7 +30,7 @@ fn paper_table() -> FormationTable {
     FormationTable::paper()
 }
 
-fn rule(mode: Mode) -> Options {
+pub(super) fn rule(mode: Mode) -> Options {
     Options::new(
         mode,
         Objective::Energy,
@@ -134,25 +134,25 @@ fn model() -> EnergyModel {
     EnergyModel::new(&paper_table(), &phantom3(), Scaling::Paper).unwrap()
 }
 
-struct Net {
-    n: usize,
-    u: Vec<i64>,
-    v: Vec<i64>,
-    l: Vec<f64>,
-    w: Vec<f64>,
-    d: Vec<i64>,
-    pads: Vec<i64>,
-    pw: Vec<f64>,
+pub(super) struct Net {
+    pub(super) n: usize,
+    pub(super) u: Vec<i64>,
+    pub(super) v: Vec<i64>,
+    pub(super) l: Vec<f64>,
+    pub(super) w: Vec<f64>,
+    pub(super) d: Vec<i64>,
+    pub(super) pads: Vec<i64>,
+    pub(super) pw: Vec<f64>,
 }
 
 impl Net {
-    fn composer(&self, mode: Mode) -> Composer {
+    pub(super) fn composer(&self, mode: Mode) -> Composer {
         self.ordered(rule(mode), None).unwrap()
     }
 
     /// The composer of these arrays with `opts`, its nodes numbered in `order`
     /// (`Composer::new_ordered`; None: as given).
-    fn ordered(
+    pub(super) fn ordered(
         &self,
         opts: Options,
         order: Option<&[i64]>,
@@ -176,7 +176,7 @@ impl Net {
 /// A random grid of `8 + 2 (case % 3)` nodes a side (segments of 600-1,500 m, 10 % missing,
 /// winds up to 12 m/s, 30 % of the nodes stations of 1-3 pads at 60-160 W): trips that need
 /// several stops.
-fn multi_stop_grid(case: usize, rnd: &mut impl FnMut() -> u64) -> Net {
+pub(super) fn multi_stop_grid(case: usize, rnd: &mut impl FnMut() -> u64) -> Net {
     let side = 8 + 2 * (case % 3);
     let n = side * side;
     let mut net = Net {
