@@ -49,7 +49,11 @@ pub(super) fn pendant_parents(n_nodes: usize, u: &[u32], v: &[u32], station: &[b
     for x in 0..n_nodes {
         let s = &mut nbr[start[x]..start[x + 1]];
         s.sort_unstable();
-        live[x] = s.iter().enumerate().filter(|&(k, y)| k == 0 || s[k - 1] != *y).count() as u32;
+        live[x] = s
+            .iter()
+            .enumerate()
+            .filter(|&(k, y)| k == 0 || s[k - 1] != *y)
+            .count() as u32;
     }
     let mut parent = vec![NONE; n_nodes];
     let mut gone = vec![false; n_nodes];

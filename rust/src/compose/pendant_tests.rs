@@ -22,7 +22,17 @@ fn the_stripped_nodes_are_the_station_free_trees() {
             v.push(a);
         }
     };
-    for (a, b) in [(0, 1), (1, 2), (2, 3), (3, 0), (0, 4), (4, 5), (5, 6), (0, 7), (7, 8)] {
+    for (a, b) in [
+        (0, 1),
+        (1, 2),
+        (2, 3),
+        (3, 0),
+        (0, 4),
+        (4, 5),
+        (5, 6),
+        (0, 7),
+        (7, 8),
+    ] {
         road(a, b, true);
     }
     road(2, 9, false);
@@ -160,7 +170,11 @@ fn pruning_pendant_trees_changes_no_optimum() {
                         "case {case} {a}->{b} {obj:?}: {p} vs {q}"
                     );
                 }
-                if r1.nodes.iter().any(|&x| with.pendant[with.inside(x)] != NONE) {
+                if r1
+                    .nodes
+                    .iter()
+                    .any(|&x| with.pendant[with.inside(x)] != NONE)
+                {
                     inside += 1;
                 }
                 // the route flown through chains is a walk of services, hop by hop, with the
