@@ -351,3 +351,97 @@ impl Ord for Key2 {
             .then_with(|| o.2.cmp(&self.2))
     }
 }
+
+/// A 4-ary max-heap (the greatest by `Ord` first, as [`std::collections::BinaryHeap`]; the
+/// keys above order the least key greatest). The label search's heap holds up to millions of
+/// entries: four children a level halve the levels, and so the cache misses, of a pop. Any
+/// correct heap pops a strict total order (the label id breaks every tie) in the same sequence,
+/// so the search is the same.
+pub(super) struct QuadHeap<T> {
+    data: Vec<T>,
+}
+
+impl<T: Ord + Copy> QuadHeap<T> {
+    pub(super) fn new() -> Self {
+        QuadHeap { data: Vec::new() }
+    }
+
+    pub(super) fn push(&mut self, x: T) {
+        let mut i = self.data.len();
+        self.data.push(x);
+        while i > 0 {
+            let p = (i - 1) / 4;
+            if self.data[p] >= x {
+                break;
+            }
+            self.data[i] = self.data[p];
+            i = p;
+        }
+        self.data[i] = x;
+    }
+
+    pub(super) fn pop(&mut self) -> Option<T> {
+        let last = self.data.pop()?;
+        if self.data.is_empty() {
+            return Some(last);
+        }
+        let top = self.data[0];
+        let len = self.data.len();
+        let mut i = 0;
+        loop {
+            let c = 4 * i + 1;
+            if c >= len {
+                break;
+            }
+            let mut m = c;
+            for k in c + 1..(c + 4).min(len) {
+                if self.data[k] > self.data[m] {
+                    m = k;
+                }
+            }
+            if self.data[m] <= last {
+                break;
+            }
+            self.data[i] = self.data[m];
+            i = m;
+        }
+        self.data[i] = last;
+        Some(top)
+    }
+
+    pub(super) fn extend(&mut self, xs: impl IntoIterator<Item = T>) {
+        for x in xs {
+            self.push(x);
+        }
+    }
+}
+
+#[cfg(test)]
+mod heap_tests {
+    use super::{Key2, QuadHeap};
+    use std::collections::BinaryHeap;
+
+    /// The 4-ary heap pops what `BinaryHeap` pops, in the same order, with pushes and pops
+    /// interleaved and equal keys broken by the id.
+    #[test]
+    fn quad_heap_pops_as_the_binary_heap() {
+        let mut rnd = crate::testutil::Rng(0x9E37_79B9_7F4A_7C15);
+        let (mut a, mut b) = (QuadHeap::new(), BinaryHeap::new());
+        let mut id = 0u32;
+        for round in 0..20_000 {
+            if rnd.below(3) > 0 || round < 50 {
+                let k = Key2(rnd.below(40) as f64, rnd.below(3) as f64, id);
+                id += 1;
+                a.push(k);
+                b.push(k);
+            } else {
+                let (x, y) = (a.pop(), b.pop());
+                assert_eq!(x.map(|k| k.2), y.map(|k| k.2));
+            }
+        }
+        while let Some(y) = b.pop() {
+            assert_eq!(a.pop().map(|k| k.2), Some(y.2));
+        }
+        assert!(a.pop().is_none());
+    }
+}

@@ -2,11 +2,10 @@
 //! an incumbent from the baselines, and the per-label lower bound (`docs/compose.md`, "Bounds").
 
 use std::cell::{OnceCell, RefCell};
-use std::collections::BinaryHeap;
 use std::time::Instant;
 
 use super::bounds::{makespan_lb, Scratch};
-use super::labels::{Arena, Key2, Lists, Step, CHARGE, FREE, FREE_CODE, NONE};
+use super::labels::{Arena, Key2, Lists, QuadHeap, Step, CHARGE, FREE, FREE_CODE, NONE};
 use super::network::Composer;
 use super::options::{Limits, RouteObjective};
 use super::rotation::Actions;
@@ -384,7 +383,7 @@ impl Composer {
             .map_or(f64::INFINITY, |r| primary(r) * (1.0 + 1e-9) + 1e-9);
         let mut ar = Arena::new(n);
         let mut lists = Lists::new(self.n_nodes);
-        let mut heap: BinaryHeap<Key2> = BinaryHeap::new();
+        let mut heap: QuadHeap<Key2> = QuadHeap::new();
         let key = |ar: &Arena, l: u32| -> Option<Key2> {
             let lab = &ar.labels[l as usize];
             self.lower_bound(h, objective, lab.node as usize, lab.t, lab.e, ar.battery(l))
