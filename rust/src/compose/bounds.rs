@@ -30,8 +30,10 @@ use std::sync::{Mutex, OnceLock};
 
 use rayon::prelude::*;
 
+use super::contract::Contracted;
 use super::labels::{Key1, NONE};
 use super::network::Composer;
+use super::network::Reverse;
 use crate::error::{Cancel, CoreError};
 
 /// A lower bound on the optimal makespan of `jobs` (s) on `pads` identical pads, cheap enough to
@@ -102,6 +104,17 @@ pub(crate) struct StationGraph {
     /// False when the graph went over `Options::station_graph_max_entries` (then it is empty
     /// and the search uses the other bounds only).
     pub(crate) enabled: bool,
+    /// Per node: a vertex of the contracted network (`contract.rs`); the others take their
+    /// bounds from the vertices their flights reach.
+    vertex: Vec<bool>,
+}
+
+impl StationGraph {
+    /// Whether node `x` has entries of its own (a vertex of the contracted network).
+    #[inline]
+    pub(crate) fn is_vertex(&self, x: usize) -> bool {
+        self.vertex[x]
+    }
 }
 
 /// `x` as f32, rounded down.
@@ -171,6 +184,19 @@ impl Composer {
         w: impl Fn(usize) -> f64,
         allowed: impl Fn(usize) -> bool,
     ) {
+        self.reverse_on(&self.rev, sc, init, limit, w, allowed)
+    }
+
+    /// [`Composer::reverse_limited`] over the reverse adjacency `rev`.
+    fn reverse_on(
+        &self,
+        rev: &Reverse,
+        sc: &mut Scratch,
+        init: &[(usize, f64)],
+        limit: f64,
+        w: impl Fn(usize) -> f64,
+        allowed: impl Fn(usize) -> bool,
+    ) {
         sc.clear();
         for &(z, d0) in init {
             if d0 < sc.dist[z] {
@@ -186,7 +212,6 @@ impl Composer {
             if d > sc.dist[x] {
                 continue;
             }
-            let rev = &self.rev;
             for r in rev.indptr[x]..rev.indptr[x + 1] {
                 let y = rev.from[r] as usize;
                 let nd = d + w(r);
@@ -202,7 +227,14 @@ impl Composer {
     }
 
     /// The reverse region of station `dst` (see [`StationGraph`]).
-    fn region(&self, dst: usize, sc: &mut Scratch, energy: &mut [f64], smallest: &[f64]) -> Region {
+    fn region(
+        &self,
+        rev: &Reverse,
+        dst: usize,
+        sc: &mut Scratch,
+        energy: &mut [f64],
+        smallest: &[f64],
+    ) -> Region {
         let n = self.n_drones;
         // energy[x * n + i]: drone i's least energy from x to dst (INF beyond a full battery)
         let mut first: Vec<u32> = vec![];
@@ -213,7 +245,7 @@ impl Composer {
         for i in 0..n {
             let lim = self.full_j[i] * (1.0 + 1e-9);
             let allowed = |y: usize| i == 0 || reach[y];
-            self.reverse_limited(sc, &[(dst, 0.0)], lim, |r| self.rev.drone(i)[r], allowed);
+            self.reverse_on(rev, sc, &[(dst, 0.0)], lim, |r| rev.drone(i)[r], allowed);
             if i == 0 {
                 first.extend_from_slice(&sc.touched);
             }
@@ -231,11 +263,12 @@ impl Composer {
         // over the pads, so a leg costs at least the least sum of t_s + e_s / (k P) over a path
         // (this one sees the trade of a slower path for less charging)
         let kp = k.max(1) as f64 * p;
-        self.reverse_limited(
+        self.reverse_on(
+            rev,
             sc,
             &[(dst, 0.0)],
             f64::INFINITY,
-            |r| self.rev.time[r] + self.rev.energy[r] / kp,
+            |r| rev.time[r] + rev.energy[r] / kp,
             ok,
         );
         for &x in &sc.touched {
@@ -247,18 +280,19 @@ impl Composer {
         // the services of the ceil(n / k) smallest drone energies (`smallest`, when usable)
         let c = n.div_ceil(k.max(1));
         if !smallest.is_empty() {
-            self.reverse_limited(
+            self.reverse_on(
+                rev,
                 sc,
                 &[(dst, 0.0)],
                 f64::INFINITY,
-                |r| self.rev.time[r] + smallest[r * (n + 1) + c] / p,
+                |r| rev.time[r] + smallest[r * (n + 1) + c] / p,
                 ok,
             );
             for &x in &sc.touched {
                 sc.aux2[x as usize] = sc.dist[x as usize];
             }
         }
-        self.reverse_limited(sc, &[(dst, 0.0)], f64::INFINITY, |r| self.rev.time[r], ok);
+        self.reverse_on(rev, sc, &[(dst, 0.0)], f64::INFINITY, |r| rev.time[r], ok);
         let mut jobs = vec![0.0; n];
         let mut st = vec![];
         let mut other = vec![];
@@ -358,25 +392,20 @@ impl Composer {
                 .filter(|&x| self.is_station(x))
                 .map(|x| x as u32)
                 .collect();
-            // per flyable service (in reverse edge order), prefix sums of its drone energies in
-            // ascending order (usable when no drone flies a service of positive length for
-            // nothing: every job is then > 0)
-            let m = self.rev.svc.len();
-            let mut smallest = vec![0.0; m * (n + 1)];
-            let mut usable = true;
-            let mut e = vec![0.0; n];
-            for (r, &s) in self.rev.svc.iter().enumerate() {
-                let s = s as usize;
-                e.copy_from_slice(self.e_bound(s));
-                e.sort_unstable_by(f64::total_cmp);
-                usable &= self.time_s[s] == 0.0 || e[0] > 0.0;
-                for i in 0..n {
-                    smallest[r * (n + 1) + i + 1] = smallest[r * (n + 1) + i] + e[i];
-                }
-            }
-            if !usable {
-                smallest.clear();
-            }
+            // the network the regions search: its vertices joined by the flights through the
+            // chains (contract.rs), with per edge the prefix sums of its drone energies in
+            // ascending order, summed over its services (usable when no drone flies a service
+            // of positive length for nothing: every job is then > 0)
+            let bound_fly = match &self.rot {
+                None => &self.flyable,
+                Some(r) => &r.flyable,
+            };
+            let Contracted {
+                rev,
+                smallest,
+                vertex,
+            } = self.contracted(bound_fly);
+            let usable = !smallest.is_empty() || rev.svc.is_empty();
             // a memory budget: past it the graph is dropped and the bounds are not used
             let used = AtomicUsize::new(0);
             let budget = self.options.station_graph_max_entries();
@@ -388,7 +417,7 @@ impl Composer {
                         if used.load(AtomicOrdering::Relaxed) > budget || cancel.is_cancelled() {
                             return (vec![], 0);
                         }
-                        let r = self.region(s as usize, sc, en, &smallest);
+                        let r = self.region(&rev, s as usize, sc, en, &smallest);
                         used.fetch_add(r.0.len(), AtomicOrdering::Relaxed);
                         r
                     },
@@ -454,6 +483,7 @@ impl Composer {
                 x_comb2,
                 smallest_ok: false,
                 enabled,
+                vertex,
             };
             g.smallest_ok = usable;
             Ok(g)
@@ -518,6 +548,9 @@ impl Composer {
     ///   smallest of its deficits over `P_max` (INF when `comb2` is not usable).
     pub(crate) fn node_stop_bounds(&self, hs: &[f64], x: usize) -> [f64; 4] {
         let g = self.station_graph();
+        if !g.is_vertex(x) {
+            return self.derived_stop_bounds(hs, x);
+        }
         let mut out = [f64::INFINITY; 4];
         for j in g.x_start[x]..g.x_start[x + 1] {
             let d = hs[g.x_st[j] as usize];

@@ -39,6 +39,7 @@
 //! * `search.rs`: the exact label-setting search and its per-label lower bound;
 //! * `baselines.rs`: the two Dijkstra baselines;
 //! * `bounds.rs`: the station graph and its stop-aware bounds, [`makespan_lb`];
+//! * `contract.rs`: the station graph's network with its chains contracted;
 //! * `pendant.rs`: the pendant trees without a station, which the search enters only on the
 //!   way out of its source or into its target;
 //! * `route.rs`: [`Route`], [`Stop`], [`Status`] and the reconstruction of a label chain;
@@ -46,6 +47,7 @@
 
 mod baselines;
 mod bounds;
+mod contract;
 mod labels;
 mod network;
 mod options;

@@ -191,7 +191,7 @@ pub(super) struct Reverse {
 
 impl Reverse {
     #[allow(clippy::too_many_arguments)]
-    fn new(
+    pub(super) fn new(
         nn: usize,
         n: usize,
         rindptr: &[usize],
@@ -239,7 +239,7 @@ impl Reverse {
     }
 }
 
-fn csr(n_nodes: usize, keys: &[u32]) -> (Vec<usize>, Vec<u32>) {
+pub(super) fn csr(n_nodes: usize, keys: &[u32]) -> (Vec<usize>, Vec<u32>) {
     let mut indptr = vec![0usize; n_nodes + 1];
     for &k in keys {
         indptr[k as usize + 1] += 1;

@@ -1,5 +1,5 @@
-//! Tests of the pendant-tree pruning (`pendant.rs`): which nodes are stripped, and that the
-//! search with the pruning gives the same optimum as the search without it.
+//! Tests of the pendant-tree pruning and the chains (`pendant.rs`, `contract.rs`): which nodes
+//! are stripped, and that the search with them gives the same optimum as the search without.
 
 use super::labels::NONE;
 use super::pendant::pendant_parents;
@@ -64,7 +64,7 @@ fn the_stripped_nodes_are_the_station_free_trees() {
 #[test]
 fn pruning_pendant_trees_changes_no_optimum() {
     let mut rnd = xorshift(31337u64);
-    let (mut compared, mut inside, mut through) = (0, 0, 0);
+    let (mut compared, mut inside, mut through, mut derived) = (0, 0, 0, 0);
     let (mut labels_with, mut labels_without) = (0, 0);
     for case in 0..4 {
         let mut net: Net = multi_stop_grid(case, &mut rnd);
@@ -177,6 +177,11 @@ fn pruning_pendant_trees_changes_no_optimum() {
                 {
                     inside += 1;
                 }
+                // a source off the vertices that must charge takes its stop-aware bounds from
+                // the vertices its flights reach (contract.rs)
+                if !with.station_graph().is_vertex(with.inside(a)) && !r1.stops.is_empty() {
+                    derived += 1;
+                }
                 // the route flown through chains is a walk of services, hop by hop, with the
                 // batteries of its hops
                 assert_eq!(r1.nodes.len(), r1.services.len() + 1);
@@ -202,6 +207,10 @@ fn pruning_pendant_trees_changes_no_optimum() {
     assert!(compared >= 100, "{compared}");
     assert!(inside >= 30, "{inside} routes through stripped nodes");
     assert!(through >= 30, "{through} hops through chain nodes");
+    assert!(
+        derived >= 10,
+        "{derived} charging routes from sources off the vertices"
+    );
     assert!(
         labels_with < labels_without,
         "{labels_with} labels against {labels_without}"
