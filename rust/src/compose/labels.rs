@@ -44,6 +44,7 @@ impl Composer {
         // the rotation cost (s): a label whose assignment differs from another's may need one
         // more reassignment than it (docs/compose.md, "Rotation in flight"); 0 without
         let rot = (self.options.rotation_s(), step.code);
+        let plain = !energy && rot.0 == 0.0;
         let slot = lists.slot_of(node);
         let Lists {
             lists: all, doomed, ..
@@ -62,14 +63,15 @@ impl Composer {
         for blk in (0..len.div_ceil(8)).rev() {
             let k0 = blk * 8;
             let m = (len - k0).min(8);
-            let (os, ot, oe, oc) = (
-                &list.sum[k0..k0 + m],
-                &list.t[k0..k0 + m],
-                &list.e[k0..k0 + m],
-                &list.code[k0..k0 + m],
-            );
-            // a constant trip count for full blocks, so the compiler vectorises them
-            let (mut dom, mut rem) = if m == 8 {
+            let (os, ot) = (&list.sum[k0..k0 + m], &list.t[k0..k0 + m]);
+            let (oe, oc) = (&list.e[k0..k0 + m], &list.code[k0..k0 + m]);
+            // a constant trip count for full blocks, so the compiler vectorises them; the
+            // objective time with no rotation cost reads only the sums and times
+            let (mut dom, mut rem) = if plain && m == 8 {
+                block_masks_t(&os[..8], &ot[..8], (sum, t))
+            } else if plain {
+                block_masks_t(os, ot, (sum, t))
+            } else if m == 8 {
                 block_masks(
                     &os[..8],
                     &ot[..8],
@@ -159,6 +161,18 @@ fn block_masks(
         let pen_new = if same | (code == FREE_CODE) { 0.0 } else { r };
         dom |= (((os[j] >= sum) & (ot[j] + pen_old <= t) & a) as u32) << j;
         rem |= (((sum >= os[j]) & (t + pen_new <= ot[j]) & b) as u32) << j;
+    }
+    (dom, rem)
+}
+
+/// [`block_masks`] for the objective time with no rotation cost: battery sum and time only
+/// (the same masks: energy plays no part, and every penalty is 0).
+#[inline(always)]
+fn block_masks_t(os: &[f64], ot: &[f64], (sum, t): (f64, f64)) -> (u32, u32) {
+    let (mut dom, mut rem) = (0u32, 0u32);
+    for j in 0..os.len() {
+        dom |= (((os[j] >= sum) & (ot[j] <= t)) as u32) << j;
+        rem |= (((sum >= os[j]) & (t <= ot[j])) as u32) << j;
     }
     (dom, rem)
 }
