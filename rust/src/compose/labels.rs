@@ -60,18 +60,45 @@ impl Composer {
         // (from the same expansions), and a dominated label ends the scan.
         doomed.clear();
         let len = list.sum.len();
-        for blk in (0..len.div_ceil(8)).rev() {
+        // the objective time with no rotation cost: the sums and times as f32 (rounded to
+        // nearest, which keeps every >= and <=, so the masks miss no dominance), 16 labels a
+        // block; a label that passes is tested exactly (time, then the batteries, whose
+        // componentwise >= implies the sum's)
+        let blocks = if plain { 0 } else { len.div_ceil(8) };
+        if plain {
+            let (s32, t32) = (sum as f32, t as f32);
+            for blk in (0..len.div_ceil(16)).rev() {
+                let k0 = blk * 16;
+                let m = (len - k0).min(16);
+                let (os, ot) = (&list.sum32[k0..k0 + m], &list.t32[k0..k0 + m]);
+                let (mut dom, mut rem) = if m == 16 {
+                    block_masks_t(&os[..16], &ot[..16], (s32, t32))
+                } else {
+                    block_masks_t(os, ot, (s32, t32))
+                };
+                while dom != 0 {
+                    let k = k0 + dom.trailing_zeros() as usize;
+                    dom &= dom - 1;
+                    if list.t[k] <= t && geq(&list.bat[k * n..(k + 1) * n], bat) {
+                        return None;
+                    }
+                }
+                while rem != 0 {
+                    let k = k0 + rem.trailing_zeros() as usize;
+                    rem &= rem - 1;
+                    if t <= list.t[k] && geq(bat, &list.bat[k * n..(k + 1) * n]) {
+                        doomed.push(k as u32);
+                    }
+                }
+            }
+        }
+        for blk in (0..blocks).rev() {
             let k0 = blk * 8;
             let m = (len - k0).min(8);
             let (os, ot) = (&list.sum[k0..k0 + m], &list.t[k0..k0 + m]);
             let (oe, oc) = (&list.e[k0..k0 + m], &list.code[k0..k0 + m]);
-            // a constant trip count for full blocks, so the compiler vectorises them; the
-            // objective time with no rotation cost reads only the sums and times
-            let (mut dom, mut rem) = if plain && m == 8 {
-                block_masks_t(&os[..8], &ot[..8], (sum, t))
-            } else if plain {
-                block_masks_t(os, ot, (sum, t))
-            } else if m == 8 {
+            // a constant trip count for full blocks, so the compiler vectorises them
+            let (mut dom, mut rem) = if m == 8 {
                 block_masks(
                     &os[..8],
                     &ot[..8],
@@ -165,10 +192,10 @@ fn block_masks(
     (dom, rem)
 }
 
-/// [`block_masks`] for the objective time with no rotation cost: battery sum and time only
-/// (the same masks: energy plays no part, and every penalty is 0).
+/// [`block_masks`] for the objective time with no rotation cost (energy plays no part, and
+/// every penalty is 0), on the sums and times as f32.
 #[inline(always)]
-fn block_masks_t(os: &[f64], ot: &[f64], (sum, t): (f64, f64)) -> (u32, u32) {
+fn block_masks_t(os: &[f32], ot: &[f32], (sum, t): (f32, f32)) -> (u32, u32) {
     let (mut dom, mut rem) = (0u32, 0u32);
     for j in 0..os.len() {
         dom |= (((os[j] >= sum) & (ot[j] <= t)) as u32) << j;
@@ -194,6 +221,9 @@ struct NodeList {
     sum: Vec<f64>,
     t: Vec<f64>,
     e: Vec<f64>,
+    /// The sums and times as f32, rounded to nearest (the filter of the objective time).
+    sum32: Vec<f32>,
+    t32: Vec<f32>,
     /// The rotation code per label ([`Step::code`]).
     code: Vec<u64>,
     /// The battery vectors, `n` per label.
@@ -205,6 +235,8 @@ impl NodeList {
     fn push(&mut self, sum: f64, t: f64, e: f64, code: u64, bat: &[f64], id: u32) {
         self.sum.push(sum);
         self.t.push(t);
+        self.sum32.push(sum as f32);
+        self.t32.push(t as f32);
         self.e.push(e);
         self.code.push(code);
         self.bat.extend_from_slice(bat);
@@ -219,6 +251,8 @@ impl NodeList {
         self.bat.truncate(last * n);
         self.sum.swap_remove(k);
         self.t.swap_remove(k);
+        self.sum32.swap_remove(k);
+        self.t32.swap_remove(k);
         self.e.swap_remove(k);
         self.code.swap_remove(k);
         self.id.swap_remove(k);
