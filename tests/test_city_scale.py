@@ -390,3 +390,47 @@ def test_recorded_million_node_run_supports_the_claims() -> None:
             f"peaked at {row['peak_rss_mb_after_prepare'] / 1000:.1f} GB" in text
     assert f"{row['station_legs']:,}" in doc
     assert f"{row['networkx_dijkstra']['mean_ms'] / 1000:.2f} s a request" in doc
+
+
+def test_recorded_chain_runs_support_the_claims() -> None:
+    """docs/compose.md ("Pendant trees, U-turns and chains"), measured, not re-run here: the
+    1,000 Porto answers are 0.2.0's, request by request, with none at a cap; side by side, the
+    two builds give the same statuses and delivery times with fewer labels; the Copenhagen
+    answers are the same; and the text quotes the recorded numbers."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "city_scale"
+    doc = " ".join((root / "docs" / "compose.md").read_text().split())
+    new = json.loads((d / "porto_1000_exact_chains.json").read_text())
+    v020 = json.loads((d / "porto_1000_answers_v0.2.0.json").read_text())
+    cmp = compare_answers(new, v020)
+    assert cmp["compared"] == 1000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert new["exact"]["status"]["label limit"] == 0 and new["exact"]["proven_optimal"] == 994
+    assert f"{new['exact']['ms_per_request']:.0f} ms a request in the batch" in doc
+    base = json.loads((d / "porto_72_paired_chains_base.json").read_text())
+    this = json.loads((d / "porto_72_paired_chains_new.json").read_text())
+    for kind in ("light", "heavy"):
+        assert base[kind]["index"] == this[kind]["index"]
+        assert base[kind]["status"] == this[kind]["status"]
+        np.testing.assert_array_equal(base[kind]["total_time_s"], this[kind]["total_time_s"])
+        assert sum(this[kind]["labels"]) < sum(base[kind]["labels"])
+        assert all(a <= b for a, b in zip(this[kind]["labels"], base[kind]["labels"]))
+    for run, name in ((base, "`b402bf8`"), (this, "this version")):
+        row = (f"| {name} | {run['prepare_s']:.2f} s | {run['light']['wall_s']:.2f} s | "
+               f"{run['heavy']['wall_s']:.2f} s | {sum(run['light']['labels']):,} and "
+               f"{sum(run['heavy']['labels']):,} |")
+        assert row in doc, row
+    cb = json.loads((d / "copenhagen_10000_paired_chains_base.json").read_text())
+    cn = json.loads((d / "copenhagen_10000_paired_chains_new.json").read_text())
+    cmp = compare_answers(cn, cb)
+    assert cmp["compared"] == 10_000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert f"{cn['exact']['batch_s']:.1f} s against {cb['exact']['batch_s']:.1f} s" in doc
+    prep = json.loads((d / "porto_prepare_alternating_contracted.json").read_text())["runs"]
+    pn = [r["prepare_s"] for r in prep if r["build"] == "this version"]
+    pb = [r["prepare_s"] for r in prep if r["build"] == "base"]
+    assert len(pn) == len(pb) == 2 and max(pn) < min(pb)
+    assert f"{min(pn):.2f}-{max(pn):.2f} s against {min(pb):.2f}-{max(pb):.2f} s" in doc

@@ -336,7 +336,10 @@ impl Composer {
         st.extend(other);
         (st, n_st)
     }
+}
 
+/// The station graph: its build, its cache, and the bounds read from it.
+impl Composer {
     /// The station graph, built on first use (rayon over the stations) and kept.
     pub(crate) fn station_graph(&self) -> &StationGraph {
         self.station_graph_with(&Cancel::new())

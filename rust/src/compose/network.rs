@@ -573,7 +573,10 @@ impl Composer {
         }
         Ok(c)
     }
+}
 
+/// The composer's sizes, arrays and per-node helpers.
+impl Composer {
     pub fn n_nodes(&self) -> usize {
         self.n_nodes
     }

@@ -12,8 +12,15 @@
 //! up to the rest of the network, or down from it to `t`: the nodes on their chains of parents.
 //! The search ([`Composer::search_loop`]) enters no other stripped node.
 //!
-//! On Porto's drive network (62,764 nodes, 10 % stations) about a fifth of the nodes are
-//! stripped (`docs/compose.md`, "Pendant trees").
+//! The search also flies no U-turn right after a flight (flying straight back, with no charge
+//! between, is such an excursion too), and so a label at a *chain node* (two neighbours, no
+//! station) has one move: [`chain_next`] gives it, and the search flies a whole chain in one
+//! step. Dominance stays sound without the U-turn: when a label that may not turn back dominates
+//! one that may, its parent dominates the state after the turn, and so on back along its
+//! ancestry to a label that may take the move (the start and a charge may take any).
+//!
+//! On Porto's drive network (62,764 nodes, 10 % stations) 17.6 % of the nodes are stripped and
+//! 19.8 % more are chain nodes (`docs/compose.md`, "Pendant trees, U-turns and chains").
 
 use super::labels::{CHARGE, NONE};
 use super::network::Composer;
