@@ -57,6 +57,18 @@ fn the_stripped_nodes_are_the_station_free_trees() {
     );
 }
 
+/// A road `a - b` of `len` m: its two services, each with a random wind (up to 12 m/s) and
+/// direction code.
+fn road(net: &mut Net, a: i64, b: i64, len: f64, rnd: &mut impl FnMut() -> u64) {
+    net.u.extend([a, b]);
+    net.v.extend([b, a]);
+    net.l.extend([len, len]);
+    for _ in 0..2 {
+        net.w.push((rnd() % 120) as f64 / 10.0);
+        net.d.push((rnd() % 3) as i64);
+    }
+}
+
 /// Random multi-stop grids with random trees hung from them (some with a station inside, whose
 /// paths are then kept) and paths of new nodes between random nodes (chains): the search with the pruning gives every request's optimum, status and
 /// proof as the search without it, for sources and targets inside the trees too, both
@@ -75,13 +87,7 @@ fn pruning_pendant_trees_changes_no_optimum() {
             let b = net.n as i64;
             net.n += 1;
             let len = 300.0 + (rnd() % 900) as f64;
-            net.u.extend([a, b]);
-            net.v.extend([b, a]);
-            net.l.extend([len, len]);
-            for _ in 0..2 {
-                net.w.push((rnd() % 120) as f64 / 10.0);
-                net.d.push((rnd() % 3) as i64);
-            }
+            road(&mut net, a, b, len, &mut rnd);
             let st = rnd() % 100 < 8;
             net.pads.push(if st { 1 + (rnd() % 2) as i64 } else { 0 });
             net.pw.push(if st { 80.0 } else { f64::NAN });
@@ -99,13 +105,7 @@ fn pruning_pendant_trees_changes_no_optimum() {
                     net.pw.push(f64::NAN);
                 }
                 let len = 200.0 + (rnd() % 500) as f64;
-                net.u.extend([prev, next]);
-                net.v.extend([next, prev]);
-                net.l.extend([len, len]);
-                for _ in 0..2 {
-                    net.w.push((rnd() % 120) as f64 / 10.0);
-                    net.d.push((rnd() % 3) as i64);
-                }
+                road(&mut net, prev, next, len, &mut rnd);
                 prev = next;
             }
         }
