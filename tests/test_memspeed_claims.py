@@ -137,3 +137,37 @@ def test_avx512_probe_table_is_the_recorded_output() -> None:
         ad = [b.split("Adaptive: best ")[1].split(" ms")[0] for b in mine]
         fx = [b.split("Fixed: best ")[1].split(" ms")[0] for b in mine]
         assert f"| {label} | {', '.join(ad)} ms | {', '.join(fx)} ms |" in DOC, build
+
+
+def test_paired_rounds_are_the_recorded_runs() -> None:
+    """The table of "Paired rounds": every cell recomputed from the eight raw runs (each ratio
+    the median of the per-round ratios the bench stored), the verdicts the bench stored, and the
+    doc's claim that every target holds in every run, paired, but not unpaired."""
+    files = [f"memspeed_paired_only_2026-12-15_run{i}.json" for i in range(1, 6)]
+    files += [f"memspeed_paired_2026-12-15_run{i}.json" for i in range(1, 4)]
+    held, unpaired_sweeps = 0, []
+    for run, name in enumerate(files, start=1):
+        data = json.loads((ROOT / "docs" / "memspeed" / name).read_text())
+        m = {b["name"]: b for b in data["benchmarks"]}
+        cells, ok = [], []
+        for mode in ("adaptive", "fixed"):
+            info = m[f"test_memspeed_10m_paired[{mode}]"]["extra_info"]
+            for impl, limit in (("default", 2.0), ("out", 1.5)):
+                t = info["targets"][impl]
+                assert t["ratio"] == info["paired_ratio"][impl]
+                cells.append(f"{t['ratio']:.2f}x")
+                ok.append(t["holds"] == (t["ratio"] <= limit) and t["holds"])
+        for mode in ("adaptive", "fixed"):
+            info = m[f"test_porto_sweep_100_paired[{mode}]"]["extra_info"]
+            cells.append(f"{info['paired_speedup']:.2f}x")
+            ok.append(info["paired_speedup"] >= 5.0)
+        row = f"| {run} | " + " | ".join(cells) + " |"
+        assert row in DOC, row
+        held += all(ok)
+        if "test_porto_sweep_100[select_x100-fixed]" in m:
+            med = {k: v["stats"]["median"] for k, v in m.items()}
+            sweep = med["test_porto_sweep_100[select_x100-fixed]"] / med["test_porto_sweep_100[aggregate_x100-fixed]"]
+            unpaired_sweeps.append(sweep)
+            assert f"{sweep:.2f}x" in DOC
+    assert held == 8 and "every target holds in all eight runs" in DOC
+    assert min(unpaired_sweeps) < 5.0 and "Fixed sweep fell under 5x once" in DOC
