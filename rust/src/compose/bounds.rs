@@ -24,16 +24,17 @@
 //! `min_S' (leg bound (x, S') + h_S(S'))` over the stations in reach of `x`.
 
 use std::cell::RefCell;
-use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 use std::sync::{Mutex, OnceLock};
 
 use rayon::prelude::*;
 
 use super::contract::Contracted;
-use super::labels::{Key1, NONE};
+use super::labels::NONE;
 use super::network::Composer;
 use super::network::Reverse;
+use super::radix::RadixHeap;
+use super::region::{LocalGraph, Region};
 use crate::error::{Cancel, CoreError};
 
 /// A lower bound on the optimal makespan of `jobs` (s) on `pads` identical pads, cheap enough to
@@ -119,7 +120,7 @@ impl StationGraph {
 
 /// `x` as f32, rounded down.
 #[inline]
-fn f32_down(x: f64) -> f32 {
+pub(super) fn f32_down(x: f64) -> f32 {
     let f = x as f32;
     if f as f64 > x {
         // f > x >= 0 here: the next f32 below a positive finite f
@@ -132,24 +133,20 @@ fn f32_down(x: f64) -> f32 {
 /// Dense scratch arrays for the Dijkstras, reset through the touched list.
 pub(super) struct Scratch {
     pub(super) dist: Vec<f64>,
-    /// Two more per-node arrays, reset by their user.
-    aux: Vec<f64>,
-    aux2: Vec<f64>,
     touched: Vec<u32>,
-    heap: BinaryHeap<Key1>,
-    /// Per node: in the region being built (every drone reaches the station); reset by `region`.
-    reach: Vec<bool>,
+    heap: RadixHeap,
+    /// Per node: its number in a region's local graph (`region.rs`), NONE outside; allocated
+    /// on first use and reset by its user.
+    pub(super) local: Vec<u32>,
 }
 
 impl Scratch {
     pub(super) fn new(n: usize) -> Scratch {
         Scratch {
             dist: vec![f64::INFINITY; n],
-            aux: vec![f64::INFINITY; n],
-            aux2: vec![f64::INFINITY; n],
             touched: vec![],
-            heap: BinaryHeap::new(),
-            reach: vec![false; n],
+            heap: RadixHeap::default(),
+            local: vec![],
         }
     }
 
@@ -166,10 +163,6 @@ impl Scratch {
         self.heap.clear();
     }
 }
-
-/// One region: (node, tau, cost, comb, comb2) per node in reach, the stations first, and how
-/// many stations lead.
-type Region = (Vec<(u32, f32, f32, f32, f32)>, u32);
 
 impl Composer {
     /// Reverse Dijkstra over flyable services with weight `w(r)` of reverse edge `r`
@@ -188,7 +181,7 @@ impl Composer {
     }
 
     /// [`Composer::reverse_limited`] over the reverse adjacency `rev`.
-    fn reverse_on(
+    pub(super) fn reverse_on(
         &self,
         rev: &Reverse,
         sc: &mut Scratch,
@@ -204,10 +197,10 @@ impl Composer {
                     sc.touched.push(z as u32);
                 }
                 sc.dist[z] = d0;
-                sc.heap.push(Key1(d0, z as u32));
+                sc.heap.push(d0, z as u32);
             }
         }
-        while let Some(Key1(d, x)) = sc.heap.pop() {
+        while let Some((d, x)) = sc.heap.pop() {
             let x = x as usize;
             if d > sc.dist[x] {
                 continue;
@@ -220,121 +213,10 @@ impl Composer {
                         sc.touched.push(y as u32);
                     }
                     sc.dist[y] = nd;
-                    sc.heap.push(Key1(nd, y as u32));
+                    sc.heap.push(nd, y as u32);
                 }
             }
         }
-    }
-
-    /// The reverse region of station `dst` (see [`StationGraph`]).
-    fn region(
-        &self,
-        rev: &Reverse,
-        dst: usize,
-        sc: &mut Scratch,
-        energy: &mut [f64],
-        smallest: &[f64],
-    ) -> Region {
-        let n = self.n_drones;
-        // energy[x * n + i]: drone i's least energy from x to dst (INF beyond a full battery)
-        let mut first: Vec<u32> = vec![];
-        // drones after the first search only the nodes every drone before them reaches (every
-        // node of a feasible leg is in the region, so the least energy inside it is still a
-        // lower bound of a leg's)
-        let mut reach = std::mem::take(&mut sc.reach);
-        for i in 0..n {
-            let lim = self.full_j[i] * (1.0 + 1e-9);
-            let allowed = |y: usize| i == 0 || reach[y];
-            self.reverse_on(rev, sc, &[(dst, 0.0)], lim, |r| rev.drone(i)[r], allowed);
-            if i == 0 {
-                first.extend_from_slice(&sc.touched);
-            }
-            for &x in &first {
-                let x = x as usize;
-                let d = sc.dist[x];
-                energy[x * n + i] = d;
-                reach[x] = (i == 0 || reach[x]) && d.is_finite();
-            }
-        }
-        let ok = |x: usize| reach[x];
-        let p = self.power_w[dst];
-        let k = self.pads[dst] as usize;
-        // travel plus node time along one path: the node time is at least the sum of the jobs
-        // over the pads, so a leg costs at least the least sum of t_s + e_s / (k P) over a path
-        // (this one sees the trade of a slower path for less charging)
-        let kp = k.max(1) as f64 * p;
-        self.reverse_on(
-            rev,
-            sc,
-            &[(dst, 0.0)],
-            f64::INFINITY,
-            |r| rev.time[r] + rev.energy[r] / kp,
-            ok,
-        );
-        for &x in &sc.touched {
-            sc.aux[x as usize] = sc.dist[x as usize];
-        }
-        let comb_nodes = sc.touched.clone();
-        // the node time is also at least the sum of the ceil(n / k) smallest jobs (some pad
-        // takes that many), a superadditive function: over a path it is at least the sum over
-        // the services of the ceil(n / k) smallest drone energies (`smallest`, when usable)
-        let c = n.div_ceil(k.max(1));
-        if !smallest.is_empty() {
-            self.reverse_on(
-                rev,
-                sc,
-                &[(dst, 0.0)],
-                f64::INFINITY,
-                |r| rev.time[r] + smallest[r * (n + 1) + c] / p,
-                ok,
-            );
-            for &x in &sc.touched {
-                sc.aux2[x as usize] = sc.dist[x as usize];
-            }
-        }
-        self.reverse_on(rev, sc, &[(dst, 0.0)], f64::INFINITY, |r| rev.time[r], ok);
-        let mut jobs = vec![0.0; n];
-        let mut st = vec![];
-        let mut other = vec![];
-        for &x in &sc.touched {
-            let xu = x as usize;
-            for i in 0..n {
-                jobs[i] = energy[xu * n + i] / p;
-            }
-            let tau = sc.dist[xu];
-            let m2 = if smallest.is_empty() {
-                0.0
-            } else {
-                sc.aux2[xu]
-            };
-            let c = (tau + makespan_lb(&jobs, k)).max(sc.aux[xu]).max(m2) * (1.0 - 1e-10);
-            let e = (
-                x,
-                f32_down(tau),
-                f32_down(c),
-                f32_down(sc.aux[xu] * (1.0 - 1e-10)),
-                f32_down(m2 * (1.0 - 1e-10)),
-            );
-            if self.is_station(xu) && xu != dst {
-                st.push(e);
-            } else {
-                other.push(e);
-            }
-        }
-        for &x in &first {
-            for i in 0..n {
-                energy[x as usize * n + i] = f64::INFINITY;
-            }
-            reach[x as usize] = false;
-        }
-        sc.reach = reach;
-        for &x in &comb_nodes {
-            sc.aux[x as usize] = f64::INFINITY;
-            sc.aux2[x as usize] = f64::INFINITY;
-        }
-        let n_st = st.len() as u32;
-        st.extend(other);
-        (st, n_st)
     }
 }
 
@@ -390,7 +272,6 @@ impl Composer {
     fn build_station_graph(&self, cancel: &Cancel) -> Result<StationGraph, CoreError> {
         {
             let nn = self.n_nodes;
-            let n = self.n_drones;
             let stations: Vec<u32> = (0..nn)
                 .filter(|&x| self.is_station(x))
                 .map(|x| x as u32)
@@ -415,12 +296,12 @@ impl Composer {
             let per: Vec<Region> = stations
                 .par_iter()
                 .map_init(
-                    || (Scratch::new(nn), vec![f64::INFINITY; nn * n]),
-                    |(sc, en), &s| {
+                    || (Scratch::new(nn), LocalGraph::default()),
+                    |(sc, lg), &s| {
                         if used.load(AtomicOrdering::Relaxed) > budget || cancel.is_cancelled() {
                             return (vec![], 0);
                         }
-                        let r = self.region(&rev, s as usize, sc, en, &smallest);
+                        let r = self.region(&rev, s as usize, sc, lg, &smallest);
                         used.fetch_add(r.0.len(), AtomicOrdering::Relaxed);
                         r
                     },
@@ -502,17 +383,17 @@ impl Composer {
         let g = self.station_graph();
         let n = self.n_drones;
         let mut hs = vec![f64::INFINITY; g.station.len()];
-        let mut heap = BinaryHeap::new();
+        let mut heap = RadixHeap::default();
         for (k, &s) in g.station.iter().enumerate() {
             let x = s as usize;
             if h_t[x].is_finite()
                 && (0..n).all(|i| target_j[x * n + i] <= self.full_j[i] * (1.0 + 1e-9))
             {
                 hs[k] = h_t[x];
-                heap.push(Key1(h_t[x], k as u32));
+                heap.push(h_t[x], k as u32);
             }
         }
-        while let Some(Key1(d, k)) = heap.pop() {
+        while let Some((d, k)) = heap.pop() {
             let k = k as usize;
             if d > hs[k] {
                 continue;
@@ -522,7 +403,7 @@ impl Composer {
                 let nd = d + g.st_cost[j] as f64;
                 if nd < hs[x] {
                     hs[x] = nd;
-                    heap.push(Key1(nd, x as u32));
+                    heap.push(nd, x as u32);
                 }
             }
         }

@@ -55,6 +55,10 @@ mod pendant;
 #[cfg(test)]
 mod pendant_tests;
 mod query;
+mod radix;
+mod region;
+#[cfg(test)]
+mod region_tests;
 #[cfg(test)]
 mod reliability_tests;
 mod rotation;

@@ -1,0 +1,152 @@
+//! The region searches on the local graph (`region.rs`) against the same searches over the
+//! whole network, written out plainly: the same entries, bit for bit, the stations first.
+
+use super::bounds::{f32_down, makespan_lb, Scratch};
+use super::contract::Contracted;
+use super::network::{Composer, Reverse};
+use super::region::{LocalGraph, Region};
+use super::tests::{multi_stop_grid, xorshift};
+use crate::select::Mode;
+
+/// Station `dst`'s region by reverse Dijkstras over the whole (contracted) network, with
+/// per-node arrays over every node: the build before the local graphs.
+fn region_reference(c: &Composer, rev: &Reverse, dst: usize, smallest: &[f64]) -> Region {
+    let (nn, n) = (c.n_nodes, c.n_drones);
+    let mut sc = Scratch::new(nn);
+    let mut energy = vec![f64::INFINITY; nn * n];
+    let mut reach = vec![false; nn];
+    let mut first: Vec<u32> = vec![];
+    for i in 0..n {
+        let lim = c.full_j[i] * (1.0 + 1e-9);
+        let allowed = |y: usize| i == 0 || reach[y];
+        c.reverse_on(
+            rev,
+            &mut sc,
+            &[(dst, 0.0)],
+            lim,
+            |r| rev.drone(i)[r],
+            allowed,
+        );
+        if i == 0 {
+            first.extend_from_slice(sc.touched());
+        }
+        for &x in &first {
+            let x = x as usize;
+            energy[x * n + i] = sc.dist[x];
+            reach[x] = (i == 0 || reach[x]) && sc.dist[x].is_finite();
+        }
+    }
+    let ok = |x: usize| reach[x];
+    let (p, k) = (c.power_w[dst], c.pads[dst] as usize);
+    let kp = k.max(1) as f64 * p;
+    let run = |sc: &mut Scratch, w: &dyn Fn(usize) -> f64| {
+        c.reverse_on(rev, sc, &[(dst, 0.0)], f64::INFINITY, w, ok);
+        let mut out = vec![f64::INFINITY; nn];
+        for &x in sc.touched() {
+            out[x as usize] = sc.dist[x as usize];
+        }
+        out
+    };
+    let comb = run(&mut sc, &|r| rev.time[r] + rev.energy[r] / kp);
+    let cc = n.div_ceil(k.max(1));
+    let comb2 = if smallest.is_empty() {
+        vec![0.0; nn]
+    } else {
+        run(&mut sc, &|r| rev.time[r] + smallest[r * (n + 1) + cc] / p)
+    };
+    c.reverse_on(
+        rev,
+        &mut sc,
+        &[(dst, 0.0)],
+        f64::INFINITY,
+        |r| rev.time[r],
+        ok,
+    );
+    let (mut st, mut other) = (vec![], vec![]);
+    for &x in sc.touched() {
+        let xu = x as usize;
+        let jobs: Vec<f64> = (0..n).map(|i| energy[xu * n + i] / p).collect();
+        let tau = sc.dist[xu];
+        let cost = (tau + makespan_lb(&jobs, k)).max(comb[xu]).max(comb2[xu]) * (1.0 - 1e-10);
+        let e = (
+            x,
+            f32_down(tau),
+            f32_down(cost),
+            f32_down(comb[xu] * (1.0 - 1e-10)),
+            f32_down(comb2[xu] * (1.0 - 1e-10)),
+        );
+        if c.is_station(xu) && xu != dst {
+            st.push(e);
+        } else {
+            other.push(e);
+        }
+    }
+    let n_st = st.len() as u32;
+    st.extend(other);
+    (st, n_st)
+}
+
+/// Every station's region on random multi-stop grids, both modes, the nodes numbered as given
+/// and at random: the local graph's entries are the reference's, bit for bit (each part sorted
+/// by node: the order in which a search reaches nodes of equal distance is not fixed). One
+/// scratch and one local graph serve all the stations of a network, as in the build.
+#[test]
+fn local_regions_equal_the_whole_network_searches() {
+    let mut rnd = xorshift(2718u64);
+    let (mut regions, mut entries, mut with_comb2) = (0, 0, 0);
+    for case in 0..12 {
+        let net = multi_stop_grid(case, &mut rnd);
+        let mode = if case % 2 == 0 {
+            Mode::Adaptive
+        } else {
+            Mode::Fixed
+        };
+        let order: Option<Vec<i64>> = (case % 3 == 2).then(|| {
+            let mut o: Vec<i64> = (0..net.n as i64).collect();
+            for i in (1..o.len()).rev() {
+                o.swap(i, (rnd() % (i as u64 + 1)) as usize);
+            }
+            o
+        });
+        let c = net
+            .ordered(super::tests::rule(mode), order.as_deref())
+            .unwrap();
+        let Contracted { rev, smallest, .. } = c.contracted(&c.flyable);
+        with_comb2 += usize::from(!smallest.is_empty());
+        let mut sc = Scratch::new(c.n_nodes);
+        let mut lg = LocalGraph::default();
+        for dst in (0..c.n_nodes).filter(|&x| c.is_station(x)) {
+            let sorted = |(mut e, k): Region| {
+                e[..k as usize].sort_by_key(|x| x.0);
+                e[k as usize..].sort_by_key(|x| x.0);
+                (e, k)
+            };
+            let got = sorted(c.region(&rev, dst, &mut sc, &mut lg, &smallest));
+            let want = sorted(region_reference(&c, &rev, dst, &smallest));
+            assert_eq!(
+                got.1, want.1,
+                "case {case}, station {dst}: stations leading"
+            );
+            assert_eq!(got.0.len(), want.0.len(), "case {case}, station {dst}");
+            for (g, w) in got.0.iter().zip(&want.0) {
+                let bits = |e: &(u32, f32, f32, f32, f32)| {
+                    (
+                        e.0,
+                        e.1.to_bits(),
+                        e.2.to_bits(),
+                        e.3.to_bits(),
+                        e.4.to_bits(),
+                    )
+                };
+                assert_eq!(bits(g), bits(w), "case {case}, station {dst}");
+            }
+            regions += 1;
+            entries += want.0.len();
+        }
+    }
+    assert!(
+        regions > 200 && entries > 5_000,
+        "{regions} regions, {entries} entries"
+    );
+    assert!(with_comb2 >= 6, "comb2 used in {with_comb2} of 12 networks");
+}
