@@ -18,7 +18,7 @@ pub(super) struct RadixHeap {
     last: u64,
     /// Bit `i` set: `buckets[i]` is not empty.
     mask: u128,
-    buckets: Vec<Vec<(u64, u32)>>,
+    buckets: [Vec<(u64, u32)>; 65],
 }
 
 impl Default for RadixHeap {
@@ -26,7 +26,7 @@ impl Default for RadixHeap {
         RadixHeap {
             last: 0,
             mask: 0,
-            buckets: (0..65).map(|_| Vec::new()).collect(),
+            buckets: std::array::from_fn(|_| Vec::new()),
         }
     }
 }
