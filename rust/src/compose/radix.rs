@@ -114,7 +114,7 @@ mod tests {
             let mut id = 0u32;
             for _ in 0..2_000 {
                 let r = rnd();
-                if r % 3 != 0 || popped.len() == pushed.len() {
+                if !r.is_multiple_of(3) || popped.len() == pushed.len() {
                     let w = match r % 7 {
                         0 => 0.0,
                         1 => -0.0,
