@@ -44,7 +44,7 @@ impl Composer {
         // the rotation cost (s): a label whose assignment differs from another's may need one
         // more reassignment than it (docs/compose.md, "Rotation in flight"); 0 without
         let rot = (self.options.rotation_s(), step.code);
-        let plain = !energy && rot.0 == 0.0;
+        let plain = !energy && rot.0 == 0.0 && n <= MAX_F32_DRONES;
         let slot = lists.slot_of(node);
         let Lists {
             lists: all, doomed, ..
@@ -60,37 +60,11 @@ impl Composer {
         // (from the same expansions), and a dominated label ends the scan.
         doomed.clear();
         let len = list.sum.len();
-        // the objective time with no rotation cost: the sums and times as f32 (rounded to
-        // nearest, which keeps every >= and <=, so the masks miss no dominance), 16 labels a
-        // block; a label that passes is tested exactly (time, then the batteries, whose
-        // componentwise >= implies the sum's)
+        // the objective time with no rotation cost: an f32 filter on every component
+        // ([`scan_plain`]); the other cases below, on f64 blocks of 8
         let blocks = if plain { 0 } else { len.div_ceil(8) };
-        if plain {
-            let (s32, t32) = (sum as f32, t as f32);
-            for blk in (0..len.div_ceil(16)).rev() {
-                let k0 = blk * 16;
-                let m = (len - k0).min(16);
-                let (os, ot) = (&list.sum32[k0..k0 + m], &list.t32[k0..k0 + m]);
-                let (mut dom, mut rem) = if m == 16 {
-                    block_masks_t(&os[..16], &ot[..16], (s32, t32))
-                } else {
-                    block_masks_t(os, ot, (s32, t32))
-                };
-                while dom != 0 {
-                    let k = k0 + dom.trailing_zeros() as usize;
-                    dom &= dom - 1;
-                    if list.t[k] <= t && geq(&list.bat[k * n..(k + 1) * n], bat) {
-                        return None;
-                    }
-                }
-                while rem != 0 {
-                    let k = k0 + rem.trailing_zeros() as usize;
-                    rem &= rem - 1;
-                    if t <= list.t[k] && geq(bat, &list.bat[k * n..(k + 1) * n]) {
-                        doomed.push(k as u32);
-                    }
-                }
-            }
+        if plain && !scan_plain(list, n, t, bat, doomed) {
+            return None;
         }
         for blk in (0..blocks).rev() {
             let k0 = blk * 8;
@@ -143,6 +117,140 @@ impl Composer {
     }
 }
 
+/// The scan of the objective time with no rotation cost (see `insert`): false when a label of
+/// `list` dominates the new one (`t`, `bat`); else the positions of those the new one dominates
+/// are pushed to `doomed`. Compiled three times (baseline, AVX2, AVX-512; chosen at run time):
+/// it only compares, so every build gives the same answer.
+fn scan_plain(list: &NodeList, n: usize, t: f64, bat: &[f64], doomed: &mut Vec<u32>) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::sync::atomic::{AtomicU8, Ordering as O};
+        static ISA: AtomicU8 = AtomicU8::new(0);
+        let mut isa = ISA.load(O::Relaxed);
+        if isa == 0 {
+            isa = if crate::shared::avx512() {
+                3
+            } else if std::arch::is_x86_feature_detected!("avx2") {
+                2
+            } else {
+                1
+            };
+            ISA.store(isa, O::Relaxed);
+        }
+        // SAFETY: the CPU has the features of the build, checked above.
+        match isa {
+            3 => return unsafe { scan_plain_avx512(list, n, t, bat, doomed) },
+            2 => return unsafe { scan_plain_avx2(list, n, t, bat, doomed) },
+            _ => {}
+        }
+    }
+    scan_plain_generic::<false>(list, n, t, bat, doomed)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,popcnt,avx512f,avx512bw,avx512dq,avx512vl")]
+unsafe fn scan_plain_avx512(
+    list: &NodeList,
+    n: usize,
+    t: f64,
+    bat: &[f64],
+    doomed: &mut Vec<u32>,
+) -> bool {
+    scan_plain_generic::<true>(list, n, t, bat, doomed)
+}
+
+/// [`block_masks_f32`] in AVX-512: one compare a component for the 16 lanes, straight into a
+/// mask (ordered compares: NaN passes none, as in the scalar code).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn block_masks_f32_avx512(block: &[f32], t: f32, bat: &[f32]) -> (u32, u32) {
+    use std::arch::x86_64::{
+        _mm512_cmp_ps_mask, _mm512_loadu_ps, _mm512_set1_ps, _CMP_GE_OQ, _CMP_LE_OQ,
+    };
+    assert!(BLOCK == 16 && block.len() >= BLOCK * (bat.len() + 1));
+    let p = block.as_ptr();
+    // SAFETY: the block holds 16 lanes per component, checked above; the CPU has AVX-512F
+    unsafe {
+        let ot = _mm512_loadu_ps(p);
+        let tv = _mm512_set1_ps(t);
+        let mut dom = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(ot, tv) as u32;
+        let mut rem = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(tv, ot) as u32;
+        for (i, &b) in bat.iter().enumerate() {
+            if dom | rem == 0 {
+                break;
+            }
+            let ob = _mm512_loadu_ps(p.add((i + 1) * BLOCK));
+            let bv = _mm512_set1_ps(b);
+            dom &= _mm512_cmp_ps_mask::<_CMP_GE_OQ>(ob, bv) as u32;
+            rem &= _mm512_cmp_ps_mask::<_CMP_GE_OQ>(bv, ob) as u32;
+        }
+        (dom, rem)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn scan_plain_avx2(
+    list: &NodeList,
+    n: usize,
+    t: f64,
+    bat: &[f64],
+    doomed: &mut Vec<u32>,
+) -> bool {
+    scan_plain_generic::<false>(list, n, t, bat, doomed)
+}
+
+/// [`scan_plain`]'s body: the times and every battery as f32 (rounded to nearest, which keeps
+/// every >= and <=, so the masks miss no dominance), [`BLOCK`] labels a block, component by
+/// component ([`NodeList::b32`]), newest block first; only a label that passes them all is
+/// tested exactly (time, then the batteries). `AVX512`: the masks by
+/// [`block_masks_f32_avx512`] (only in the AVX-512 build).
+#[inline(always)]
+fn scan_plain_generic<const AVX512: bool>(
+    list: &NodeList,
+    n: usize,
+    t: f64,
+    bat: &[f64],
+    doomed: &mut Vec<u32>,
+) -> bool {
+    let geq = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
+    let t32 = t as f32;
+    let mut b32 = [0f32; MAX_F32_DRONES];
+    for (o, &b) in b32.iter_mut().zip(bat) {
+        *o = b as f32;
+    }
+    let stride = BLOCK * (n + 1);
+    for blk in (0..list.sum.len().div_ceil(BLOCK)).rev() {
+        let k0 = blk * BLOCK;
+        let block = &list.b32[blk * stride..(blk + 1) * stride];
+        #[cfg(target_arch = "x86_64")]
+        let (mut dom, mut rem) = if AVX512 {
+            // SAFETY: AVX512 is true only in the AVX-512 build, which runs on CPUs that have it
+            unsafe { block_masks_f32_avx512(block, t32, &b32[..n]) }
+        } else {
+            block_masks_f32(block, t32, &b32[..n])
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let (mut dom, mut rem) = block_masks_f32(block, t32, &b32[..n]);
+        while dom != 0 {
+            let k = k0 + dom.trailing_zeros() as usize;
+            dom &= dom - 1;
+            if list.t[k] <= t && geq(&list.bat[k * n..(k + 1) * n], bat) {
+                return false;
+            }
+        }
+        while rem != 0 {
+            let k = k0 + rem.trailing_zeros() as usize;
+            rem &= rem - 1;
+            if t <= list.t[k] && geq(bat, &list.bat[k * n..(k + 1) * n]) {
+                doomed.push(k as u32);
+            }
+        }
+    }
+    true
+}
+
 /// How a new label came to be, beyond its battery: the canonical battery vector its dominance
 /// test reads (None: the battery itself) and, in a rotating search, the assignment flown on its
 /// service (stored in the arena; `None` in the fixed assignment's searches).
@@ -192,14 +300,41 @@ fn block_masks(
     (dom, rem)
 }
 
+/// Labels per block of [`NodeList::b32`].
+const BLOCK: usize = 16;
+/// The f32 filter serves swarms of up to this many drones (larger ones take the f64 blocks).
+const MAX_F32_DRONES: usize = 16;
+
 /// [`block_masks`] for the objective time with no rotation cost (energy plays no part, and
-/// every penalty is 0), on the sums and times as f32.
+/// every penalty is 0), on one block of [`NodeList::b32`]: the times, then each drone's
+/// battery, as f32. Bit `j` of the first mask: label `j` may dominate the new label (time `<=`
+/// and every battery `>=`); of the second: the new label may dominate it. Empty lanes hold NaN,
+/// which passes no comparison.
 #[inline(always)]
-fn block_masks_t(os: &[f32], ot: &[f32], (sum, t): (f32, f32)) -> (u32, u32) {
+fn block_masks_f32(block: &[f32], t: f32, bat: &[f32]) -> (u32, u32) {
+    let lane = |c: usize| -> &[f32; BLOCK] {
+        block[c * BLOCK..(c + 1) * BLOCK]
+            .try_into()
+            .expect("a block holds BLOCK lanes per component")
+    };
     let (mut dom, mut rem) = (0u32, 0u32);
-    for j in 0..os.len() {
-        dom |= (((os[j] >= sum) & (ot[j] <= t)) as u32) << j;
-        rem |= (((sum >= os[j]) & (t <= ot[j])) as u32) << j;
+    let ot = lane(0);
+    for j in 0..BLOCK {
+        dom |= ((ot[j] <= t) as u32) << j;
+        rem |= ((t <= ot[j]) as u32) << j;
+    }
+    for (i, &b) in bat.iter().enumerate() {
+        if dom | rem == 0 {
+            break;
+        }
+        let ob = lane(i + 1);
+        let (mut d, mut r) = (0u32, 0u32);
+        for j in 0..BLOCK {
+            d |= ((ob[j] >= b) as u32) << j;
+            r |= ((b >= ob[j]) as u32) << j;
+        }
+        dom &= d;
+        rem &= r;
     }
     (dom, rem)
 }
@@ -221,9 +356,10 @@ struct NodeList {
     sum: Vec<f64>,
     t: Vec<f64>,
     e: Vec<f64>,
-    /// The sums and times as f32, rounded to nearest (the filter of the objective time).
-    sum32: Vec<f32>,
-    t32: Vec<f32>,
+    /// The times and batteries as f32, rounded to nearest (the filter of the objective time),
+    /// in blocks of [`BLOCK`] labels: block `b` holds at `b * BLOCK * (n + 1)` the times of its
+    /// labels, then drone 0's batteries, and so on; lanes past the last label hold NaN.
+    b32: Vec<f32>,
     /// The rotation code per label ([`Step::code`]).
     code: Vec<u64>,
     /// The battery vectors, `n` per label.
@@ -233,10 +369,20 @@ struct NodeList {
 
 impl NodeList {
     fn push(&mut self, sum: f64, t: f64, e: f64, code: u64, bat: &[f64], id: u32) {
+        let k = self.sum.len();
+        let n = bat.len();
+        let (blk, lane) = (k / BLOCK, k % BLOCK);
+        let stride = BLOCK * (n + 1);
+        if lane == 0 {
+            self.b32.resize((blk + 1) * stride, f32::NAN);
+        }
+        let at = blk * stride + lane;
+        self.b32[at] = t as f32;
+        for (i, &b) in bat.iter().enumerate() {
+            self.b32[at + (i + 1) * BLOCK] = b as f32;
+        }
         self.sum.push(sum);
         self.t.push(t);
-        self.sum32.push(sum as f32);
-        self.t32.push(t as f32);
         self.e.push(e);
         self.code.push(code);
         self.bat.extend_from_slice(bat);
@@ -249,10 +395,18 @@ impl NodeList {
             self.bat.copy_within(last * n..(last + 1) * n, k * n);
         }
         self.bat.truncate(last * n);
+        let stride = BLOCK * (n + 1);
+        let at = |k: usize| (k / BLOCK) * stride + k % BLOCK;
+        let (to, from) = (at(k), at(last));
+        for c in 0..=n {
+            self.b32[to + c * BLOCK] = self.b32[from + c * BLOCK];
+            self.b32[from + c * BLOCK] = f32::NAN;
+        }
+        if last % BLOCK == 0 {
+            self.b32.truncate((last / BLOCK) * stride);
+        }
         self.sum.swap_remove(k);
         self.t.swap_remove(k);
-        self.sum32.swap_remove(k);
-        self.t32.swap_remove(k);
         self.e.swap_remove(k);
         self.code.swap_remove(k);
         self.id.swap_remove(k);
