@@ -647,3 +647,88 @@ mod heap_tests {
         assert!(a.pop().is_none());
     }
 }
+
+#[cfg(test)]
+mod scan_tests {
+    use super::{scan_plain, scan_plain_generic, NodeList};
+    use crate::compose::tests::xorshift;
+
+    /// The plain dominance scan against the definition, on random lists (pushes and removals,
+    /// values that tie or differ below f32's resolution, 1-7 drones), in every build the CPU
+    /// has: the same verdict and, when the new label is kept, the same labels it dominates.
+    #[test]
+    fn every_build_scans_as_the_definition() {
+        let mut rnd = xorshift(4242);
+        let mut checked = (0, 0, 0);
+        for case in 0..400 {
+            let n = 1 + case % 7;
+            let mut list = NodeList::default();
+            let len = (rnd() % 90) as usize;
+            let val = |rnd: &mut dyn FnMut() -> u64| -> f64 {
+                let base = (rnd() % 8) as f64 * 100.0;
+                match rnd() % 4 {
+                    0 => base,
+                    1 => base + 1e-9, // the same f32, another f64
+                    _ => base + (rnd() % 1000) as f64 * 0.1,
+                }
+            };
+            for id in 0..len as u32 {
+                let bat: Vec<f64> = (0..n).map(|_| val(&mut rnd)).collect();
+                let t = val(&mut rnd);
+                list.push(bat.iter().sum(), t, 0.0, 0, &bat, id);
+                if rnd() % 5 == 0 {
+                    let k = (rnd() % list.sum.len() as u64) as usize;
+                    list.swap_remove(k, n);
+                }
+            }
+            for _ in 0..20 {
+                let bat: Vec<f64> = (0..n).map(|_| val(&mut rnd)).collect();
+                let t = val(&mut rnd);
+                let m = list.sum.len();
+                let geq = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
+                let dominated =
+                    (0..m).any(|k| list.t[k] <= t && geq(&list.bat[k * n..(k + 1) * n], &bat));
+                let mut want: Vec<u32> = (0..m as u32)
+                    .filter(|&k| {
+                        let k = k as usize;
+                        t <= list.t[k] && geq(&bat, &list.bat[k * n..(k + 1) * n])
+                    })
+                    .collect();
+                want.sort_unstable();
+                let mut runs: Vec<(&str, bool, Vec<u32>)> = vec![];
+                let mut d = vec![];
+                let kept = scan_plain_generic::<false>(&list, n, t, &bat, &mut d);
+                runs.push(("generic", kept, d));
+                let mut d = vec![];
+                runs.push(("dispatch", scan_plain(&list, n, t, &bat, &mut d), d));
+                #[cfg(target_arch = "x86_64")]
+                {
+                    if std::arch::is_x86_feature_detected!("avx2") {
+                        let mut d = vec![];
+                        // SAFETY: the CPU has AVX2
+                        let kept = unsafe { super::scan_plain_avx2(&list, n, t, &bat, &mut d) };
+                        runs.push(("avx2", kept, d));
+                    }
+                    if crate::shared::avx512() {
+                        let mut d = vec![];
+                        // SAFETY: the CPU has the AVX-512 of the build
+                        let kept = unsafe { super::scan_plain_avx512(&list, n, t, &bat, &mut d) };
+                        runs.push(("avx512", kept, d));
+                        checked.2 += 1;
+                    }
+                }
+                for (name, kept, mut d) in runs {
+                    assert_eq!(kept, !dominated, "{name}, case {case}");
+                    if kept {
+                        d.sort_unstable();
+                        assert_eq!(d, want, "{name}, case {case}");
+                    }
+                }
+                checked.0 += usize::from(dominated);
+                checked.1 += usize::from(!dominated && !want.is_empty());
+            }
+        }
+        // both outcomes are exercised, often
+        assert!(checked.0 > 500 && checked.1 > 300, "{checked:?}");
+    }
+}
