@@ -44,11 +44,15 @@ impl Composer {
         // the rotation cost (s): a label whose assignment differs from another's may need one
         // more reassignment than it (docs/compose.md, "Rotation in flight"); 0 without
         let rot = (self.options.rotation_s(), step.code);
-        let plain = !energy && rot.0 == 0.0 && n <= MAX_F32_DRONES;
+        let plain = !energy && rot.0 == 0.0 && n <= MAX_Q_DRONES;
         let slot = lists.slot_of(node);
         let Lists {
-            lists: all, doomed, ..
+            lists: all,
+            doomed,
+            scale,
+            ..
         } = lists;
+        let scale = *scale;
         let list = &all[slot];
         let geq = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
         // one pass over the node's labels (the list is an antichain of the weak dominance, so no
@@ -63,7 +67,7 @@ impl Composer {
         // the objective time with no rotation cost: an f32 filter on every component
         // ([`scan_plain`]); the other cases below, on f64 blocks of 8
         let blocks = if plain { 0 } else { len.div_ceil(8) };
-        if plain && !scan_plain(list, n, t, bat, doomed) {
+        if plain && !scan_plain(list, n, t, bat, scale, doomed) {
             return None;
         }
         for blk in (0..blocks).rev() {
@@ -112,16 +116,24 @@ impl Composer {
         if let Some(sg) = step.sigma {
             ar.sigma.extend_from_slice(sg);
         }
-        list.push(sum, t, e, step.code, bat, id);
+        list.push(sum, t, e, step.code, bat, id, scale);
         Some(id)
     }
 }
 
 /// The scan of the objective time with no rotation cost (see `insert`): false when a label of
 /// `list` dominates the new one (`t`, `bat`); else the positions of those the new one dominates
-/// are pushed to `doomed`. Compiled three times (baseline, AVX2, AVX-512; chosen at run time):
-/// it only compares, so every build gives the same answer.
-fn scan_plain(list: &NodeList, n: usize, t: f64, bat: &[f64], doomed: &mut Vec<u32>) -> bool {
+/// are pushed to `doomed`. `scale`: the lists' battery quantisation ([`quantise`]). Compiled
+/// three times (baseline, AVX2, AVX-512; chosen at run time): it only compares, so every build
+/// gives the same answer.
+fn scan_plain(
+    list: &NodeList,
+    n: usize,
+    t: f64,
+    bat: &[f64],
+    scale: f64,
+    doomed: &mut Vec<u32>,
+) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         use std::sync::atomic::{AtomicU8, Ordering as O};
@@ -139,12 +151,12 @@ fn scan_plain(list: &NodeList, n: usize, t: f64, bat: &[f64], doomed: &mut Vec<u
         }
         // SAFETY: the CPU has the features of the build, checked above.
         match isa {
-            3 => return unsafe { scan_plain_avx512(list, n, t, bat, doomed) },
-            2 => return unsafe { scan_plain_avx2(list, n, t, bat, doomed) },
+            3 => return unsafe { scan_plain_avx512(list, n, t, bat, scale, doomed) },
+            2 => return unsafe { scan_plain_avx2(list, n, t, bat, scale, doomed) },
             _ => {}
         }
     }
-    scan_plain_generic::<false>(list, n, t, bat, doomed)
+    scan_plain_generic::<false>(list, n, t, bat, scale, doomed)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -154,39 +166,10 @@ unsafe fn scan_plain_avx512(
     n: usize,
     t: f64,
     bat: &[f64],
+    scale: f64,
     doomed: &mut Vec<u32>,
 ) -> bool {
-    scan_plain_generic::<true>(list, n, t, bat, doomed)
-}
-
-/// [`block_masks_f32`] in AVX-512: one compare a component for the 16 lanes, straight into a
-/// mask (ordered compares: NaN passes none, as in the scalar code).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn block_masks_f32_avx512(block: &[f32], t: f32, bat: &[f32]) -> (u32, u32) {
-    use std::arch::x86_64::{
-        _mm512_cmp_ps_mask, _mm512_loadu_ps, _mm512_set1_ps, _CMP_GE_OQ, _CMP_LE_OQ,
-    };
-    assert!(BLOCK == 16 && block.len() >= BLOCK * (bat.len() + 1));
-    let p = block.as_ptr();
-    // SAFETY: the block holds 16 lanes per component, checked above; the CPU has AVX-512F
-    unsafe {
-        let ot = _mm512_loadu_ps(p);
-        let tv = _mm512_set1_ps(t);
-        let mut dom = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(ot, tv) as u32;
-        let mut rem = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(tv, ot) as u32;
-        for (i, &b) in bat.iter().enumerate() {
-            if dom | rem == 0 {
-                break;
-            }
-            let ob = _mm512_loadu_ps(p.add((i + 1) * BLOCK));
-            let bv = _mm512_set1_ps(b);
-            dom &= _mm512_cmp_ps_mask::<_CMP_GE_OQ>(ob, bv) as u32;
-            rem &= _mm512_cmp_ps_mask::<_CMP_GE_OQ>(bv, ob) as u32;
-        }
-        (dom, rem)
-    }
+    scan_plain_generic::<true>(list, n, t, bat, scale, doomed)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -196,43 +179,82 @@ unsafe fn scan_plain_avx2(
     n: usize,
     t: f64,
     bat: &[f64],
+    scale: f64,
     doomed: &mut Vec<u32>,
 ) -> bool {
-    scan_plain_generic::<false>(list, n, t, bat, doomed)
+    scan_plain_generic::<false>(list, n, t, bat, scale, doomed)
 }
 
-/// [`scan_plain`]'s body: the times and every battery as f32 (rounded to nearest, which keeps
-/// every >= and <=, so the masks miss no dominance), [`BLOCK`] labels a block, component by
-/// component ([`NodeList::b32`]), newest block first; only a label that passes them all is
-/// tested exactly (time, then the batteries). `AVX512`: the masks by
-/// [`block_masks_f32_avx512`] (only in the AVX-512 build).
+/// [`block_masks_q`] in AVX-512 (F for the times, BW for the batteries): one compare a
+/// component for the 32 lanes, straight into a mask (ordered compares on the times: NaN passes
+/// none, as in the scalar code).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw")]
+#[inline]
+unsafe fn block_masks_q_avx512(ts: &[f32], qs: &[u16], t: f32, q: &[u16]) -> (u32, u32) {
+    use std::arch::x86_64::{
+        _mm512_cmp_epu16_mask, _mm512_cmp_ps_mask, _mm512_loadu_epi16, _mm512_loadu_ps,
+        _mm512_set1_epi16, _mm512_set1_ps, _CMP_LE_OQ, _MM_CMPINT_NLT,
+    };
+    assert!(BLOCK == 32 && ts.len() >= BLOCK && qs.len() >= BLOCK * q.len());
+    // SAFETY: the slices hold the lanes read, checked above; the CPU has AVX-512F and BW
+    unsafe {
+        let tv = _mm512_set1_ps(t);
+        let (lo, hi) = (
+            _mm512_loadu_ps(ts.as_ptr()),
+            _mm512_loadu_ps(ts.as_ptr().add(16)),
+        );
+        let le = |a, b| _mm512_cmp_ps_mask::<_CMP_LE_OQ>(a, b) as u32;
+        let mut dom = le(lo, tv) | (le(hi, tv) << 16);
+        let mut rem = le(tv, lo) | (le(tv, hi) << 16);
+        for (i, &b) in q.iter().enumerate() {
+            if dom | rem == 0 {
+                break;
+            }
+            let ob = _mm512_loadu_epi16(qs.as_ptr().add(i * BLOCK).cast::<i16>());
+            let bv = _mm512_set1_epi16(b as i16);
+            dom &= _mm512_cmp_epu16_mask::<_MM_CMPINT_NLT>(ob, bv);
+            rem &= _mm512_cmp_epu16_mask::<_MM_CMPINT_NLT>(bv, ob);
+        }
+        (dom, rem)
+    }
+}
+
+/// [`scan_plain`]'s body: the times as f32 (rounded to nearest) and the batteries quantised
+/// ([`quantise`]), both monotone, so a label that dominates another passes every compare of
+/// the block filter and no dominance is missed; [`BLOCK`] labels a block, component by
+/// component ([`NodeList::t32`], [`NodeList::q16`]), newest block first; only a label that
+/// passes them all is tested exactly (time, then the batteries). `AVX512`: the masks by
+/// [`block_masks_q_avx512`] (only in the AVX-512 build).
 #[inline(always)]
 fn scan_plain_generic<const AVX512: bool>(
     list: &NodeList,
     n: usize,
     t: f64,
     bat: &[f64],
+    scale: f64,
     doomed: &mut Vec<u32>,
 ) -> bool {
     let geq = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
     let t32 = t as f32;
-    let mut b32 = [0f32; MAX_F32_DRONES];
-    for (o, &b) in b32.iter_mut().zip(bat) {
-        *o = b as f32;
+    let mut q = [0u16; MAX_Q_DRONES];
+    for (o, &b) in q.iter_mut().zip(bat) {
+        *o = quantise(b, scale);
     }
-    let stride = BLOCK * (n + 1);
+    let q = &q[..n];
     for blk in (0..list.sum.len().div_ceil(BLOCK)).rev() {
         let k0 = blk * BLOCK;
-        let block = &list.b32[blk * stride..(blk + 1) * stride];
+        let ts = &list.t32[k0..k0 + BLOCK];
+        let qs = &list.q16[k0 * n..(k0 + BLOCK) * n];
         #[cfg(target_arch = "x86_64")]
         let (mut dom, mut rem) = if AVX512 {
             // SAFETY: AVX512 is true only in the AVX-512 build, which runs on CPUs that have it
-            unsafe { block_masks_f32_avx512(block, t32, &b32[..n]) }
+            unsafe { block_masks_q_avx512(ts, qs, t32, q) }
         } else {
-            block_masks_f32(block, t32, &b32[..n])
+            block_masks_q(ts, qs, t32, q)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let (mut dom, mut rem) = block_masks_f32(block, t32, &b32[..n]);
+        let (mut dom, mut rem) = block_masks_q(ts, qs, t32, q);
         while dom != 0 {
             let k = k0 + dom.trailing_zeros() as usize;
             dom &= dom - 1;
@@ -249,6 +271,14 @@ fn scan_plain_generic<const AVX512: bool>(
         }
     }
     true
+}
+
+/// A battery (J) as 16 bits, `floor(b * scale)` clamped to 0..=65535 (NaN: 0): monotone, so
+/// `a >= b` implies `quantise(a) >= quantise(b)`. `scale` is `65535 / the largest capacity`
+/// ([`Lists::new`]): steps of 1/65535 of a battery.
+#[inline(always)]
+fn quantise(b: f64, scale: f64) -> u16 {
+    (b * scale) as u16 // `as` floors toward zero and saturates: 0 below, 65535 above, NaN 0
 }
 
 /// How a new label came to be, beyond its battery: the canonical battery vector its dominance
@@ -300,34 +330,32 @@ fn block_masks(
     (dom, rem)
 }
 
-/// Labels per block of [`NodeList::b32`].
-const BLOCK: usize = 16;
-/// The f32 filter serves swarms of up to this many drones (larger ones take the f64 blocks).
-const MAX_F32_DRONES: usize = 16;
+/// Labels per block of [`NodeList::t32`] and [`NodeList::q16`].
+const BLOCK: usize = 32;
+/// The quantised filter serves swarms of up to this many drones (larger ones take the f64
+/// blocks).
+const MAX_Q_DRONES: usize = 16;
 
 /// [`block_masks`] for the objective time with no rotation cost (energy plays no part, and
-/// every penalty is 0), on one block of [`NodeList::b32`]: the times, then each drone's
-/// battery, as f32. Bit `j` of the first mask: label `j` may dominate the new label (time `<=`
-/// and every battery `>=`); of the second: the new label may dominate it. Empty lanes hold NaN,
-/// which passes no comparison.
+/// every penalty is 0), on one block: `ts` its times as f32, `qs` its quantised batteries,
+/// drone by drone. Bit `j` of the first mask: label `j` may dominate the new label (`t`, `q`:
+/// time `<=` and every battery `>=`); of the second: the new label may dominate it. Empty lanes
+/// hold a NaN time, which passes no comparison.
 #[inline(always)]
-fn block_masks_f32(block: &[f32], t: f32, bat: &[f32]) -> (u32, u32) {
-    let lane = |c: usize| -> &[f32; BLOCK] {
-        block[c * BLOCK..(c + 1) * BLOCK]
-            .try_into()
-            .expect("a block holds BLOCK lanes per component")
-    };
+fn block_masks_q(ts: &[f32], qs: &[u16], t: f32, q: &[u16]) -> (u32, u32) {
+    let ts: &[f32; BLOCK] = ts[..BLOCK].try_into().expect("BLOCK times");
     let (mut dom, mut rem) = (0u32, 0u32);
-    let ot = lane(0);
     for j in 0..BLOCK {
-        dom |= ((ot[j] <= t) as u32) << j;
-        rem |= ((t <= ot[j]) as u32) << j;
+        dom |= ((ts[j] <= t) as u32) << j;
+        rem |= ((t <= ts[j]) as u32) << j;
     }
-    for (i, &b) in bat.iter().enumerate() {
+    for (i, &b) in q.iter().enumerate() {
         if dom | rem == 0 {
             break;
         }
-        let ob = lane(i + 1);
+        let ob: &[u16; BLOCK] = qs[i * BLOCK..(i + 1) * BLOCK]
+            .try_into()
+            .expect("BLOCK lanes");
         let (mut d, mut r) = (0u32, 0u32);
         for j in 0..BLOCK {
             d |= ((ob[j] >= b) as u32) << j;
@@ -348,6 +376,8 @@ pub(super) struct Lists {
     lists: Vec<NodeList>,
     /// Scratch: the positions a new label dominates.
     doomed: Vec<u32>,
+    /// The batteries' quantisation for the filter ([`quantise`]).
+    scale: f64,
 }
 
 #[derive(Default)]
@@ -356,10 +386,11 @@ struct NodeList {
     sum: Vec<f64>,
     t: Vec<f64>,
     e: Vec<f64>,
-    /// The times and batteries as f32, rounded to nearest (the filter of the objective time),
-    /// in blocks of [`BLOCK`] labels: block `b` holds at `b * BLOCK * (n + 1)` the times of its
-    /// labels, then drone 0's batteries, and so on; lanes past the last label hold NaN.
-    b32: Vec<f32>,
+    /// The filter of the objective time, in blocks of [`BLOCK`] labels: the times as f32
+    /// (rounded to nearest; NaN in the lanes past the last label), and the batteries quantised
+    /// ([`quantise`]), block `b`'s at `b * BLOCK * n`, drone 0's lanes first.
+    t32: Vec<f32>,
+    q16: Vec<u16>,
     /// The rotation code per label ([`Step::code`]).
     code: Vec<u64>,
     /// The battery vectors, `n` per label.
@@ -368,18 +399,18 @@ struct NodeList {
 }
 
 impl NodeList {
-    fn push(&mut self, sum: f64, t: f64, e: f64, code: u64, bat: &[f64], id: u32) {
+    #[allow(clippy::too_many_arguments)]
+    fn push(&mut self, sum: f64, t: f64, e: f64, code: u64, bat: &[f64], id: u32, scale: f64) {
         let k = self.sum.len();
         let n = bat.len();
         let (blk, lane) = (k / BLOCK, k % BLOCK);
-        let stride = BLOCK * (n + 1);
         if lane == 0 {
-            self.b32.resize((blk + 1) * stride, f32::NAN);
+            self.t32.resize((blk + 1) * BLOCK, f32::NAN);
+            self.q16.resize((blk + 1) * BLOCK * n, 0);
         }
-        let at = blk * stride + lane;
-        self.b32[at] = t as f32;
+        self.t32[k] = t as f32;
         for (i, &b) in bat.iter().enumerate() {
-            self.b32[at + (i + 1) * BLOCK] = b as f32;
+            self.q16[blk * BLOCK * n + i * BLOCK + lane] = quantise(b, scale);
         }
         self.sum.push(sum);
         self.t.push(t);
@@ -395,15 +426,16 @@ impl NodeList {
             self.bat.copy_within(last * n..(last + 1) * n, k * n);
         }
         self.bat.truncate(last * n);
-        let stride = BLOCK * (n + 1);
-        let at = |k: usize| (k / BLOCK) * stride + k % BLOCK;
+        let at = |k: usize| (k / BLOCK) * BLOCK * n + k % BLOCK;
         let (to, from) = (at(k), at(last));
-        for c in 0..=n {
-            self.b32[to + c * BLOCK] = self.b32[from + c * BLOCK];
-            self.b32[from + c * BLOCK] = f32::NAN;
+        self.t32[k] = self.t32[last];
+        self.t32[last] = f32::NAN;
+        for i in 0..n {
+            self.q16[to + i * BLOCK] = self.q16[from + i * BLOCK];
         }
         if last % BLOCK == 0 {
-            self.b32.truncate((last / BLOCK) * stride);
+            self.t32.truncate(last);
+            self.q16.truncate(last * n);
         }
         self.sum.swap_remove(k);
         self.t.swap_remove(k);
@@ -414,11 +446,19 @@ impl NodeList {
 }
 
 impl Lists {
-    pub(super) fn new(n_nodes: usize) -> Lists {
+    /// The lists of a search over `n_nodes` nodes of drones whose largest capacity is
+    /// `max_full` (J): the filter's batteries step by 1/65535 of it.
+    pub(super) fn new(n_nodes: usize, max_full: f64) -> Lists {
+        let scale = if max_full > 0.0 && max_full.is_finite() {
+            65535.0 / max_full
+        } else {
+            0.0 // every battery 0: the filter passes every label to the exact test
+        };
         Lists {
             slot: vec![NONE; n_nodes],
             lists: Vec::new(),
             doomed: Vec::new(),
+            scale,
         }
     }
 
@@ -440,7 +480,7 @@ impl Lists {
         let sum: f64 = bat.iter().sum();
         let (t, e) = (l.t, l.e);
         let slot = self.slot_of(node);
-        self.lists[slot].push(sum, t, e, code, bat, id);
+        self.lists[slot].push(sum, t, e, code, bat, id, self.scale);
     }
 }
 
@@ -662,20 +702,23 @@ mod scan_tests {
         let mut checked = (0, 0, 0);
         for case in 0..400 {
             let n = 1 + case % 7;
+            // batteries up to 1,500 J: a scale that makes steps of about 0.02 J, and some
+            // cases with none (every battery 0 to the filter)
+            let scale = if case % 9 == 0 { 0.0 } else { 65535.0 / 1500.0 };
             let mut list = NodeList::default();
             let len = (rnd() % 90) as usize;
             let val = |rnd: &mut dyn FnMut() -> u64| -> f64 {
                 let base = (rnd() % 8) as f64 * 100.0;
                 match rnd() % 4 {
                     0 => base,
-                    1 => base + 1e-9, // the same f32, another f64
+                    1 => base + 1e-9, // the same f32 and 16 bits, another f64
                     _ => base + (rnd() % 1000) as f64 * 0.1,
                 }
             };
             for id in 0..len as u32 {
                 let bat: Vec<f64> = (0..n).map(|_| val(&mut rnd)).collect();
                 let t = val(&mut rnd);
-                list.push(bat.iter().sum(), t, 0.0, 0, &bat, id);
+                list.push(bat.iter().sum(), t, 0.0, 0, &bat, id, scale);
                 if rnd() % 5 == 0 {
                     let k = (rnd() % list.sum.len() as u64) as usize;
                     list.swap_remove(k, n);
@@ -697,22 +740,24 @@ mod scan_tests {
                 want.sort_unstable();
                 let mut runs: Vec<(&str, bool, Vec<u32>)> = vec![];
                 let mut d = vec![];
-                let kept = scan_plain_generic::<false>(&list, n, t, &bat, &mut d);
+                let kept = scan_plain_generic::<false>(&list, n, t, &bat, scale, &mut d);
                 runs.push(("generic", kept, d));
                 let mut d = vec![];
-                runs.push(("dispatch", scan_plain(&list, n, t, &bat, &mut d), d));
+                runs.push(("dispatch", scan_plain(&list, n, t, &bat, scale, &mut d), d));
                 #[cfg(target_arch = "x86_64")]
                 {
                     if std::arch::is_x86_feature_detected!("avx2") {
                         let mut d = vec![];
                         // SAFETY: the CPU has AVX2
-                        let kept = unsafe { super::scan_plain_avx2(&list, n, t, &bat, &mut d) };
+                        let kept =
+                            unsafe { super::scan_plain_avx2(&list, n, t, &bat, scale, &mut d) };
                         runs.push(("avx2", kept, d));
                     }
                     if crate::shared::avx512() {
                         let mut d = vec![];
                         // SAFETY: the CPU has the AVX-512 of the build
-                        let kept = unsafe { super::scan_plain_avx512(&list, n, t, &bat, &mut d) };
+                        let kept =
+                            unsafe { super::scan_plain_avx512(&list, n, t, &bat, scale, &mut d) };
                         runs.push(("avx512", kept, d));
                         checked.2 += 1;
                     }

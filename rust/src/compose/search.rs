@@ -382,7 +382,10 @@ impl Composer {
             .as_ref()
             .map_or(f64::INFINITY, |r| primary(r) * (1.0 + 1e-9) + 1e-9);
         let mut ar = Arena::new(n);
-        let mut lists = Lists::new(self.n_nodes);
+        let mut lists = Lists::new(
+            self.n_nodes,
+            self.full_j.iter().fold(0.0, |a: f64, &b| a.max(b)),
+        );
         let mut heap: QuadHeap<Key2> = QuadHeap::new();
         let key = |ar: &Arena, l: u32| -> Option<Key2> {
             let lab = &ar.labels[l as usize];
