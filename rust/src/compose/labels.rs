@@ -345,9 +345,9 @@ const MAX_Q_DRONES: usize = 16;
 fn block_masks_q(ts: &[f32], qs: &[u16], t: f32, q: &[u16]) -> (u32, u32) {
     let ts: &[f32; BLOCK] = ts[..BLOCK].try_into().expect("BLOCK times");
     let (mut dom, mut rem) = (0u32, 0u32);
-    for j in 0..BLOCK {
-        dom |= ((ts[j] <= t) as u32) << j;
-        rem |= ((t <= ts[j]) as u32) << j;
+    for (j, &x) in ts.iter().enumerate() {
+        dom |= ((x <= t) as u32) << j;
+        rem |= ((t <= x) as u32) << j;
     }
     for (i, &b) in q.iter().enumerate() {
         if dom | rem == 0 {
@@ -357,9 +357,9 @@ fn block_masks_q(ts: &[f32], qs: &[u16], t: f32, q: &[u16]) -> (u32, u32) {
             .try_into()
             .expect("BLOCK lanes");
         let (mut d, mut r) = (0u32, 0u32);
-        for j in 0..BLOCK {
-            d |= ((ob[j] >= b) as u32) << j;
-            r |= ((b >= ob[j]) as u32) << j;
+        for (j, &x) in ob.iter().enumerate() {
+            d |= ((x >= b) as u32) << j;
+            r |= ((b >= x) as u32) << j;
         }
         dom &= d;
         rem &= r;
