@@ -433,7 +433,7 @@ impl NodeList {
         for i in 0..n {
             self.q16[to + i * BLOCK] = self.q16[from + i * BLOCK];
         }
-        if last % BLOCK == 0 {
+        if last.is_multiple_of(BLOCK) {
             self.t32.truncate(last);
             self.q16.truncate(last * n);
         }
@@ -719,7 +719,7 @@ mod scan_tests {
                 let bat: Vec<f64> = (0..n).map(|_| val(&mut rnd)).collect();
                 let t = val(&mut rnd);
                 list.push(bat.iter().sum(), t, 0.0, 0, &bat, id, scale);
-                if rnd() % 5 == 0 {
+                if rnd().is_multiple_of(5) {
                     let k = (rnd() % list.sum.len() as u64) as usize;
                     list.swap_remove(k, n);
                 }
