@@ -434,3 +434,64 @@ def test_recorded_chain_runs_support_the_claims() -> None:
     pb = [r["prepare_s"] for r in prep if r["build"] == "base"]
     assert len(pn) == len(pb) == 2 and max(pn) < min(pb)
     assert f"{min(pn):.2f}-{max(pn):.2f} s against {min(pb):.2f}-{max(pb):.2f} s" in doc
+
+
+def test_recorded_radix_and_filter_runs_support_the_claims() -> None:
+    """docs/compose.md ("A radix heap, local regions and a 16-bit dominance filter"), measured,
+    not re-run here: the 1,000 Porto answers are 0.2.0's, request by request, with none at a
+    cap; side by side the two builds give the same statuses, delivery times and label counts;
+    the Copenhagen answers are the same; preparation is faster in every alternating run; and
+    the text (and the scaling table) quotes the recorded numbers."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "city_scale"
+    doc = " ".join((root / "docs" / "compose.md").read_text().split())
+    readme = " ".join((root / "README.md").read_text().split())
+    new = json.loads((d / "porto_1000_exact_q16.json").read_text())
+    v020 = json.loads((d / "porto_1000_answers_v0.2.0.json").read_text())
+    cmp = compare_answers(new, v020)
+    assert cmp["compared"] == 1000 and not cmp["status_differs"] and not cmp["time_differs"]
+    ex = new["exact"]
+    assert ex["status"]["label limit"] == 0 and ex["status"]["time limit"] == 0 and ex["proven_optimal"] == 994
+    assert f"{ex['ms_per_request']:.0f} ms a request in the batch, mean {ex['mean_ms']:.0f} ms" in doc
+    assert f"max {ex['max_ms'] / 1e3:.1f} s" in doc and f"| exact | {ex['ms_per_request']:.0f} ms |" in readme
+    assert f"networkx's Dijkstra {new['networkx_dijkstra']['mean_ms']:.0f} ms" in doc
+    base = json.loads((d / "porto_72_paired_q16_base.json").read_text())
+    this = json.loads((d / "porto_72_paired_q16_new.json").read_text())
+    for kind in ("light", "heavy"):
+        for field in ("index", "status", "labels"):
+            assert base[kind][field] == this[kind][field], (kind, field)
+        np.testing.assert_array_equal(base[kind]["total_time_s"], this[kind]["total_time_s"])
+    assert this["heavy"]["wall_s"] < base["heavy"]["wall_s"] and this["prepare_s"] < base["prepare_s"]
+    for run, name in ((base, "`484a84f`"), (this, "this version")):
+        row = (f"| {name} | {run['prepare_s']:.2f} s | {run['light']['wall_s']:.2f} s | "
+               f"{run['heavy']['wall_s']:.2f} s | {sum(run['light']['labels']):,} and "
+               f"{sum(run['heavy']['labels']):,} |")
+        assert row in doc, row
+    speedup = base["heavy"]["wall_s"] / this["heavy"]["wall_s"]
+    assert f"heavy requests are {speedup:.2f}x faster" in doc and f"{speedup:.2f}x faster" in readme
+    cb = json.loads((d / "copenhagen_10000_paired_q16_base.json").read_text())
+    cn = json.loads((d / "copenhagen_10000_paired_q16_new.json").read_text())
+    cmp = compare_answers(cn, cb)
+    assert cmp["compared"] == 10_000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert f"{cn['exact']['batch_s']:.1f} s against {cb['exact']['batch_s']:.1f} s" in doc
+    c2 = json.loads((d / "copenhagen_10000_exact_q16.json").read_text())
+    assert compare_answers(c2, cn)["time_differs"] == []
+    assert f"{c2['exact']['batch_s']:.1f} s alone on 2 cores" in readme
+    prep = json.loads((d / "porto_prepare_alternating_radix.json").read_text())["runs"]
+    pn = [r["prepare_s"] for r in prep if r["build"] == "this version"]
+    pb = [r["prepare_s"] for r in prep if r["build"] == "base"]
+    assert len(pn) == len(pb) == 2 and max(pn) < min(pb)
+    assert f"{min(pn):.2f}-{max(pn):.2f} s against {min(pb):.2f}-{max(pb):.2f} s" in doc
+    rows = json.loads((d / "scaling.json").read_text())["rows"]
+    assert [r["nodes"] for r in rows] == [4992, 9957, 19952, 39932, 62764]
+    for r in rows:
+        e = r["exact"]
+        assert e["status"]["label limit"] == e["status"]["time limit"] == 0  # every one proven
+        assert e["status"]["ok"] == e["proven_optimal"] and sum(e["status"].values()) == r["requests"]
+        cells = f"| {e['ms_per_request']:.1f} ms | {e['mean_ms']:.1f} ms |" if r["nodes"] < 62764 else f"| {e['ms_per_request']:.1f} ms |"
+        assert cells in doc, (r["nodes"], cells)
