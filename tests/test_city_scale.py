@@ -487,6 +487,16 @@ def test_recorded_radix_and_filter_runs_support_the_claims() -> None:
     pb = [r["prepare_s"] for r in prep if r["build"] == "base"]
     assert len(pn) == len(pb) == 2 and max(pn) < min(pb)
     assert f"{min(pn):.2f}-{max(pn):.2f} s against {min(pb):.2f}-{max(pb):.2f} s" in doc
+    # epsilon 0.01 with this version: every answer within its bound of the exact one, proven
+    eps = json.loads((d / "porto_1000_epsilon_0.01_q16.json").read_text())
+    a, b = np.array(eps["answers"]["total_time_s"]), np.array(new["answers"]["total_time_s"])
+    ok = ~np.isnan(b)
+    np.testing.assert_array_equal(np.isnan(a), ~ok)
+    assert (a[ok] >= b[ok] * (1 - 1e-12)).all() and (a[ok] <= b[ok] * 1.01 * (1 + 1e-12)).all()
+    assert eps["exact"]["max_gap"] <= 0.01 / 1.01 + 1e-12 and eps["exact"]["status"] == ex["status"]
+    worst = float((a[ok] / b[ok] - 1).max())
+    assert f"within {worst * 100:.2f} % of the exact" in doc
+    assert f"| exact, `epsilon=0.01` | {eps['exact']['ms_per_request']:.0f} ms |" in readme
     rows = json.loads((d / "scaling.json").read_text())["rows"]
     assert [r["nodes"] for r in rows] == [4992, 9957, 19952, 39932, 62764]
     for r in rows:
