@@ -505,3 +505,30 @@ def test_recorded_radix_and_filter_runs_support_the_claims() -> None:
         assert e["status"]["ok"] == e["proven_optimal"] and sum(e["status"].values()) == r["requests"]
         cells = f"| {e['ms_per_request']:.1f} ms | {e['mean_ms']:.1f} ms |" if r["nodes"] < 62764 else f"| {e['ms_per_request']:.1f} ms |"
         assert cells in doc, (r["nodes"], cells)
+
+
+def test_recorded_million_node_run_with_this_version_supports_the_claims() -> None:
+    """The million-node run again, with the radix heap and the 16-bit filter (docs/compose.md,
+    the README): every request routed within its 10 s with a proven gap, more of them proven
+    optimal than on 2026-12-14, and the text quotes the recorded numbers."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "city_scale"
+    row = json.loads((d / "tiled_4x4_time_limit_10s_q16.json").read_text())["rows"][0]
+    before = json.loads((d / "tiled_4x4_time_limit_10s.json").read_text())["rows"][0]
+    e = row["exact"]
+    assert row["nodes"] == before["nodes"] == 1_004_224 and row["time_limit_s"] == 10
+    assert e["status"]["ok"] == row["requests"] == 20 and e["max_gap"] < 0.01
+    assert e["proven_optimal"] > before["exact"]["proven_optimal"]
+    doc = " ".join((root / "docs" / "compose.md").read_text().split())
+    readme = " ".join((root / "README.md").read_text().split())
+    for text in (doc, readme):
+        assert f"{100 * e['max_gap']:.2f} %" in text and f"{row['prepare_s']:.0f} s" in text
+        assert f"peak {row['peak_rss_mb_after_prepare'] / 1000:.1f} GB" in text or \
+            f"peaked at {row['peak_rss_mb_after_prepare'] / 1000:.1f} GB" in text
+        assert f"{e['proven_optimal']} proven optimal" in text
+    assert f"({row['station_legs']:,} legs)" in doc
+    assert f"{e['ms_per_request'] / 1000:.2f} s a request in the batch" in doc
+    assert f"{row['networkx_dijkstra']['mean_ms'] / 1000:.2f} s a request in that run" in doc
