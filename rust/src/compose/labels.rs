@@ -548,6 +548,24 @@ impl Arena {
         let k = l as usize * self.n;
         &self.battery[k..k + self.n]
     }
+
+    /// Asks the CPU to bring label `l` and its battery into cache (a hint: no effect on any
+    /// value, and none at all off x86-64). The search calls it for the label it pops next.
+    #[inline]
+    pub(super) fn prefetch(&self, l: u32) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let (k, b) = (l as usize, l as usize * self.n);
+            if k < self.labels.len() && b < self.battery.len() {
+                // SAFETY: a prefetch reads nothing and never faults; both pointers are in bounds
+                unsafe {
+                    _mm_prefetch::<_MM_HINT_T0>(self.labels.as_ptr().add(k).cast::<i8>());
+                    _mm_prefetch::<_MM_HINT_T0>(self.battery.as_ptr().add(b).cast::<i8>());
+                }
+            }
+        }
+    }
 }
 
 /// Min-heap entry on one float key.
@@ -620,6 +638,11 @@ impl<T: Ord + Copy> QuadHeap<T> {
             i = p;
         }
         self.data[i] = x;
+    }
+
+    /// The least entry, without taking it.
+    pub(super) fn peek(&self) -> Option<&T> {
+        self.data.first()
     }
 
     pub(super) fn pop(&mut self) -> Option<T> {

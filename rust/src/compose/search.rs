@@ -444,6 +444,10 @@ impl Composer {
             };
         while let Some(Key2(k0, _, l)) = heap.pop() {
             pops += 1;
+            // the next label to pop is in cache by the time this one is expanded
+            if let Some(&Key2(_, _, next)) = heap.peek() {
+                ar.prefetch(next);
+            }
             if pops.is_multiple_of(CANCEL_EVERY) {
                 if cancel.is_cancelled() {
                     return Route::failed(Status::LabelLimit, ar.labels.len());
