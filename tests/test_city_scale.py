@@ -532,3 +532,33 @@ def test_recorded_million_node_run_with_this_version_supports_the_claims() -> No
     assert f"({row['station_legs']:,} legs)" in doc
     assert f"{e['ms_per_request'] / 1000:.2f} s a request in the batch" in doc
     assert f"{row['networkx_dijkstra']['mean_ms'] / 1000:.2f} s a request in that run" in doc
+
+
+def test_recorded_prefetch_runs_support_the_claims() -> None:
+    """docs/compose.md (the prefetch, after "A radix heap ..."): two side-by-side pairs with the
+    same answers and labels, the heavy requests faster in both, and the 1,000 Porto answers with
+    it are 0.2.0's; the text quotes the recorded times."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "city_scale"
+    doc = " ".join((root / "docs" / "compose.md").read_text().split())
+    for k in ("", "2"):
+        base = json.loads((d / f"porto_72_paired_prefetch_base{k}.json").read_text())
+        this = json.loads((d / f"porto_72_paired_prefetch_new{k}.json").read_text())
+        for kind in ("light", "heavy"):
+            for field in ("index", "status", "labels"):
+                assert base[kind][field] == this[kind][field], (k, kind, field)
+            np.testing.assert_array_equal(base[kind]["total_time_s"], this[kind]["total_time_s"])
+        assert this["heavy"]["wall_s"] < base["heavy"]["wall_s"]
+        assert f"{this['heavy']['wall_s']:.2f} s against {base['heavy']['wall_s']:.2f} s" in doc
+        assert f"{this['light']['wall_s']:.2f} s against {base['light']['wall_s']:.2f} s" in doc
+    run = json.loads((d / "porto_1000_exact_prefetch.json").read_text())
+    cmp = compare_answers(run, json.loads((d / "porto_1000_answers_v0.2.0.json").read_text()))
+    assert cmp["compared"] == 1000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert run["exact"]["status"]["label limit"] == 0 and run["exact"]["proven_optimal"] == 994
+    assert f"at {run['exact']['ms_per_request']:.1f} ms a request in the batch" in doc
+    assert f"networkx's Dijkstra {run['networkx_dijkstra']['mean_ms']:.1f} ms" in doc
