@@ -31,6 +31,7 @@ use rayon::prelude::*;
 
 use super::contract::Contracted;
 use super::labels::NONE;
+use super::legs::{Forward, StationOut};
 use super::network::Composer;
 use super::network::Reverse;
 use super::radix::RadixHeap;
@@ -81,23 +82,23 @@ pub fn makespan_lb(jobs: &[f64], pads: usize) -> f64 {
 #[derive(Debug, Clone)]
 pub(crate) struct StationGraph {
     /// Node of each station index.
-    station: Vec<u32>,
+    pub(super) station: Vec<u32>,
     /// Station index of each node (NONE off the stations).
-    index: Vec<u32>,
+    pub(super) index: Vec<u32>,
     /// Station-to-station bounds by end station index `k`: `st_start[k]..st_start[k + 1]` hold
     /// (start station node, leg bound).
-    st_start: Vec<usize>,
-    st_from: Vec<u32>,
-    st_cost: Vec<f32>,
+    pub(super) st_start: Vec<usize>,
+    pub(super) st_from: Vec<u32>,
+    pub(super) st_cost: Vec<f32>,
     /// Per node `x`, `x_start[x]..x_start[x + 1]`: the stations `S'` whose reach holds `x`
     /// (station index) with the bounds of a leg `x -> S'`: travel time `tau`, `cost` (the
     /// largest bound including the node time), `comb` and `comb2` (see `region`).
-    x_start: Vec<usize>,
-    x_st: Vec<u32>,
+    pub(super) x_start: Vec<usize>,
+    pub(super) x_st: Vec<u32>,
     x_tau: Vec<f32>,
-    x_cost: Vec<f32>,
-    x_comb: Vec<f32>,
-    x_comb2: Vec<f32>,
+    pub(super) x_cost: Vec<f32>,
+    pub(super) x_comb: Vec<f32>,
+    pub(super) x_comb2: Vec<f32>,
     /// Station-to-station entries (lower-bound legs between stations).
     pub(crate) n_legs: usize,
     /// Whether `comb2` holds bounds (every drone spends energy on every service of length > 0).
@@ -108,6 +109,13 @@ pub(crate) struct StationGraph {
     /// Per node: a vertex of the contracted network (`contract.rs`); the others take their
     /// bounds from the vertices their flights reach.
     vertex: Vec<bool>,
+    /// The contracted network the regions searched (`legs.rs` searches it again), when the
+    /// graph is enabled and the swarm flies one assignment.
+    pub(super) net: Option<Contracted>,
+    /// Its forward adjacency, built on first use (`legs.rs`).
+    pub(super) forward: OnceLock<Forward>,
+    /// The station graph by start station, built on first use (`legs.rs`).
+    pub(super) out: OnceLock<StationOut>,
 }
 
 impl StationGraph {
@@ -284,11 +292,8 @@ impl Composer {
                 None => &self.flyable,
                 Some(r) => &r.flyable,
             };
-            let Contracted {
-                rev,
-                smallest,
-                vertex,
-            } = self.contracted(bound_fly);
+            let net = self.contracted(bound_fly);
+            let (rev, smallest, vertex) = (&net.rev, &net.smallest, net.vertex.clone());
             let usable = !smallest.is_empty() || rev.svc.is_empty();
             // a memory budget: past it the graph is dropped and the bounds are not used
             let used = AtomicUsize::new(0);
@@ -301,7 +306,7 @@ impl Composer {
                         if used.load(AtomicOrdering::Relaxed) > budget || cancel.is_cancelled() {
                             return (vec![], 0);
                         }
-                        let r = self.region(&rev, s as usize, sc, lg, &smallest);
+                        let r = self.region(rev, s as usize, sc, lg, smallest);
                         used.fetch_add(r.0.len(), AtomicOrdering::Relaxed);
                         r
                     },
@@ -368,6 +373,10 @@ impl Composer {
                 smallest_ok: false,
                 enabled,
                 vertex,
+                // kept for the exact legs of `legs.rs` (the fixed assignment only)
+                net: (enabled && self.rot.is_none()).then_some(net),
+                forward: OnceLock::new(),
+                out: OnceLock::new(),
             };
             g.smallest_ok = usable;
             Ok(g)
@@ -380,27 +389,55 @@ impl Composer {
     /// reach the target on its own least-energy path from a full battery; cost `h_t`). `h_t`,
     /// `target_j`: the query's least travel time and per-drone least energy to the target.
     pub(crate) fn station_bounds(&self, h_t: &[f64], target_j: &[f64]) -> Vec<f64> {
+        let end = self.station_ends(h_t, target_j);
+        self.station_bounds_on(&self.station_graph().st_cost, &end, f64::INFINITY)
+    }
+
+    /// Per station index, the cost of the rest of the trip when it ends there (`h_t`: every
+    /// drone could reach the target on its own least-energy path from a full battery), INF for
+    /// the stations that cannot end it.
+    pub(crate) fn station_ends(&self, h_t: &[f64], target_j: &[f64]) -> Vec<f64> {
         let g = self.station_graph();
         let n = self.n_drones;
-        let mut hs = vec![f64::INFINITY; g.station.len()];
+        g.station
+            .iter()
+            .map(|&s| {
+                let x = s as usize;
+                if h_t[x].is_finite()
+                    && (0..n).all(|i| target_j[x * n + i] <= self.full_j[i] * (1.0 + 1e-9))
+                {
+                    h_t[x]
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect()
+    }
+
+    /// [`Composer::station_bounds`] with the leg costs `cost` (one per station-to-station
+    /// entry) and the ends `end` (see [`Composer::station_ends`]), stopped at the first station
+    /// above `limit`: the values above it are then not final.
+    pub(crate) fn station_bounds_on(&self, cost: &[f32], end: &[f64], limit: f64) -> Vec<f64> {
+        let g = self.station_graph();
+        let mut hs = end.to_vec();
         let mut heap = RadixHeap::default();
-        for (k, &s) in g.station.iter().enumerate() {
-            let x = s as usize;
-            if h_t[x].is_finite()
-                && (0..n).all(|i| target_j[x * n + i] <= self.full_j[i] * (1.0 + 1e-9))
-            {
-                hs[k] = h_t[x];
-                heap.push(h_t[x], k as u32);
+        for (k, &d) in end.iter().enumerate() {
+            if d.is_finite() {
+                heap.push(d, k as u32);
             }
         }
         while let Some((d, k)) = heap.pop() {
             let k = k as usize;
+            if d > limit {
+                break;
+            }
             if d > hs[k] {
                 continue;
             }
-            for j in g.st_start[k]..g.st_start[k + 1] {
-                let x = g.index[g.st_from[j] as usize] as usize;
-                let nd = d + g.st_cost[j] as f64;
+            let legs = g.st_start[k]..g.st_start[k + 1];
+            for (&from, &c) in g.st_from[legs.clone()].iter().zip(&cost[legs]) {
+                let x = g.index[from as usize] as usize;
+                let nd = d + c as f64;
                 if nd < hs[x] {
                     hs[x] = nd;
                     heap.push(nd, x as u32);

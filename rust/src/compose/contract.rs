@@ -16,6 +16,7 @@ use super::labels::NONE;
 use super::network::{csr, Composer, Reverse};
 
 /// The contracted network of [`Composer::contracted`].
+#[derive(Debug, Clone)]
 pub(super) struct Contracted {
     /// Reverse adjacency over the vertices (`Reverse::svc`: the flight's index).
     pub(super) rev: Reverse,

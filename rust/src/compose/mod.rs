@@ -49,6 +49,9 @@ mod baselines;
 mod bounds;
 mod contract;
 mod labels;
+mod legs;
+#[cfg(test)]
+mod legs_tests;
 mod network;
 mod options;
 mod pendant;
@@ -85,6 +88,8 @@ pub const DEFAULT_ROTATION_MAX_LABELS: usize = 2_000;
 /// Most drones for which the search over every assignment runs (it branches on up to `n!`
 /// assignments per service); larger swarms get the fixed and bottleneck phases only.
 pub const ROTATION_ALL_MAX_DRONES: usize = 6;
+/// Default number of exact leg searches per request (`legs.rs`; `Options::with_exact_legs`).
+pub const DEFAULT_EXACT_LEGS: usize = 1024;
 /// Default memory budget of the station graph: 100 million entries (about 2 GB).
 pub const DEFAULT_STATION_GRAPH_MAX_ENTRIES: usize = 100_000_000;
 

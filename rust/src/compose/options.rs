@@ -5,7 +5,10 @@ use crate::assign::Assignment;
 use crate::error::CoreError;
 use crate::select::{Mode, Objective};
 
-use super::{DEFAULT_MAX_LABELS, DEFAULT_ROTATION_MAX_LABELS, DEFAULT_STATION_GRAPH_MAX_ENTRIES};
+use super::{
+    DEFAULT_EXACT_LEGS, DEFAULT_MAX_LABELS, DEFAULT_ROTATION_MAX_LABELS,
+    DEFAULT_STATION_GRAPH_MAX_ENTRIES,
+};
 
 /// What the route minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,6 +94,7 @@ pub struct Options {
     max_labels: usize,
     station_graph_max_entries: usize,
     warm_start: bool,
+    exact_legs: usize,
     assignment: Assignment,
     rotation_max_labels: usize,
     /// Time charged per reassignment in flight (s, >= 0; `Best` only).
@@ -110,6 +114,7 @@ impl Default for Options {
             max_labels: DEFAULT_MAX_LABELS,
             station_graph_max_entries: DEFAULT_STATION_GRAPH_MAX_ENTRIES,
             warm_start: true,
+            exact_legs: DEFAULT_EXACT_LEGS,
             assignment: Assignment::Fixed,
             rotation_max_labels: DEFAULT_ROTATION_MAX_LABELS,
             rotation_s: 0.0,
@@ -156,6 +161,7 @@ impl Options {
             max_labels,
             station_graph_max_entries,
             warm_start: true,
+            exact_legs: DEFAULT_EXACT_LEGS,
             assignment: Assignment::Fixed,
             rotation_max_labels: DEFAULT_ROTATION_MAX_LABELS,
             rotation_s: 0.0,
@@ -203,6 +209,15 @@ impl Options {
         self
     }
 
+    /// The same options with at most `legs` exact leg searches per request (`legs.rs`;
+    /// default [`DEFAULT_EXACT_LEGS`]; 0 turns them off): on the requests that must charge, the
+    /// legs between stations on the paths the source's stop-aware bound leans on are searched
+    /// exactly, which tightens the bound. The answers are the same either way.
+    pub fn with_exact_legs(mut self, legs: usize) -> Options {
+        self.exact_legs = legs;
+        self
+    }
+
     /// [`Options::new`] from the option names (`mode`: `"adaptive"` / `"fixed"`,
     /// `formation_objective`: `"energy"` / `"reserve"`).
     pub fn parse(
@@ -238,6 +253,9 @@ impl Options {
     }
     pub fn warm_start(&self) -> bool {
         self.warm_start
+    }
+    pub fn exact_legs(&self) -> usize {
+        self.exact_legs
     }
     pub fn assignment(&self) -> Assignment {
         self.assignment

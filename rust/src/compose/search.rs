@@ -165,25 +165,39 @@ impl Composer {
         let must_charge = (0..n)
             .any(|i| self.start_j[i] + 1e-9 * self.full_j[i] < h.target_j[source * n + i])
             || self.subset_deficit(&h, source, &self.start_j).0;
-        let h = match objective {
-            RouteObjective::Time
-                if self.stop_bounds
-                    && self.max_pads > 0
-                    && must_charge
-                    && match self.station_graph_with(cancel) {
-                        Ok(g) => g.enabled,
-                        Err(_) => return Route::failed(Status::LabelLimit, 0),
-                    } =>
-            {
-                let (hs, stop) = tb.stops.get_or_init(|| {
-                    let hs = self.station_bounds(h.h_t, h.target_j);
-                    (hs, RefCell::new(vec![[f64::NAN; 4]; self.n_nodes]))
-                });
-                Bounds { hs, stop, ..h }
-            }
-            _ => h,
-        };
+        let use_stops = objective == RouteObjective::Time
+            && self.stop_bounds
+            && self.max_pads > 0
+            && must_charge
+            && match self.station_graph_with(cancel) {
+                Ok(g) => g.enabled,
+                Err(_) => return Route::failed(Status::LabelLimit, 0),
+            };
+        // exact legs on the paths the source's stop-aware bound leans on (legs.rs), with their
+        // own h_S; else the target's h_S, shared by its requests
+        let refined: Option<StopBounds> =
+            if use_stops && self.rot.is_none() && self.options.exact_legs() > 0 {
+                // (at most a quarter of a time limit)
+                let until = limits
+                    .time_limit_s()
+                    .map(|s| started + std::time::Duration::from_secs_f64(s / 4.0));
+                self.refined_station_bounds((source, target), (h.h_t, h.target_j), (cancel, until))
+                    .map(|(hs, _)| (hs, RefCell::new(vec![[f64::NAN; 4]; self.n_nodes])))
+            } else {
+                None
+            };
         let mut h = h;
+        if let Some((hs, stop)) = &refined {
+            h.hs = hs;
+            h.stop = stop;
+        } else if use_stops {
+            let (hs, stop) = tb.stops.get_or_init(|| {
+                let hs = self.station_bounds(h.h_t, h.target_j);
+                (hs, RefCell::new(vec![[f64::NAN; 4]; self.n_nodes]))
+            });
+            h.hs = hs;
+            h.stop = stop;
+        }
         // The baselines' incumbent is computed up front for the requests that must charge (the
         // hard ones, where its pruning pays) and for the rotating searches; for the others only
         // when the search stops early (label cap, time limit), to return it then: their search
@@ -247,7 +261,12 @@ impl Composer {
 
 impl Composer {
     /// The target's bounds after `h_t` (see [`Bounds`]): `[g_t, h_e, g_e, target_j, subset_j]`.
-    fn target_rest(&self, target: usize, objective: RouteObjective, h_t: &[f64]) -> [Vec<f64>; 5] {
+    pub(super) fn target_rest(
+        &self,
+        target: usize,
+        objective: RouteObjective,
+        h_t: &[f64],
+    ) -> [Vec<f64>; 5] {
         let n = self.n_drones;
         let tgt0 = [(target, 0.0)];
         let g_t = self.reverse_multi(&self.station_init(h_t), |r| self.rev.time[r]);

@@ -1,0 +1,199 @@
+//! The exact legs (`legs.rs`) against exhaustive searches written out plainly, and the search
+//! with them against the search without them.
+
+use super::legs::{Forward, LegWork};
+use super::network::Composer;
+use super::options::{Method, RouteObjective};
+use super::route::Status;
+use super::tests::{multi_stop_grid, rule, xorshift};
+use crate::select::Mode;
+
+/// Every walk from `s` with full batteries over the flyable services, with no charge, on which
+/// no drone goes below its reserve, kept as Pareto sets (time, battery) per node and expanded
+/// to exhaustion in FIFO order (no bound, no order): the least `cost(t, battery)` on arrival
+/// at `end`, whose arrivals are not expanded. INF when no walk arrives.
+fn exhaustive(c: &Composer, s: usize, end: usize, cost: &dyn Fn(f64, &[f64]) -> f64) -> f64 {
+    let n = c.n_drones;
+    let mut sets: Vec<Vec<(f64, Vec<f64>)>> = vec![vec![]; c.n_nodes];
+    let mut queue = std::collections::VecDeque::new();
+    sets[s].push((0.0, c.full_j.clone()));
+    queue.push_back((s, 0.0, c.full_j.clone()));
+    let mut best = f64::INFINITY;
+    while let Some((x, t, b)) = queue.pop_front() {
+        // skip a label removed since it was queued
+        if !sets[x].iter().any(|(u, a)| *u == t && *a == b) {
+            continue;
+        }
+        for &sv in &c.adj[c.indptr[x]..c.indptr[x + 1]] {
+            let sv = sv as usize;
+            if !c.flyable[sv] {
+                continue;
+            }
+            let e = c.e(sv);
+            if (0..n).any(|i| e[i] > b[i]) {
+                continue;
+            }
+            let nb: Vec<f64> = (0..n).map(|i| b[i] - e[i]).collect();
+            let nt = t + c.time_s[sv];
+            let y = c.v[sv] as usize;
+            if y == end {
+                best = best.min(cost(nt, &nb));
+                continue;
+            }
+            let dominated =
+                |u: f64, a: &[f64], t2: f64, b2: &[f64]| u <= t2 && (0..n).all(|i| a[i] >= b2[i]);
+            if sets[y].iter().any(|(u, a)| dominated(*u, a, nt, &nb)) {
+                continue;
+            }
+            sets[y].retain(|(u, a)| !dominated(nt, &nb, *u, a));
+            sets[y].push((nt, nb.clone()));
+            queue.push_back((y, nt, nb));
+        }
+    }
+    best
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= 1e-9 * b.abs().max(1.0)
+}
+
+/// On random multi-stop grids, both modes: every searched leg between two stations of the
+/// station graph costs what the exhaustive search gives (arrival plus the charge, as the search
+/// charges it), and never less than the station graph's bound of it; every last leg from a
+/// station to a target is the exhaustive least arrival time.
+#[test]
+fn legs_are_the_exhaustive_legs() {
+    let mut rnd = xorshift(1618u64);
+    let (mut legs, mut last, mut tighter) = (0, 0, 0);
+    for case in 0..8 {
+        let net = multi_stop_grid(case, &mut rnd);
+        let mode = if case % 2 == 0 {
+            Mode::Adaptive
+        } else {
+            Mode::Fixed
+        };
+        let c = net.ordered(rule(mode), None).unwrap();
+        let g = c.station_graph();
+        let net_c = g.net.as_ref().expect("kept for the fixed assignment");
+        let fwd = Forward::new(net_c, c.n_nodes);
+        let mut w = LegWork::new();
+        for k in 0..g.station.len() {
+            let dst = g.station[k] as usize;
+            for j in (g.st_start[k]..g.st_start[k + 1]).step_by(3) {
+                let s = g.st_from[j] as usize;
+                let got = c.leg_cost((net_c, &fwd), s, dst, &mut w);
+                let want = exhaustive(&c, s, dst, &|t, b| t + c.node_time(dst, b, &mut vec![]));
+                assert!(
+                    close(got, want),
+                    "case {case} leg {s}->{dst}: {got} vs {want}"
+                );
+                assert!(
+                    got >= g.st_cost[j] as f64,
+                    "case {case} leg {s}->{dst}: {got} below its bound {}",
+                    g.st_cost[j]
+                );
+                tighter += usize::from(got > g.st_cost[j] as f64 * (1.0 + 1e-6));
+                legs += 1;
+            }
+        }
+        for _ in 0..6 {
+            let target = (rnd() % c.n_nodes as u64) as usize;
+            let h_t = c.reverse_multi(&[(target, 0.0)], |r| c.rev.time[r]);
+            let [_, _, _, target_j, _] = c.target_rest(target, RouteObjective::Time, &h_t);
+            for k in (0..g.station.len()).step_by(2) {
+                let s = g.station[k] as usize;
+                if s == target {
+                    continue;
+                }
+                let got = c.last_leg_cost(s, target, (&h_t, &target_j), &mut w);
+                let want = exhaustive(&c, s, target, &|t, _| t);
+                assert!(
+                    close(got, want),
+                    "case {case} last leg {s}->{target}: {got} vs {want}"
+                );
+                last += usize::from(want.is_finite());
+            }
+        }
+    }
+    assert!(legs > 300 && last > 100, "{legs} legs, {last} last legs");
+    assert!(
+        tighter * 2 > legs,
+        "only {tighter} of {legs} legs above their bounds"
+    );
+}
+
+/// The exact legs change the bounds, never the answer: on random multi-stop grids, both modes,
+/// the search with them (the default) and without them (`with_exact_legs(0)`) give the same
+/// status, delivery time and proven bound; the legs are searched on the requests that must
+/// charge, and a budget of one leg is honoured.
+#[test]
+fn exact_legs_keep_the_optimum() {
+    let mut rnd = xorshift(31415u64);
+    let (mut compared, mut multi, mut refined) = (0, 0, 0);
+    for case in 0..6 {
+        let net = multi_stop_grid(case, &mut rnd);
+        let n = net.n;
+        let mode = if case % 2 == 0 {
+            Mode::Adaptive
+        } else {
+            Mode::Fixed
+        };
+        let with = net.composer(mode);
+        let mut without = with.clone();
+        without.options = without.options.with_exact_legs(0);
+        let mut one = with.clone();
+        one.options = one.options.with_exact_legs(1);
+        for _ in 0..25 {
+            let (a, b) = ((rnd() % n as u64) as usize, (rnd() % n as u64) as usize);
+            let r1 = with
+                .route(a, b, RouteObjective::Time, Method::Exact)
+                .unwrap();
+            let r2 = without
+                .route(a, b, RouteObjective::Time, Method::Exact)
+                .unwrap();
+            let r3 = one
+                .route(a, b, RouteObjective::Time, Method::Exact)
+                .unwrap();
+            assert_eq!(r1.status, r2.status, "case {case} {a}->{b}");
+            assert_eq!(r1.status, r3.status, "case {case} {a}->{b}");
+            if r1.status == Status::Ok {
+                assert!(r1.optimal && r2.optimal && r3.optimal);
+                for r in [&r1, &r3] {
+                    let (p, q) = (r.total_time_s, r2.total_time_s);
+                    assert!(
+                        (p - q).abs() <= 1e-9 * q,
+                        "case {case} {a}->{b}: {p} vs {q}"
+                    );
+                }
+                compared += 1;
+                multi += usize::from(r1.stops.len() >= 2);
+            }
+            if a != b && c_must_charge(&with, a, b) {
+                let h_t = with.reverse_multi(&[(b, 0.0)], |r| with.rev.time[r]);
+                let [_, _, _, target_j, _] = with.target_rest(b, RouteObjective::Time, &h_t);
+                let cancel = crate::error::Cancel::new();
+                if let Some((_, legs)) =
+                    with.refined_station_bounds((a, b), (&h_t, &target_j), (&cancel, None))
+                {
+                    refined += usize::from(legs > 0);
+                    let (_, one_leg) = one
+                        .refined_station_bounds((a, b), (&h_t, &target_j), (&cancel, None))
+                        .unwrap();
+                    assert!(one_leg <= 1, "case {case} {a}->{b}: {one_leg} legs");
+                }
+            }
+        }
+    }
+    assert!(compared >= 80, "{compared}");
+    assert!(multi >= 20, "{multi}");
+    assert!(refined >= 20, "{refined}");
+}
+
+/// Whether a request must charge: some drone's start battery is below its least energy to the
+/// target.
+fn c_must_charge(c: &Composer, a: usize, b: usize) -> bool {
+    let h_t = c.reverse_multi(&[(b, 0.0)], |r| c.rev.time[r]);
+    let [_, _, _, target_j, _] = c.target_rest(b, RouteObjective::Time, &h_t);
+    let n = c.n_drones;
+    h_t[a].is_finite() && (0..n).any(|i| c.start_j[i] < target_j[a * n + i])
+}
