@@ -390,7 +390,8 @@ impl Composer {
     /// `target_j`: the query's least travel time and per-drone least energy to the target.
     pub(crate) fn station_bounds(&self, h_t: &[f64], target_j: &[f64]) -> Vec<f64> {
         let end = self.station_ends(h_t, target_j);
-        self.station_bounds_on(&self.station_graph().st_cost, &end, f64::INFINITY)
+        let g = self.station_graph();
+        self.station_bounds_on(|j| g.st_cost[j], &end, f64::INFINITY)
     }
 
     /// Per station index, the cost of the rest of the trip when it ends there (`h_t`: every
@@ -414,10 +415,15 @@ impl Composer {
             .collect()
     }
 
-    /// [`Composer::station_bounds`] with the leg costs `cost` (one per station-to-station
-    /// entry) and the ends `end` (see [`Composer::station_ends`]), stopped at the first station
+    /// [`Composer::station_bounds`] with the leg costs `cost(j)` (of station-to-station entry
+    /// `j`) and the ends `end` (see [`Composer::station_ends`]), stopped at the first station
     /// above `limit`: the values above it are then not final.
-    pub(crate) fn station_bounds_on(&self, cost: &[f32], end: &[f64], limit: f64) -> Vec<f64> {
+    pub(crate) fn station_bounds_on(
+        &self,
+        cost: impl Fn(usize) -> f32,
+        end: &[f64],
+        limit: f64,
+    ) -> Vec<f64> {
         let g = self.station_graph();
         let mut hs = end.to_vec();
         let mut heap = RadixHeap::default();
@@ -434,10 +440,9 @@ impl Composer {
             if d > hs[k] {
                 continue;
             }
-            let legs = g.st_start[k]..g.st_start[k + 1];
-            for (&from, &c) in g.st_from[legs.clone()].iter().zip(&cost[legs]) {
-                let x = g.index[from as usize] as usize;
-                let nd = d + c as f64;
+            for j in g.st_start[k]..g.st_start[k + 1] {
+                let x = g.index[g.st_from[j] as usize] as usize;
+                let nd = d + cost(j) as f64;
                 if nd < hs[x] {
                     hs[x] = nd;
                     heap.push(nd, x as u32);

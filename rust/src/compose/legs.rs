@@ -18,7 +18,7 @@
 //! budget it returns its least open key, which is still a lower bound of the leg.
 
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, HashMap};
 use std::time::Instant;
 
 use super::bounds::f32_down;
@@ -389,8 +389,7 @@ impl Composer {
         }
         // h_S over the station graph's bounds, as far as the source needs it
         let hs = &self.station_bounds_near(&end, &first_cost, BASE_REACH)[..];
-        let mut cost = g.st_cost.clone();
-        let mut done = vec![false; cost.len()];
+        let mut cost = LegCosts::new(&g.st_cost);
         let mut end_done = vec![false; end.len()];
         let mut w = LegWork::new();
         let mut value = f64::INFINITY;
@@ -422,10 +421,9 @@ impl Composer {
                     }
                     continue;
                 }
-                let j = j as usize;
-                if !done[j] {
-                    done[j] = true;
+                if !cost.searched(j) {
                     searched = true;
+                    let j = j as usize;
                     let (from, to) = (g.st_from[j] as usize, g.station[k as usize] as usize);
                     let c = self.leg_cost((net, fwd), from, to, &mut w);
                     let c = if c.is_finite() {
@@ -433,7 +431,7 @@ impl Composer {
                     } else {
                         f32::INFINITY
                     };
-                    cost[j] = cost[j].max(c);
+                    cost.set(j, c);
                 }
             }
             if !searched {
@@ -443,7 +441,7 @@ impl Composer {
         // h_S over the exact legs up to a little above the path's value (no label of an
         // optimal route needs more); beyond, the larger of that limit and the target's h_S
         let limit = value * FINAL_REACH;
-        let mut hs_new = self.station_bounds_on(&cost, &end, limit);
+        let mut hs_new = self.station_bounds_on(|j| cost.get(j), &end, limit);
         for (h, &b) in hs_new.iter_mut().zip(hs) {
             if *h > limit {
                 *h = b.max(limit);
@@ -524,6 +522,44 @@ impl Composer {
     }
 }
 
+/// The station graph's leg costs with the exact costs of the searched legs laid over them
+/// (a few hundred of millions: a bit per leg says which, a map holds their costs).
+struct LegCosts<'a> {
+    base: &'a [f32],
+    searched: Vec<u64>,
+    exact: HashMap<u32, f32>,
+}
+
+impl<'a> LegCosts<'a> {
+    fn new(base: &'a [f32]) -> LegCosts<'a> {
+        LegCosts {
+            base,
+            searched: vec![0; base.len().div_ceil(64)],
+            exact: HashMap::new(),
+        }
+    }
+
+    #[inline]
+    fn searched(&self, j: u32) -> bool {
+        self.searched[j as usize >> 6] >> (j & 63) & 1 != 0
+    }
+
+    #[inline]
+    fn get(&self, j: usize) -> f32 {
+        if self.searched(j as u32) {
+            self.exact[&(j as u32)]
+        } else {
+            self.base[j]
+        }
+    }
+
+    /// Leg `j` searched, with the lower bound `c` (kept when above the graph's bound).
+    fn set(&mut self, j: usize, c: f32) {
+        self.searched[j >> 6] |= 1 << (j & 63);
+        self.exact.insert(j as u32, self.base[j].max(c));
+    }
+}
+
 /// The station graph by start station: the legs out of station index `k` are
 /// `ptr[k]..ptr[k + 1]`, each entry `leg[e]` of the station graph, to station index `to[e]`.
 #[derive(Debug, Clone)]
@@ -566,7 +602,7 @@ impl StationOut {
     fn best_path(
         &self,
         starts: &[(f64, u32)],
-        cost: &[f32],
+        cost: &LegCosts,
         end: &[f64],
         hs: &[f64],
     ) -> Option<(f64, Vec<(u32, u32)>)> {
@@ -599,7 +635,7 @@ impl StationOut {
             }
             for e in self.ptr[ku]..self.ptr[ku + 1] {
                 let to = self.to[e] as usize;
-                let nd = d + cost[self.leg[e] as usize] as f64;
+                let nd = d + cost.get(self.leg[e] as usize) as f64;
                 if nd < dist[to] && hs[to].is_finite() {
                     dist[to] = nd;
                     parent[to] = (k, self.leg[e]);
