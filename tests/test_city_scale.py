@@ -458,7 +458,7 @@ def test_recorded_radix_and_filter_runs_support_the_claims() -> None:
     ex = new["exact"]
     assert ex["status"]["label limit"] == 0 and ex["status"]["time limit"] == 0 and ex["proven_optimal"] == 994
     assert f"{ex['ms_per_request']:.0f} ms a request in the batch, mean {ex['mean_ms']:.0f} ms" in doc
-    assert f"max {ex['max_ms'] / 1e3:.1f} s" in doc and f"| exact | {ex['ms_per_request']:.0f} ms |" in readme
+    assert f"max {ex['max_ms'] / 1e3:.1f} s" in doc and f"| exact (before exact legs) | {ex['ms_per_request']:.0f} ms |" in readme
     assert f"networkx's Dijkstra {new['networkx_dijkstra']['mean_ms']:.0f} ms" in doc
     base = json.loads((d / "porto_72_paired_q16_base.json").read_text())
     this = json.loads((d / "porto_72_paired_q16_new.json").read_text())
@@ -562,3 +562,76 @@ def test_recorded_prefetch_runs_support_the_claims() -> None:
     assert run["exact"]["status"]["label limit"] == 0 and run["exact"]["proven_optimal"] == 994
     assert f"at {run['exact']['ms_per_request']:.1f} ms a request in the batch" in doc
     assert f"networkx's Dijkstra {run['networkx_dijkstra']['mean_ms']:.1f} ms" in doc
+
+
+def test_recorded_exact_leg_runs_support_the_claims() -> None:
+    """docs/compose.md ("Exact legs"), measured, not re-run here: all 10,000 Porto requests are
+    proven (optimal or infeasible) with none at a cap, with the delivery times of the run before
+    request by request and the one status that differs a request the run before left at its
+    cap; the 1,000 are 0.2.0's; side by side the statuses and delivery times are the base's with
+    fewer labels; the Copenhagen answers are the same; the scaling slopes and every number the
+    text and the README quote are the recorded ones."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "city_scale"
+    doc = " ".join((root / "docs" / "compose.md").read_text().split())
+    readme = " ".join((root / "README.md").read_text().split())
+    new = json.loads((d / "porto_10000_exact_legs.json").read_text())
+    old = json.loads((d / "porto_10000_answers_q16.json").read_text())
+    cmp = compare_answers(new, old)
+    assert cmp["compared"] == 10_000 and not cmp["time_differs"] and cmp["status_differs"] == [5567]
+    assert old["answers"]["status"][5567] == 3 and old["answers"]["labels"][5567] > 5_000_000  # the cap
+    assert new["answers"]["optimal"][5567] and new["answers"]["labels"][5567] == 4054
+    ex = new["exact"]
+    assert ex["status"]["label limit"] == 0 and ex["status"]["time limit"] == 0
+    assert ex["proven_optimal"] == 9963 and ex["status"]["battery"] == 37 and ex["status"]["ok"] == 9963
+    assert ex["max_gap"] == 0.0
+    row = (f"| exact, all 10,000 seeded requests | {ex['ms_per_request']:.1f} ms | {ex['mean_ms']:.1f} ms | "
+           f"{ex['p50_ms']:.1f} ms | {ex['p99_ms']:.0f} ms | {ex['max_ms']:.0f} ms |")
+    assert row in readme, row
+    assert (f"{ex['ms_per_request']:.1f} ms a request in the batch (214 s in all), a mean of "
+            f"{ex['mean_ms']:.1f} ms") in doc
+    assert f"p99 {ex['p99_ms']:.0f} ms, max {ex['max_ms']:.0f} ms" in doc
+    assert f"preparation {new['prepare_s']:.1f} s, peak memory {new['peak_rss_mb_after_prepare']:.0f} MB" in doc
+    assert ex["p99_ms"] <= 500 and ex["max_ms"] <= 3000 and ex["ms_per_request"] <= 40 and ex["mean_ms"] > 40
+    assert new["prepare_s"] > 5
+    one = json.loads((d / "porto_1000_exact_legs.json").read_text())
+    v020 = json.loads((d / "porto_1000_answers_v0.2.0.json").read_text())
+    cmp = compare_answers(one, v020)
+    assert cmp["compared"] == 1000 and not cmp["status_differs"] and not cmp["time_differs"]
+    e1 = one["exact"]
+    assert f"| exact, the first 1,000 | {e1['ms_per_request']:.1f} ms | {e1['mean_ms']:.1f} ms |" in readme
+    base = json.loads((d / "porto_72_paired_legs_base.json").read_text())
+    this = json.loads((d / "porto_72_paired_legs_new.json").read_text())
+    for kind in ("light", "heavy"):
+        for field in ("index", "status"):
+            assert base[kind][field] == this[kind][field], (kind, field)
+        np.testing.assert_array_equal(base[kind]["total_time_s"], this[kind]["total_time_s"])
+        assert sum(this[kind]["labels"]) < sum(base[kind]["labels"])
+    for run, name in ((base, "`d86cd65`"), (this, "exact legs")):
+        row = (f"| {name} | {run['prepare_s']:.2f} s | {run['light']['wall_s']:.2f} s | "
+               f"{run['heavy']['wall_s']:.2f} s | {sum(run['light']['labels']):,} and "
+               f"{sum(run['heavy']['labels']):,} |")
+        assert row in doc, row
+    speedup = base["heavy"]["wall_s"] / this["heavy"]["wall_s"]
+    fewer = sum(base["heavy"]["labels"]) / sum(this["heavy"]["labels"])
+    assert f"{fewer:.0f}x fewer labels and are {speedup:.2f}x faster" in doc
+    assert f"{speedup:.2f}x faster" in readme and f"{fewer:.0f}x fewer labels" in readme
+    rows = json.loads((d / "scaling_legs.json").read_text())["rows"]
+    n = np.log([r["nodes"] for r in rows])
+    for key, text in (("mean_ms", "the mean grows as nodes^"), ("p99_ms", "the p99 as nodes^")):
+        slope = np.polyfit(n, np.log([r["exact"][key] for r in rows]), 1)[0]
+        assert f"{text}{slope:.2f}" in doc, (key, slope)
+    slope = np.polyfit(n, np.log([r["networkx_dijkstra"]["mean_ms"] for r in rows]), 1)[0]
+    assert f"against nodes^{slope:.2f} for networkx's Dijkstra in the same run (1.26" in doc
+    assert all(r["exact"]["mean_ms"] < r["networkx_dijkstra"]["mean_ms"] for r in rows[1:])
+    assert rows[0]["exact"]["mean_ms"] > rows[0]["networkx_dijkstra"]["mean_ms"]
+    cph = json.loads((d / "copenhagen_10000_exact_legs.json").read_text())
+    c16 = json.loads((d / "copenhagen_10000_exact_q16.json").read_text())
+    cmp = compare_answers(cph, c16)
+    assert cmp["compared"] == 10_000 and not cmp["status_differs"] and not cmp["time_differs"]
+    assert f"in {cph['exact']['batch_s']:.1f} s (5.5 s in a second run) against {c16['exact']['batch_s']:.1f} s" in doc
