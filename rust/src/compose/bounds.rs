@@ -86,7 +86,7 @@ pub(crate) struct StationGraph {
     /// Station index of each node (NONE off the stations).
     pub(super) index: Vec<u32>,
     /// Station-to-station bounds by end station index `k`: `st_start[k]..st_start[k + 1]` hold
-    /// (start station node, leg bound).
+    /// (start station index, leg bound).
     pub(super) st_start: Vec<usize>,
     pub(super) st_from: Vec<u32>,
     pub(super) st_cost: Vec<f32>,
@@ -330,7 +330,7 @@ impl Composer {
             let mut x_start = vec![0usize; nn + 1];
             for (entries, n_st) in &per {
                 for (x, _, c, _, _) in &entries[..*n_st as usize] {
-                    st_from.push(*x);
+                    st_from.push(index[*x as usize]);
                     st_cost.push(*c);
                 }
                 st_start.push(st_from.len());
@@ -441,7 +441,7 @@ impl Composer {
                 continue;
             }
             for j in g.st_start[k]..g.st_start[k + 1] {
-                let x = g.index[g.st_from[j] as usize] as usize;
+                let x = g.st_from[j] as usize;
                 let nd = d + cost(j) as f64;
                 if nd < hs[x] {
                     hs[x] = nd;

@@ -424,7 +424,8 @@ impl Composer {
                 if !cost.searched(j) {
                     searched = true;
                     let j = j as usize;
-                    let (from, to) = (g.st_from[j] as usize, g.station[k as usize] as usize);
+                    let from = g.station[g.st_from[j] as usize] as usize;
+                    let to = g.station[k as usize] as usize;
                     let c = self.leg_cost((net, fwd), from, to, &mut w);
                     let c = if c.is_finite() {
                         f32_down(c * (1.0 - 1e-9))
@@ -479,7 +480,7 @@ impl Composer {
             settled[k] = true;
             best = best.min(first_cost[k] + d);
             for j in g.st_start[k]..g.st_start[k + 1] {
-                let x = g.index[g.st_from[j] as usize] as usize;
+                let x = g.st_from[j] as usize;
                 let nd = d + g.st_cost[j] as f64;
                 if nd < hs[x] {
                     hs[x] = nd;
@@ -567,14 +568,16 @@ pub(super) struct StationOut {
     ptr: Vec<usize>,
     leg: Vec<u32>,
     to: Vec<u32>,
+    /// The station graph's bound of each, in this order (read in turn, not at random).
+    cost: Vec<f32>,
 }
 
 impl StationOut {
     pub(super) fn new(g: &StationGraph) -> StationOut {
         let ns = g.station.len();
         let mut ptr = vec![0usize; ns + 1];
-        for &x in &g.st_from {
-            ptr[g.index[x as usize] as usize + 1] += 1;
+        for &a in &g.st_from {
+            ptr[a as usize + 1] += 1;
         }
         for k in 0..ns {
             ptr[k + 1] += ptr[k];
@@ -582,15 +585,17 @@ impl StationOut {
         let mut fill = ptr.clone();
         let m = g.st_from.len();
         let (mut leg, mut to) = (vec![0u32; m], vec![0u32; m]);
+        let mut cost = vec![0f32; m];
         for k in 0..ns {
             for j in g.st_start[k]..g.st_start[k + 1] {
-                let a = g.index[g.st_from[j] as usize] as usize;
+                let a = g.st_from[j] as usize;
                 leg[fill[a]] = j as u32;
                 to[fill[a]] = k as u32;
+                cost[fill[a]] = g.st_cost[j];
                 fill[a] += 1;
             }
         }
-        StationOut { ptr, leg, to }
+        StationOut { ptr, leg, to, cost }
     }
 
     /// The least `first leg + legs + end` over the station graph with the leg costs `cost` and
@@ -635,7 +640,12 @@ impl StationOut {
             }
             for e in self.ptr[ku]..self.ptr[ku + 1] {
                 let to = self.to[e] as usize;
-                let nd = d + cost.get(self.leg[e] as usize) as f64;
+                let c = if cost.searched(self.leg[e]) {
+                    cost.exact[&self.leg[e]]
+                } else {
+                    self.cost[e]
+                };
+                let nd = d + c as f64;
                 if nd < dist[to] && hs[to].is_finite() {
                     dist[to] = nd;
                     parent[to] = (k, self.leg[e]);

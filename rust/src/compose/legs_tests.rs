@@ -80,7 +80,7 @@ fn legs_are_the_exhaustive_legs() {
         for k in 0..g.station.len() {
             let dst = g.station[k] as usize;
             for j in (g.st_start[k]..g.st_start[k + 1]).step_by(3) {
-                let s = g.st_from[j] as usize;
+                let s = g.station[g.st_from[j] as usize] as usize;
                 let got = c.leg_cost((net_c, &fwd), s, dst, &mut w);
                 let want = exhaustive(&c, s, dst, &|t, b| t + c.node_time(dst, b, &mut vec![]));
                 assert!(
