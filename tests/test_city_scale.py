@@ -590,9 +590,22 @@ def test_recorded_exact_leg_runs_support_the_claims() -> None:
     assert ex["status"]["label limit"] == 0 and ex["status"]["time limit"] == 0
     assert ex["proven_optimal"] == 9963 and ex["status"]["battery"] == 37 and ex["status"]["ok"] == 9963
     assert ex["max_gap"] == 0.0
-    row = (f"| exact, all 10,000 seeded requests | {ex['ms_per_request']:.1f} ms | {ex['mean_ms']:.1f} ms | "
-           f"{ex['p50_ms']:.1f} ms | {ex['p99_ms']:.0f} ms | {ex['max_ms']:.0f} ms |")
+    assert (f"read {ex['ms_per_request']:.1f} ms, a mean of {ex['mean_ms']:.1f} ms, p99 {ex['p99_ms']:.0f} ms "
+            f"and max {ex['max_ms']:.0f} ms") in readme
+    run2 = json.loads((d / "porto_10000_exact_legs_run2.json").read_text())
+    cmp2 = compare_answers(run2, old)
+    assert cmp2["compared"] == 10_000 and not cmp2["time_differs"] and cmp2["status_differs"] == [5567]
+    assert run2["answers"]["labels"] == new["answers"]["labels"]
+    e2 = run2["exact"]
+    assert e2["proven_optimal"] == 9963 and e2["status"]["label limit"] == 0 and e2["mean_ms"] <= 40
+    assert e2["p99_ms"] <= 500 and e2["max_ms"] <= 3000 and run2["prepare_s"] > 5
+    row = (f"| exact, all 10,000 seeded requests | {e2['ms_per_request']:.1f} ms | {e2['mean_ms']:.1f} ms | "
+           f"{e2['p50_ms']:.1f} ms | {e2['p99_ms']:.0f} ms | {e2['max_ms']:.0f} ms |")
     assert row in readme, row
+    assert (f"{e2['ms_per_request']:.1f} ms a request in the batch (192 s in all), a mean of {e2['mean_ms']:.1f} ms"
+            in doc)
+    nx1, nx2 = new["networkx_dijkstra"]["mean_ms"], run2["networkx_dijkstra"]["mean_ms"]
+    assert f"networkx's Dijkstra is {(nx1 / nx2 - 1) * 100:.0f} % faster in that run" in doc
     assert (f"{ex['ms_per_request']:.1f} ms a request in the batch (214 s in all), a mean of "
             f"{ex['mean_ms']:.1f} ms") in doc
     assert f"p99 {ex['p99_ms']:.0f} ms, max {ex['max_ms']:.0f} ms" in doc
@@ -635,3 +648,5 @@ def test_recorded_exact_leg_runs_support_the_claims() -> None:
     cmp = compare_answers(cph, c16)
     assert cmp["compared"] == 10_000 and not cmp["status_differs"] and not cmp["time_differs"]
     assert f"in {cph['exact']['batch_s']:.1f} s (5.5 s in a second run) against {c16['exact']['batch_s']:.1f} s" in doc
+    c2 = json.loads((d / "copenhagen_10000_exact_legs_run2.json").read_text())
+    assert compare_answers(c2, c16)["time_differs"] == [] and f"_run2.json`: {c2['exact']['batch_s']:.1f} s)" in doc
