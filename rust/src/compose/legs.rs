@@ -25,7 +25,7 @@ use super::bounds::f32_down;
 use super::bounds::StationGraph;
 use super::contract::Contracted;
 use super::labels::NONE;
-use super::network::Composer;
+use super::network::{csr, Composer};
 use super::radix::RadixHeap;
 use crate::error::Cancel;
 
@@ -222,24 +222,13 @@ pub(super) struct Forward {
 impl Forward {
     pub(super) fn new(net: &Contracted, n_nodes: usize) -> Forward {
         let rev = &net.rev;
-        let m = rev.from.len();
-        let mut ptr = vec![0usize; n_nodes + 1];
-        for &u in &rev.from {
-            ptr[u as usize + 1] += 1;
-        }
+        // the reverse edges by start vertex, and the vertex each ends at
+        let (ptr, edge) = csr(n_nodes, &rev.from);
+        let mut head = vec![0u32; rev.from.len()];
         for x in 0..n_nodes {
-            ptr[x + 1] += ptr[x];
+            head[rev.indptr[x]..rev.indptr[x + 1]].fill(x as u32);
         }
-        let mut fill = ptr.clone();
-        let (mut edge, mut to) = (vec![0u32; m], vec![0u32; m]);
-        for x in 0..n_nodes {
-            for r in rev.indptr[x]..rev.indptr[x + 1] {
-                let u = rev.from[r] as usize;
-                edge[fill[u]] = r as u32;
-                to[fill[u]] = x as u32;
-                fill[u] += 1;
-            }
-        }
+        let to = edge.iter().map(|&r| head[r as usize]).collect();
         Forward { ptr, edge, to }
     }
 }
@@ -575,26 +564,14 @@ pub(super) struct StationOut {
 impl StationOut {
     pub(super) fn new(g: &StationGraph) -> StationOut {
         let ns = g.station.len();
-        let mut ptr = vec![0usize; ns + 1];
-        for &a in &g.st_from {
-            ptr[a as usize + 1] += 1;
-        }
+        // the legs by start station, and the station each ends at
+        let (ptr, leg) = csr(ns, &g.st_from);
+        let mut end = vec![0u32; g.st_from.len()];
         for k in 0..ns {
-            ptr[k + 1] += ptr[k];
+            end[g.st_start[k]..g.st_start[k + 1]].fill(k as u32);
         }
-        let mut fill = ptr.clone();
-        let m = g.st_from.len();
-        let (mut leg, mut to) = (vec![0u32; m], vec![0u32; m]);
-        let mut cost = vec![0f32; m];
-        for k in 0..ns {
-            for j in g.st_start[k]..g.st_start[k + 1] {
-                let a = g.st_from[j] as usize;
-                leg[fill[a]] = j as u32;
-                to[fill[a]] = k as u32;
-                cost[fill[a]] = g.st_cost[j];
-                fill[a] += 1;
-            }
-        }
+        let to = leg.iter().map(|&j| end[j as usize]).collect();
+        let cost = leg.iter().map(|&j| g.st_cost[j as usize]).collect();
         StationOut { ptr, leg, to, cost }
     }
 
