@@ -39,6 +39,8 @@
 //! * `search.rs`: the exact label-setting search and its per-label lower bound;
 //! * `baselines.rs`: the two Dijkstra baselines;
 //! * `bounds.rs`: the station graph and its stop-aware bounds, [`makespan_lb`];
+//! * `legs.rs`: per request, the exact costs of the legs between stations (and to the target)
+//!   that the source's stop-aware bound leans on, and `h_S` over them;
 //! * `contract.rs`: the station graph's network with its chains contracted;
 //! * `pendant.rs`: the pendant trees without a station, which the search enters only on the
 //!   way out of its source or into its target;
