@@ -650,3 +650,26 @@ def test_recorded_exact_leg_runs_support_the_claims() -> None:
     assert f"in {cph['exact']['batch_s']:.1f} s (5.5 s in a second run) against {c16['exact']['batch_s']:.1f} s" in doc
     c2 = json.loads((d / "copenhagen_10000_exact_legs_run2.json").read_text())
     assert compare_answers(c2, c16)["time_differs"] == [] and f"_run2.json`: {c2['exact']['batch_s']:.1f} s)" in doc
+
+
+def test_recorded_million_node_run_with_exact_legs_supports_the_claims() -> None:
+    """docs/compose.md ("Exact legs"): Porto tiled 4 x 4 with a 10 s limit, every request
+    proven optimal; the text and the README quote the recorded numbers."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    doc = " ".join((root / "docs" / "compose.md").read_text().split())
+    readme = " ".join((root / "README.md").read_text().split())
+    row = json.loads((root / "docs" / "city_scale" / "tiled_4x4_legs.json").read_text())["rows"][0]
+    ex = row["exact"]
+    assert row["nodes"] == 1_004_224 and row["time_limit_s"] == 10
+    assert ex["proven_optimal"] == 20 and ex["status"]["ok"] == 20 and ex["max_gap"] == 0.0
+    for text in (doc, readme):
+        assert f"{ex['ms_per_request']:.0f} ms a request in the batch" in text
+        assert f"max {ex['max_ms'] / 1e3:.1f} s" in text
+        assert f"{row['networkx_dijkstra']['mean_ms'] / 1e3:.2f} s" in text
+        assert f"{row['prepare_s']:.0f} s" in text and f"{ex['peak_rss_mb'] / 1000:.1f} GB over the run" in text
+    assert f"at {row['peak_rss_mb_after_prepare'] / 1000:.1f} GB after it" in doc
+    assert f"a mean of {ex['mean_ms']:.0f} ms, p50 {ex['p50_ms']:.0f} ms" in doc
+    assert f"{row['station_legs']:,} legs" in doc and f"labels p50 {ex['labels_p50']:,.0f}" in doc
