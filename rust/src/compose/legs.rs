@@ -8,14 +8,18 @@
 //! different paths. On trips of 9-17 stops those bounds add up to a key at the source about 1 %
 //! below the optimum, and the search pops every label under the optimum.
 //!
-//! Per request, [`Composer::refined_station_bounds`] replaces the legs of the `h_S` path that
-//! the source's bound leans on by their exact costs, recomputes `h_S`, and repeats while the
-//! path changes (lazy edge evaluation: an exact leg is never below its bound, so `h_S` only
-//! grows and stays a lower bound). A leg's exact cost comes from a label search
-//! ([`Composer::leg_cost`]) from `S` with full batteries over the region of `S'` (the nodes of
-//! the contracted network from which every drone reaches `S'` on a full battery), in A* order with
-//! the region's own bounds toward `S'`, and dominance on (time, battery). Stopped at its label
-//! budget it returns its least open key, which is still a lower bound of the leg.
+//! The last leg, from a full departure at the last station to the target, was counted as the
+//! least travel time `h_t`, which need not be flyable on one battery.
+//!
+//! Per request, [`Composer::refined_station_bounds`] replaces the legs of the station chain that
+//! the source's bound leans on (and its last leg) by their exact costs, finds the chain again,
+//! and repeats until the chain is exact (lazy edge evaluation: an exact leg is never below its
+//! bound, so `h_S` only grows and stays a lower bound). A leg's exact cost comes from a label
+//! search ([`Composer::leg_cost`]) from `S` with full batteries over the contracted network, in
+//! A* order on the station graph's own entries for `(x, S')` (the nodes from which every drone
+//! reaches `S'` on a full battery), with dominance on (time, battery); a last leg's from
+//! [`Composer::last_leg_cost`], over the whole network on `h_t`. Stopped at its label budget a
+//! search returns its least open key, which is still a lower bound of the leg.
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
