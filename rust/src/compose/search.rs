@@ -203,7 +203,7 @@ impl Composer {
         // for the others only when the search stops early (label cap, time limit), to return it
         // then: their search rarely creates a label it would prune, and the baselines' two
         // Dijkstras were a fifth of such a request's time (Copenhagen). With exact legs the warm
-        // start's incumbent prunes as much (Porto: 0.6 % more labels, 8-12 % less time).
+        // start's incumbent prunes as much (Porto: 0.6 % more labels, 8-19 % less time).
         let lazy = (!must_charge || refined.is_some()) && self.rot.is_none();
         let mut incumbent = if lazy {
             None
