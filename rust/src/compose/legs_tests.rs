@@ -123,9 +123,9 @@ fn legs_are_the_exhaustive_legs() {
 }
 
 /// The exact legs change the bounds, never the answer: on random multi-stop grids, both modes,
-/// the search with them (the default) and without them (`with_exact_legs(0)`) give the same
-/// status, delivery time and proven bound; the legs are searched on the requests that must
-/// charge, and a budget of one leg is honoured.
+/// the search with them (the default), without them (`with_exact_legs(0)`) and with one leg
+/// give the same status and delivery time, all proven optimal; the legs are searched on the
+/// requests that must charge, and a budget of one leg is honoured.
 #[test]
 fn exact_legs_keep_the_optimum() {
     let mut rnd = xorshift(31415u64);
@@ -168,9 +168,7 @@ fn exact_legs_keep_the_optimum() {
                 compared += 1;
                 multi += usize::from(r1.stops.len() >= 2);
             }
-            if a != b && c_must_charge(&with, a, b) {
-                let h_t = with.reverse_multi(&[(b, 0.0)], |r| with.rev.time[r]);
-                let [_, _, _, target_j, _] = with.target_rest(b, RouteObjective::Time, &h_t);
+            if let Some((h_t, target_j)) = must_charge(&with, a, b) {
                 let cancel = crate::error::Cancel::new();
                 if let Some((_, legs)) =
                     with.refined_station_bounds((a, b), (&h_t, &target_j), (&cancel, None))
@@ -189,11 +187,15 @@ fn exact_legs_keep_the_optimum() {
     assert!(refined >= 20, "{refined}");
 }
 
-/// Whether a request must charge: some drone's start battery is below its least energy to the
-/// target.
-fn c_must_charge(c: &Composer, a: usize, b: usize) -> bool {
+/// The target's `h_t` and per-drone least energies when request `a -> b` must charge (some
+/// drone's start battery is below its least energy to the target), else None.
+fn must_charge(c: &Composer, a: usize, b: usize) -> Option<(Vec<f64>, Vec<f64>)> {
+    if a == b {
+        return None;
+    }
     let h_t = c.reverse_multi(&[(b, 0.0)], |r| c.rev.time[r]);
     let [_, _, _, target_j, _] = c.target_rest(b, RouteObjective::Time, &h_t);
     let n = c.n_drones;
-    h_t[a].is_finite() && (0..n).any(|i| c.start_j[i] < target_j[a * n + i])
+    (h_t[a].is_finite() && (0..n).any(|i| c.start_j[i] < target_j[a * n + i]))
+        .then_some((h_t, target_j))
 }
