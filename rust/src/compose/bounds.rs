@@ -34,7 +34,7 @@ use super::labels::NONE;
 use super::legs::{Forward, StationOut};
 use super::network::Composer;
 use super::network::Reverse;
-use super::radix::RadixHeap;
+use super::radix::{node_key, NodeHeap, RadixHeap};
 use super::region::{LocalGraph, Region};
 use crate::error::{Cancel, CoreError};
 
@@ -142,7 +142,7 @@ pub(super) fn f32_down(x: f64) -> f32 {
 pub(super) struct Scratch {
     pub(super) dist: Vec<f64>,
     touched: Vec<u32>,
-    heap: RadixHeap,
+    heap: NodeHeap,
     /// Per node: its number in a region's local graph (`region.rs`), NONE outside; allocated
     /// on first use and reset by its user.
     pub(super) local: Vec<u32>,
@@ -153,7 +153,7 @@ impl Scratch {
         Scratch {
             dist: vec![f64::INFINITY; n],
             touched: vec![],
-            heap: RadixHeap::default(),
+            heap: NodeHeap::default(),
             local: vec![],
         }
     }
@@ -205,12 +205,15 @@ impl Composer {
                     sc.touched.push(z as u32);
                 }
                 sc.dist[z] = d0;
-                sc.heap.push(d0, z as u32);
+                sc.heap.push(node_key(d0), z as u32);
             }
         }
-        while let Some((d, x)) = sc.heap.pop() {
+        // label correcting in near-Dijkstra order (see `NodeHeap`): relax from the current
+        // distance, skip the entries a drop superseded
+        while let Some((k, x)) = sc.heap.pop() {
             let x = x as usize;
-            if d > sc.dist[x] {
+            let d = sc.dist[x];
+            if node_key(d) < k {
                 continue;
             }
             for r in rev.indptr[x]..rev.indptr[x + 1] {
@@ -221,7 +224,7 @@ impl Composer {
                         sc.touched.push(y as u32);
                     }
                     sc.dist[y] = nd;
-                    sc.heap.push(nd, y as u32);
+                    sc.heap.push(node_key(nd), y as u32);
                 }
             }
         }

@@ -1,4 +1,5 @@
-//! A radix heap: the priority queue of the reverse Dijkstras (`bounds.rs`, `region.rs`).
+//! Radix heaps: the priority queues of the Dijkstras over the station graph (`RadixHeap`) and
+//! over the network's nodes (`NodeHeap`: `bounds.rs`, `region.rs`).
 //!
 //! A Dijkstra pops its keys in order and pushes no key below the last one popped, so a
 //! *monotone* queue is enough (Ahuja, Mehlhorn, Orlin and Tarjan, *Faster algorithms for the
@@ -83,6 +84,88 @@ impl RadixHeap {
         }
         Some((f64::from_bits(k), node))
     }
+}
+
+/// The key of distance `d` (`>= 0`, not NaN) in a [`NodeHeap`]: `d` rounded to the nearest
+/// f32, whose bit pattern orders as the numbers do. Rounding is monotone, so `a <= b` gives
+/// `key(a) <= key(b)`.
+#[inline]
+pub(super) fn node_key(d: f64) -> u32 {
+    ((d + 0.0) as f32).to_bits() // -0.0 -> +0.0
+}
+
+/// The queue of the node Dijkstras (`bounds.rs`, `region.rs`): a radix heap like
+/// [`RadixHeap`], on a 32-bit key (the distance rounded to an f32, [`node_key`]) packed with
+/// the node into one u64. An entry takes half the memory, and the keys have 24 bits of
+/// mantissa to sort on where a 64-bit key has 53, so an entry moves fewer times.
+///
+/// Keys of nearby distances may be equal, so the distances pop only *nearly* in order: the
+/// search that uses it reads each popped node's distance from its own array, skips an entry
+/// whose key is above that distance's (a later push superseded it), and relaxes from the
+/// current distance, pushing again every node whose distance drops. That is label correcting,
+/// and when the queue is empty every distance is the least sum over paths, the value a Dijkstra
+/// gives: every drop is relaxed from after it happened. Each key pushed is at least the last
+/// popped (a relaxation adds a weight `>= 0` to a distance whose key is the last popped), as
+/// the radix heap needs.
+pub(super) struct NodeHeap {
+    last: u32,
+    /// Bit `i` set: `buckets[i]` is not empty.
+    mask: u64,
+    buckets: [Vec<u64>; 33],
+}
+
+impl Default for NodeHeap {
+    fn default() -> Self {
+        NodeHeap {
+            last: 0,
+            mask: 0,
+            buckets: std::array::from_fn(|_| Vec::new()),
+        }
+    }
+}
+
+impl NodeHeap {
+    #[inline]
+    fn bucket(k: u32, last: u32) -> usize {
+        (32 - (k ^ last).leading_zeros()) as usize
+    }
+
+    /// Adds `node` with key `k` (at least the last key popped).
+    #[inline]
+    pub(super) fn push(&mut self, k: u32, node: u32) {
+        debug_assert!(k >= self.last, "node heap: key {k} after {}", self.last);
+        let b = Self::bucket(k, self.last);
+        self.buckets[b].push(((k as u64) << 32) | node as u64);
+        self.mask |= 1 << b;
+    }
+
+    /// An entry of least key (ties in no fixed order) as `(key, node)`, or None when empty.
+    #[inline]
+    pub(super) fn pop(&mut self) -> Option<(u32, u32)> {
+        if self.mask & 1 == 0 {
+            if self.mask == 0 {
+                return None;
+            }
+            let i = self.mask.trailing_zeros() as usize;
+            let mut moved = std::mem::take(&mut self.buckets[i]);
+            self.mask &= !(1 << i);
+            let least = (moved.iter().min().expect("a set bit: not empty") >> 32) as u32;
+            self.last = least;
+            for &e in &moved {
+                let b = Self::bucket((e >> 32) as u32, least);
+                self.buckets[b].push(e);
+                self.mask |= 1 << b;
+            }
+            moved.clear();
+            self.buckets[i] = moved; // keep its allocation
+        }
+        let b0 = &mut self.buckets[0];
+        let e = b0.pop().expect("bit 0 set: not empty");
+        if b0.is_empty() {
+            self.mask &= !1;
+        }
+        Some(((e >> 32) as u32, e as u32))
+    }
 
     /// Empties the queue (keeping its allocations), ready for a new search from key 0.
     pub(super) fn clear(&mut self) {
@@ -99,7 +182,7 @@ impl RadixHeap {
 
 #[cfg(test)]
 mod tests {
-    use super::RadixHeap;
+    use super::{node_key, NodeHeap, RadixHeap};
     use crate::compose::tests::xorshift;
 
     /// A Dijkstra-like run (each push at least the last pop, many equal keys, zeros and -0.0)
@@ -107,9 +190,8 @@ mod tests {
     #[test]
     fn pops_keys_in_order() {
         let mut rnd = xorshift(99);
-        let mut h = RadixHeap::default();
         for round in 0..20 {
-            h.clear();
+            let mut h = RadixHeap::default();
             let (mut last, mut pushed, mut popped) = (0.0f64, vec![], vec![]);
             let mut id = 0u32;
             for _ in 0..2_000 {
@@ -146,5 +228,60 @@ mod tests {
             );
             assert!(h.pop().is_none());
         }
+    }
+
+    /// The node heap pops its keys in order, every pushed node once, under the same Dijkstra-like
+    /// run (pushes at least the last pop, many equal keys, zeros and -0.0).
+    #[test]
+    fn node_heap_pops_keys_in_order() {
+        let mut rnd = xorshift(7);
+        let mut h = NodeHeap::default();
+        for round in 0..20 {
+            h.clear();
+            let (mut last, mut pushed, mut popped) = (0u32, vec![], vec![]);
+            let mut id = 0u32;
+            for _ in 0..2_000 {
+                let r = rnd();
+                if !r.is_multiple_of(3) || popped.len() == pushed.len() {
+                    let w = match r % 7 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        2 => (r % 5) as f64,
+                        _ => (r % 1_000_003) as f64 * 1e-3 * (1 + round) as f64,
+                    };
+                    let k = node_key(f32::from_bits(last) as f64 + w);
+                    h.push(k, id);
+                    pushed.push((k, id));
+                    id += 1;
+                } else {
+                    let (k, x) = h.pop().expect("not empty");
+                    assert!(k >= last, "{k} after {last}");
+                    last = k;
+                    popped.push((k, x));
+                }
+            }
+            while let Some(e) = h.pop() {
+                assert!(e.0 >= last);
+                last = e.0;
+                popped.push(e);
+            }
+            let (mut a, mut b) = (pushed.clone(), popped.clone());
+            a.sort_unstable();
+            b.sort_unstable();
+            assert_eq!(a, b);
+            assert!(h.pop().is_none());
+        }
+    }
+
+    /// Keys order as the distances do.
+    #[test]
+    fn node_keys_are_monotone() {
+        let mut rnd = xorshift(11);
+        for _ in 0..10_000 {
+            let a = (rnd() % 10_000_000) as f64 * 1e-3;
+            let b = a + (rnd() % 1000) as f64 * 1e-9;
+            assert!(node_key(a) <= node_key(b), "{a} {b}");
+        }
+        assert_eq!(node_key(-0.0), node_key(0.0));
     }
 }

@@ -3,21 +3,29 @@
 //! the leg bounds `tau`, `tau + makespan_lb`, `comb` and `comb2`.
 //!
 //! The first search (drone 0's least energy, cut at a full battery) runs over the whole network
-//! and finds the nodes any leg to `S'` can use. The other seven (drones 1.., `comb`, `comb2`,
-//! `tau`) run over those nodes only, so they run on a **local copy** of that part of the
-//! network: its nodes numbered in the order of their global numbers, its reverse services in
-//! their global order, and the seven weights of each copied into arrays of their own
-//! (`LocalGraph`). The per-node arrays of the searches then hold a few thousand entries, which
-//! stay in the core's caches, instead of one entry per node of the city.
+//! and finds the nodes any leg to `S'` can use. The others run over those nodes only, so they
+//! run on a **local copy** of that part of the network: its nodes numbered in the order of their
+//! global numbers, its reverse services in their global order, and the weights of each copied
+//! into one array (`LocalGraph`). The per-node arrays of the searches then hold a few thousand
+//! entries, which stay in the core's caches, instead of one entry per node of the city.
 //!
-//! The copy changes no number. Each weight is the same expression of the same values, and every
-//! search relaxes the same services, so each distance is the least of the same sums as over the
-//! whole network (`region_tests.rs` holds the two equal, entry for entry).
+//! **One search for all the lanes.** Drone `i`'s least energy (`i >= 1`, cut at its full
+//! battery) is searched over the nodes where drones `0..i` all have a finite one, and `comb`,
+//! `comb2` and `tau` (unlimited) over the nodes where every drone has one (the reach). Those
+//! lanes (`n - 1 + 2` or `+ 3` of them) run together as one label-correcting search over
+//! distance vectors ([`LocalGraph::search_lanes`]), which relaxes every lane of a service at
+//! once and takes each node from one queue, where separate Dijkstras took it once per lane
+//! (they were three quarters of the build).
+//!
+//! The copy and the joint search change no number. Each weight is the same expression of the
+//! same values, every lane relaxes the same services over the same nodes, and each distance is
+//! the least of the same sums as a Dijkstra's over the whole network (`region_tests.rs` holds
+//! the two equal, entry for entry, against plain Dijkstras).
 
 use super::bounds::{f32_down, makespan_lb, Scratch};
 use super::labels::NONE;
 use super::network::{Composer, Reverse};
-use super::radix::RadixHeap;
+use super::radix::{node_key, NodeHeap};
 
 /// One region: (node, tau, cost, comb, comb2) per node in reach, the stations first, and how
 /// many stations lead.
@@ -32,57 +40,144 @@ pub(super) struct LocalGraph {
     /// `indptr[x]..indptr[x + 1]`, each from local node `from[r]`.
     indptr: Vec<u32>,
     from: Vec<u32>,
-    /// The weights of local service `r`, one array per weight: `w[k * m + r]` (`m` services):
-    /// `k < n - 1`: drone `k + 1`'s energy (J); then the `comb` weight, the `comb2` weight (when
-    /// used) and the travel time (s).
+    /// The transpose: the local services `r` whose `from[r]` is local node `y` are
+    /// `pull[pull_ptr[y]..pull_ptr[y + 1]]`, as `(x, r)` (`r` into `x`).
+    pull_ptr: Vec<u32>,
+    pull: Vec<(u32, u32)>,
+    /// The lanes' weights per local service, `w[r * nl + l]` (`nl` lanes): drones `1..n` (J),
+    /// then `comb`, `comb2` (when used) and the travel time (s).
     w: Vec<f64>,
-    m: usize,
-    /// The searches' scratch, over the local nodes.
-    dist: Vec<f64>,
+    /// Per lane: the limit (a full battery for a drone, INF for the others).
+    limit: Vec<f64>,
+    /// The lanes' distances, `dv[x * nl + l]`, and per node the key of its live queue entry
+    /// (`u32::MAX`: none).
+    dv: Vec<f64>,
+    qkey: Vec<u32>,
+    /// The nodes in reach (finite `tau`), in the order reached.
     touched: Vec<u32>,
-    heap: RadixHeap,
-    reach: Vec<bool>,
-    energy: Vec<f64>,
-    comb: Vec<f64>,
-    comb2: Vec<f64>,
+    heap: NodeHeap,
 }
 
 impl LocalGraph {
-    /// A reverse Dijkstra from local node `src` with the weights `k`, up to `limit`, over the
-    /// local nodes in `reach` (all when `use_reach` is false); the result is in `dist` for the
-    /// nodes in `touched` (INF elsewhere). The loop of [`Composer::reverse_limited`], on the
-    /// local arrays.
-    fn search(&mut self, src: u32, k: usize, limit: f64, use_reach: bool) {
-        for &x in &self.touched {
-            self.dist[x as usize] = f64::INFINITY;
+    /// How many drone lanes (`0..nd`) lead at local node `y` with finite values: lane `l < nd`
+    /// may be set at `y` when it is at least `l`, the other lanes when it is `nd`.
+    #[inline]
+    fn finite_drones(dv: &[f64], y: usize, nl: usize, nd: usize) -> usize {
+        let v = &dv[y * nl..y * nl + nd];
+        v.iter().position(|d| !d.is_finite()).unwrap_or(nd)
+    }
+
+    /// Lane `l` at `y` from every service out of `y` in the search's direction (`pull`): the
+    /// least of `dv[x][l] + w[r][l]` within the lane's limit; true when it lowered the value.
+    #[inline]
+    fn pull_lane(&mut self, y: usize, l: usize, nl: usize) -> bool {
+        let mut best = self.dv[y * nl + l];
+        for &(x, r) in &self.pull[self.pull_ptr[y] as usize..self.pull_ptr[y + 1] as usize] {
+            let nd = self.dv[x as usize * nl + l] + self.w[r as usize * nl + l];
+            if nd <= self.limit[l] && nd < best {
+                best = nd;
+            }
         }
+        let lower = best < self.dv[y * nl + l];
+        self.dv[y * nl + l] = best;
+        lower
+    }
+
+    /// Lanes newly allowed at `y` (its leading finite drone lanes went from `was` up): each
+    /// takes its value from all of `y`'s services at once (a relaxation from one service set
+    /// it, or it was not set at all), which may allow more. True when a value was lowered.
+    fn unlock(&mut self, y: usize, was: usize, nl: usize, nd: usize) -> bool {
+        let mut lower = false;
+        let mut l = was + 1;
+        while l < nd && l <= Self::finite_drones(&self.dv, y, nl, nd) {
+            lower |= self.pull_lane(y, l, nl);
+            l += 1;
+        }
+        if was < nd && Self::finite_drones(&self.dv, y, nl, nd) == nd {
+            for l in nd..nl {
+                lower |= self.pull_lane(y, l, nl);
+            }
+        }
+        lower
+    }
+
+    /// The `nl` lanes from local node `src` in one search (see the module), `nd` of them the
+    /// drones after the first: label correcting over distance vectors, in the order of the
+    /// first lane's key ([`NodeHeap`]; a node whose lanes drop after it was taken is queued
+    /// again, at no less than the last key taken). Lane `l < nd` is set only at nodes where
+    /// lanes `0..l` are finite, and the others only where all `nd` are; a node's first finite
+    /// value in a lane may allow the next, which then takes its value from all the node's
+    /// services (`unlock`). When the queue is empty every lane holds, at every node it may be
+    /// set at, the least sum over paths through such nodes within its limit, as its own
+    /// Dijkstra would: a value is only ever lowered, each lowering is relaxed from after it, a
+    /// node's services are read again when a lane is allowed there, and the sum along a path
+    /// is formed in the same order.
+    fn search_lanes(&mut self, src: u32, nl: usize, nd: usize) {
+        let nn = self.nodes.len();
+        self.dv.clear();
+        self.dv.resize(nn * nl, f64::INFINITY);
+        self.qkey.clear();
+        self.qkey.resize(nn, u32::MAX);
         self.touched.clear();
         self.heap.clear();
-        let m = self.m;
-        let (w, from, indptr) = (&self.w[k * m..(k + 1) * m], &self.from, &self.indptr);
-        let (dist, touched, heap, reach) = (
-            &mut self.dist,
-            &mut self.touched,
-            &mut self.heap,
-            &self.reach,
-        );
-        dist[src as usize] = 0.0;
-        touched.push(src);
-        heap.push(0.0, src);
-        while let Some((d, x)) = heap.pop() {
+        let s = src as usize;
+        self.dv[s * nl..(s + 1) * nl].fill(0.0);
+        self.touched.push(src);
+        self.qkey[s] = node_key(0.0);
+        self.heap.push(self.qkey[s], src);
+        let mut d = vec![0.0; nl];
+        while let Some((k, x)) = self.heap.pop() {
             let x = x as usize;
-            if d > dist[x] {
-                continue;
+            if self.qkey[x] != k {
+                continue; // superseded by an entry of lower key
             }
-            for r in indptr[x] as usize..indptr[x + 1] as usize {
-                let y = from[r] as usize;
-                let nd = d + w[r];
-                if nd <= limit && nd < dist[y] && (!use_reach || reach[y]) {
-                    if !dist[y].is_finite() {
-                        touched.push(y as u32);
+            self.qkey[x] = u32::MAX;
+            d.copy_from_slice(&self.dv[x * nl..(x + 1) * nl]);
+            for r in self.indptr[x] as usize..self.indptr[x + 1] as usize {
+                let y = self.from[r] as usize;
+                let was = Self::finite_drones(&self.dv, y, nl, nd);
+                let fresh = !self.dv[y * nl + nl - 1].is_finite();
+                let (wr, dy) = (
+                    &self.w[r * nl..(r + 1) * nl],
+                    &mut self.dv[y * nl..(y + 1) * nl],
+                );
+                // the drone lanes in order, each while the ones before it are finite at y
+                let mut lower = false;
+                let mut fin = was;
+                for l in 0..nd {
+                    if l > fin {
+                        break;
                     }
-                    dist[y] = nd;
-                    heap.push(nd, y as u32);
+                    let nd_ = d[l] + wr[l];
+                    if nd_ <= self.limit[l] && nd_ < dy[l] {
+                        dy[l] = nd_;
+                        lower = true;
+                    }
+                    if l == fin && dy[l].is_finite() {
+                        fin += 1;
+                    }
+                }
+                if fin == nd {
+                    for l in nd..nl {
+                        let nd_ = d[l] + wr[l];
+                        if nd_ < dy[l] {
+                            dy[l] = nd_;
+                            lower = true;
+                        }
+                    }
+                }
+                if fin > was {
+                    lower |= self.unlock(y, was, nl, nd);
+                }
+                if lower {
+                    if fresh && self.dv[y * nl + nl - 1].is_finite() {
+                        self.touched.push(y as u32);
+                    }
+                    let ky = node_key(self.dv[y * nl]).max(k);
+                    if ky < self.qkey[y] {
+                        self.qkey[y] = ky;
+                        self.heap.push(ky, y as u32);
+                    }
                 }
             }
         }
@@ -111,43 +206,23 @@ impl Composer {
         let kp = k.max(1) as f64 * p;
         let c = n.div_ceil(k.max(1));
         let with_comb2 = !smallest.is_empty();
-        self.copy_local(rev, sc, lg, (kp, p, c), smallest);
-        let nl = lg.nodes.len();
+        // the lanes: drones 1.. (their energies), then travel plus node time along one path:
+        // the node time is at least the sum of the jobs over the pads, so a leg costs at least
+        // the least sum of t_s + e_s / (k P) over a path (`comb`: it sees the trade of a slower
+        // path for less charging); the node time is also at least the sum of the ceil(n / k)
+        // smallest jobs (some pad takes that many), a superadditive function: over a path at
+        // least the sum over the services of the ceil(n / k) smallest drone energies (`comb2`,
+        // with `smallest`, when usable); and the travel time (`tau`)
+        let nd = n - 1;
+        let nl = nd + 2 + usize::from(with_comb2);
+        self.copy_local(rev, sc, lg, (kp, p, c, nl), smallest);
         // local number of dst: the nodes are ascending
         let src = lg.nodes.partition_point(|&g| (g as usize) < dst) as u32;
-        // drone 0's energies, then the reach: the nodes every drone before reaches
-        lg.energy.clear();
-        lg.energy.resize(nl * n, f64::INFINITY);
-        lg.reach.clear();
-        lg.reach.resize(nl, true);
-        for (j, &g) in lg.nodes.iter().enumerate() {
-            lg.energy[j * n] = sc.dist[g as usize];
-        }
-        for i in 1..n {
-            let lim = self.full_j[i] * (1.0 + 1e-9);
-            lg.search(src, i - 1, lim, true);
-            for j in 0..nl {
-                let d = lg.dist[j];
-                lg.energy[j * n + i] = d;
-                lg.reach[j] = lg.reach[j] && d.is_finite();
-            }
-        }
-        // travel plus node time along one path: the node time is at least the sum of the jobs
-        // over the pads, so a leg costs at least the least sum of t_s + e_s / (k P) over a path
-        // (this one sees the trade of a slower path for less charging)
-        lg.search(src, n - 1, f64::INFINITY, true);
-        lg.comb.clear();
-        lg.comb.extend_from_slice(&lg.dist[..nl]);
-        // the node time is also at least the sum of the ceil(n / k) smallest jobs (some pad
-        // takes that many), a superadditive function: over a path it is at least the sum over
-        // the services of the ceil(n / k) smallest drone energies (`smallest`, when usable)
-        lg.comb2.clear();
-        if with_comb2 {
-            lg.search(src, n, f64::INFINITY, true);
-            lg.comb2.extend_from_slice(&lg.dist[..nl]);
-        }
-        let tau_w = if with_comb2 { n + 1 } else { n };
-        lg.search(src, tau_w, f64::INFINITY, true);
+        lg.limit.clear();
+        lg.limit
+            .extend((1..n).map(|i| self.full_j[i] * (1.0 + 1e-9)));
+        lg.limit.resize(nl, f64::INFINITY);
+        lg.search_lanes(src, nl, nd);
         let mut jobs = vec![0.0; n];
         let mut st = vec![];
         let mut other = vec![];
@@ -155,12 +230,14 @@ impl Composer {
             let j = j as usize;
             let x = lg.nodes[j];
             let xu = x as usize;
-            for (i, job) in jobs.iter_mut().enumerate() {
-                *job = lg.energy[j * n + i] / p;
+            let v = &lg.dv[j * nl..(j + 1) * nl];
+            jobs[0] = sc.dist[xu] / p;
+            for (i, job) in jobs.iter_mut().enumerate().skip(1) {
+                *job = v[i - 1] / p;
             }
-            let tau = lg.dist[j];
-            let m2 = if with_comb2 { lg.comb2[j] } else { 0.0 };
-            let cm = lg.comb[j];
+            let tau = v[nl - 1];
+            let m2 = if with_comb2 { v[nd + 1] } else { 0.0 };
+            let cm = v[nd];
             let cost = (tau + makespan_lb(&jobs, k)).max(cm).max(m2) * (1.0 - 1e-10);
             let e = (
                 x,
@@ -181,15 +258,15 @@ impl Composer {
     }
 
     /// Copies the nodes drone 0 reached (`sc.touched`) and the reverse services between them
-    /// into `lg`, with their weights: drones 1.., then `t + e / kp`, `t + smallest_c / p` (when
-    /// `smallest` is not empty) and `t`, each the expression the search over the whole network
-    /// used.
+    /// into `lg`, with their `nl` weights: drones 1.., then `t + e / kp`, `t + smallest_c / p`
+    /// (when `smallest` is not empty) and `t`, each the expression the search over the whole
+    /// network used; and the transpose of the local services.
     fn copy_local(
         &self,
         rev: &Reverse,
         sc: &mut Scratch,
         lg: &mut LocalGraph,
-        (kp, p, c): (f64, f64, usize),
+        (kp, p, c, nl): (f64, f64, usize, usize),
         smallest: &[f64],
     ) {
         let n = self.n_drones;
@@ -207,55 +284,47 @@ impl Composer {
         lg.indptr.clear();
         lg.indptr.push(0);
         lg.from.clear();
-        let mut svc: Vec<usize> = Vec::new();
+        lg.w.clear();
+        let nn = lg.nodes.len();
+        lg.pull_ptr.clear();
+        lg.pull_ptr.resize(nn + 2, 0);
         for &g in &lg.nodes {
             let g = g as usize;
             for r in rev.indptr[g]..rev.indptr[g + 1] {
                 let y = local[rev.from[r] as usize];
                 if y != NONE {
                     lg.from.push(y);
-                    svc.push(r);
+                    lg.pull_ptr[y as usize + 2] += 1;
+                    for i in 1..n {
+                        lg.w.push(rev.drone(i)[r]);
+                    }
+                    lg.w.push(rev.time[r] + rev.energy[r] / kp);
+                    if with_comb2 {
+                        lg.w.push(rev.time[r] + smallest[r * (n + 1) + c] / p);
+                    }
+                    lg.w.push(rev.time[r]);
                 }
             }
             lg.indptr.push(lg.from.len() as u32);
         }
-        let m = svc.len();
-        lg.m = m;
-        let nw = n + 1 + usize::from(with_comb2);
-        lg.w.clear();
-        lg.w.resize(nw * m, 0.0);
-        for i in 1..n {
-            let d = rev.drone(i);
-            let out = &mut lg.w[(i - 1) * m..i * m];
-            for (o, &r) in out.iter_mut().zip(&svc) {
-                *o = d[r];
-            }
-        }
-        let mut k = n - 1;
-        {
-            let out = &mut lg.w[k * m..(k + 1) * m];
-            for (o, &r) in out.iter_mut().zip(&svc) {
-                *o = rev.time[r] + rev.energy[r] / kp;
-            }
-        }
-        k += 1;
-        if with_comb2 {
-            let out = &mut lg.w[k * m..(k + 1) * m];
-            for (o, &r) in out.iter_mut().zip(&svc) {
-                *o = rev.time[r] + smallest[r * (n + 1) + c] / p;
-            }
-            k += 1;
-        }
-        let out = &mut lg.w[k * m..(k + 1) * m];
-        for (o, &r) in out.iter_mut().zip(&svc) {
-            *o = rev.time[r];
-        }
+        debug_assert_eq!(lg.w.len(), lg.from.len() * nl);
         for &g in &lg.nodes {
             local[g as usize] = NONE;
         }
-        let nl = lg.nodes.len();
-        lg.dist.clear();
-        lg.dist.resize(nl, f64::INFINITY);
-        lg.touched.clear();
+        // the transpose, by counting: pull_ptr[y + 1] is where y's entries start
+        for y in 0..nn {
+            lg.pull_ptr[y + 2] += lg.pull_ptr[y + 1];
+        }
+        lg.pull.clear();
+        lg.pull.resize(lg.from.len(), (0, 0));
+        for x in 0..nn {
+            for r in lg.indptr[x] as usize..lg.indptr[x + 1] as usize {
+                let y = lg.from[r] as usize;
+                let at = &mut lg.pull_ptr[y + 1];
+                lg.pull[*at as usize] = (x as u32, r as u32);
+                *at += 1;
+            }
+        }
+        lg.pull_ptr.pop();
     }
 }

@@ -8,65 +8,77 @@ use super::region::{LocalGraph, Region};
 use super::tests::{multi_stop_grid, xorshift};
 use crate::select::Mode;
 
+/// A reverse Dijkstra over `rev` from `dst`, written out plainly: a binary heap of exact keys,
+/// each node settled once, up to `limit`, over the nodes `allowed`.
+fn plain_dijkstra(
+    nn: usize,
+    rev: &Reverse,
+    dst: usize,
+    limit: f64,
+    w: &dyn Fn(usize) -> f64,
+    allowed: &dyn Fn(usize) -> bool,
+) -> Vec<f64> {
+    use std::cmp::Reverse as Min;
+    let mut dist = vec![f64::INFINITY; nn];
+    let mut done = vec![false; nn];
+    let mut heap = std::collections::BinaryHeap::new();
+    dist[dst] = 0.0;
+    heap.push(Min((0.0f64.to_bits(), dst)));
+    while let Some(Min((b, x))) = heap.pop() {
+        if done[x] {
+            continue;
+        }
+        done[x] = true;
+        let d = f64::from_bits(b);
+        for r in rev.indptr[x]..rev.indptr[x + 1] {
+            let y = rev.from[r] as usize;
+            let nd = d + w(r);
+            if nd <= limit && nd < dist[y] && allowed(y) {
+                dist[y] = nd;
+                heap.push(Min((nd.to_bits(), y)));
+            }
+        }
+    }
+    dist
+}
+
 /// Station `dst`'s region by reverse Dijkstras over the whole (contracted) network, with
 /// per-node arrays over every node: the build before the local graphs.
 fn region_reference(c: &Composer, rev: &Reverse, dst: usize, smallest: &[f64]) -> Region {
     let (nn, n) = (c.n_nodes, c.n_drones);
-    let mut sc = Scratch::new(nn);
     let mut energy = vec![f64::INFINITY; nn * n];
     let mut reach = vec![false; nn];
-    let mut first: Vec<u32> = vec![];
     for i in 0..n {
         let lim = c.full_j[i] * (1.0 + 1e-9);
-        let allowed = |y: usize| i == 0 || reach[y];
-        c.reverse_on(
-            rev,
-            &mut sc,
-            &[(dst, 0.0)],
-            lim,
-            |r| rev.drone(i)[r],
-            allowed,
-        );
-        if i == 0 {
-            first.extend_from_slice(sc.touched());
-        }
-        for &x in &first {
-            let x = x as usize;
-            energy[x * n + i] = sc.dist[x];
-            reach[x] = (i == 0 || reach[x]) && sc.dist[x].is_finite();
+        let before = reach.clone();
+        let allowed = |y: usize| i == 0 || before[y];
+        let d = plain_dijkstra(nn, rev, dst, lim, &|r| rev.drone(i)[r], &allowed);
+        for x in 0..nn {
+            energy[x * n + i] = if i == 0 || before[x] {
+                d[x]
+            } else {
+                f64::INFINITY
+            };
+            reach[x] = (i == 0 || before[x]) && d[x].is_finite();
         }
     }
     let ok = |x: usize| reach[x];
     let (p, k) = (c.power_w[dst], c.pads[dst] as usize);
     let kp = k.max(1) as f64 * p;
-    let run = |sc: &mut Scratch, w: &dyn Fn(usize) -> f64| {
-        c.reverse_on(rev, sc, &[(dst, 0.0)], f64::INFINITY, w, ok);
-        let mut out = vec![f64::INFINITY; nn];
-        for &x in sc.touched() {
-            out[x as usize] = sc.dist[x as usize];
-        }
-        out
-    };
-    let comb = run(&mut sc, &|r| rev.time[r] + rev.energy[r] / kp);
+    let run = |w: &dyn Fn(usize) -> f64| plain_dijkstra(nn, rev, dst, f64::INFINITY, w, &ok);
+    let comb = run(&|r| rev.time[r] + rev.energy[r] / kp);
     let cc = n.div_ceil(k.max(1));
     let comb2 = if smallest.is_empty() {
         vec![0.0; nn]
     } else {
-        run(&mut sc, &|r| rev.time[r] + smallest[r * (n + 1) + cc] / p)
+        run(&|r| rev.time[r] + smallest[r * (n + 1) + cc] / p)
     };
-    c.reverse_on(
-        rev,
-        &mut sc,
-        &[(dst, 0.0)],
-        f64::INFINITY,
-        |r| rev.time[r],
-        ok,
-    );
+    let tau_all = run(&|r| rev.time[r]);
     let (mut st, mut other) = (vec![], vec![]);
-    for &x in sc.touched() {
-        let xu = x as usize;
+    for xu in (0..nn).filter(|&x| tau_all[x].is_finite()) {
+        let x = xu as u32;
         let jobs: Vec<f64> = (0..n).map(|i| energy[xu * n + i] / p).collect();
-        let tau = sc.dist[xu];
+        let tau = tau_all[xu];
         let cost = (tau + makespan_lb(&jobs, k)).max(comb[xu]).max(comb2[xu]) * (1.0 - 1e-10);
         let e = (
             x,
