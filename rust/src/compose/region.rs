@@ -53,6 +53,9 @@ pub(super) struct LocalGraph {
     /// (`u32::MAX`: none).
     dv: Vec<f64>,
     qkey: Vec<u32>,
+    /// Per node: a relaxation into it left out a lane it did not allow yet, in which its
+    /// source had a value.
+    blocked: Vec<bool>,
     /// The nodes in reach (finite `tau`), in the order reached.
     touched: Vec<u32>,
     heap: NodeHeap,
@@ -107,17 +110,20 @@ impl LocalGraph {
     /// again, at no less than the last key taken). Lane `l < nd` is set only at nodes where
     /// lanes `0..l` are finite, and the others only where all `nd` are; a node's first finite
     /// value in a lane may allow the next, which then takes its value from all the node's
-    /// services (`unlock`). When the queue is empty every lane holds, at every node it may be
-    /// set at, the least sum over paths through such nodes within its limit, as its own
-    /// Dijkstra would: a value is only ever lowered, each lowering is relaxed from after it, a
-    /// node's services are read again when a lane is allowed there, and the sum along a path
-    /// is formed in the same order.
+    /// services (`unlock`) if a relaxation left it out before (`blocked`). When the queue is
+    /// empty every lane holds, at every node it may be set at, the least sum over paths
+    /// through such nodes within its limit, as its own Dijkstra would: a value is only ever
+    /// lowered, each lowering is relaxed from after it, a node's services are read again when
+    /// a lane is allowed there after one was left out, and the sum along a path is formed in
+    /// the same order.
     fn search_lanes(&mut self, src: u32, nl: usize, nd: usize) {
         let nn = self.nodes.len();
         self.dv.clear();
         self.dv.resize(nn * nl, f64::INFINITY);
         self.qkey.clear();
         self.qkey.resize(nn, u32::MAX);
+        self.blocked.clear();
+        self.blocked.resize(nn, false);
         self.touched.clear();
         self.heap.clear();
         let s = src as usize;
@@ -135,8 +141,30 @@ impl LocalGraph {
             d.copy_from_slice(&self.dv[x * nl..(x + 1) * nl]);
             for r in self.indptr[x] as usize..self.indptr[x + 1] as usize {
                 let y = self.from[r] as usize;
+                if self.dv[y * nl + nl - 1].is_finite() {
+                    // in reach (a finite `tau` needs every drone's): every lane may be set
+                    let (wr, dy) = (
+                        &self.w[r * nl..(r + 1) * nl],
+                        &mut self.dv[y * nl..(y + 1) * nl],
+                    );
+                    let mut lower = false;
+                    for (l, ((&dl, &wl), dyl)) in d.iter().zip(wr).zip(dy.iter_mut()).enumerate() {
+                        let v = dl + wl;
+                        if v <= self.limit[l] && v < *dyl {
+                            *dyl = v;
+                            lower = true;
+                        }
+                    }
+                    if lower {
+                        let ky = node_key(self.dv[y * nl]).max(k);
+                        if ky < self.qkey[y] {
+                            self.qkey[y] = ky;
+                            self.heap.push(ky, y as u32);
+                        }
+                    }
+                    continue;
+                }
                 let was = Self::finite_drones(&self.dv, y, nl, nd);
-                let fresh = !self.dv[y * nl + nl - 1].is_finite();
                 let (wr, dy) = (
                     &self.w[r * nl..(r + 1) * nl],
                     &mut self.dv[y * nl..(y + 1) * nl],
@@ -166,12 +194,22 @@ impl LocalGraph {
                         }
                     }
                 }
-                if fin > was {
+                // a lane allowed only now at y takes its value from y's other services when
+                // one of them was relaxed while it was not allowed (the flag); else this
+                // relaxation gave it the least of the services taken so far
+                if fin > was && self.blocked[y] {
                     lower |= self.unlock(y, was, nl, nd);
                 }
+                if fin < nd {
+                    // lanes left out here that x has a value in
+                    let next = if fin + 1 < nd { fin + 1 } else { nl - 1 };
+                    if d[next].is_finite() {
+                        self.blocked[y] = true;
+                    }
+                }
                 if lower {
-                    if fresh && self.dv[y * nl + nl - 1].is_finite() {
-                        self.touched.push(y as u32);
+                    if self.dv[y * nl + nl - 1].is_finite() {
+                        self.touched.push(y as u32); // (it was not before)
                     }
                     let ky = node_key(self.dv[y * nl]).max(k);
                     if ky < self.qkey[y] {
