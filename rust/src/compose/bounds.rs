@@ -298,6 +298,7 @@ impl Composer {
             let net = self.contracted(bound_fly);
             let (rev, smallest, vertex) = (&net.rev, &net.smallest, net.vertex.clone());
             let usable = !smallest.is_empty() || rev.svc.is_empty();
+            let gw = self.region_weights(rev);
             // a memory budget: past it the graph is dropped and the bounds are not used
             let used = AtomicUsize::new(0);
             let budget = self.options.station_graph_max_entries();
@@ -309,7 +310,7 @@ impl Composer {
                         if used.load(AtomicOrdering::Relaxed) > budget || cancel.is_cancelled() {
                             return (vec![], 0);
                         }
-                        let r = self.region(rev, s as usize, sc, lg, smallest);
+                        let r = self.region(rev, s as usize, sc, lg, (smallest, &gw));
                         used.fetch_add(r.0.len(), AtomicOrdering::Relaxed);
                         r
                     },

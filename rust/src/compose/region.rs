@@ -232,7 +232,7 @@ impl Composer {
         dst: usize,
         sc: &mut Scratch,
         lg: &mut LocalGraph,
-        smallest: &[f64],
+        (smallest, gw): (&[f64], &[f64]),
     ) -> Region {
         let n = self.n_drones;
         // drone 0's least energy from each node to dst, cut at a full battery, over the whole
@@ -253,7 +253,7 @@ impl Composer {
         // with `smallest`, when usable); and the travel time (`tau`)
         let nd = n - 1;
         let nl = nd + 2 + usize::from(with_comb2);
-        self.copy_local(rev, sc, lg, (kp, p, c, nl), smallest);
+        self.copy_local(rev, sc, lg, (kp, p, c, nl), (smallest, gw));
         // local number of dst: the nodes are ascending
         let src = lg.nodes.partition_point(|&g| (g as usize) < dst) as u32;
         lg.limit.clear();
@@ -262,50 +262,70 @@ impl Composer {
         lg.limit.resize(nl, f64::INFINITY);
         lg.search_lanes(src, nl, nd);
         let mut jobs = vec![0.0; n];
-        let mut st = vec![];
-        let mut other = vec![];
-        for &j in &lg.touched {
-            let j = j as usize;
-            let x = lg.nodes[j];
-            let xu = x as usize;
-            let v = &lg.dv[j * nl..(j + 1) * nl];
-            jobs[0] = sc.dist[xu] / p;
-            for (i, job) in jobs.iter_mut().enumerate().skip(1) {
-                *job = v[i - 1] / p;
+        // the stations first, then the other nodes
+        let mut out = Vec::with_capacity(lg.touched.len());
+        let is_st = |x: usize| self.is_station(x) && x != dst;
+        let mut n_st = 0;
+        for stations in [true, false] {
+            if !stations {
+                n_st = out.len() as u32;
             }
-            let tau = v[nl - 1];
-            let m2 = if with_comb2 { v[nd + 1] } else { 0.0 };
-            let cm = v[nd];
-            let cost = (tau + makespan_lb(&jobs, k)).max(cm).max(m2) * (1.0 - 1e-10);
-            let e = (
-                x,
-                f32_down(tau),
-                f32_down(cost),
-                f32_down(cm * (1.0 - 1e-10)),
-                f32_down(m2 * (1.0 - 1e-10)),
-            );
-            if self.is_station(xu) && xu != dst {
-                st.push(e);
-            } else {
-                other.push(e);
+            for &j in &lg.touched {
+                let j = j as usize;
+                let x = lg.nodes[j];
+                let xu = x as usize;
+                if is_st(xu) != stations {
+                    continue;
+                }
+                let v = &lg.dv[j * nl..(j + 1) * nl];
+                jobs[0] = sc.dist[xu] / p;
+                for (i, job) in jobs.iter_mut().enumerate().skip(1) {
+                    *job = v[i - 1] / p;
+                }
+                let tau = v[nl - 1];
+                let m2 = if with_comb2 { v[nd + 1] } else { 0.0 };
+                let cm = v[nd];
+                let cost = (tau + makespan_lb(&jobs, k)).max(cm).max(m2) * (1.0 - 1e-10);
+                let e = (
+                    x,
+                    f32_down(tau),
+                    f32_down(cost),
+                    f32_down(cm * (1.0 - 1e-10)),
+                    f32_down(m2 * (1.0 - 1e-10)),
+                );
+                out.push(e);
             }
         }
-        let n_st = st.len() as u32;
-        st.extend(other);
-        (st, n_st)
+        (out, n_st)
+    }
+
+    /// Per reverse service `r` of `rev`, its weights for the regions side by side: drones
+    /// `1..n`, the travel time, the swarm's energy (`gw[r * (n + 1)..]`), so that a region's
+    /// copy reads one place per service.
+    pub(super) fn region_weights(&self, rev: &Reverse) -> Vec<f64> {
+        let n = self.n_drones;
+        let m = rev.svc.len();
+        let mut gw = Vec::with_capacity(m * (n + 1));
+        for r in 0..m {
+            gw.extend((1..n).map(|i| rev.drone(i)[r]));
+            gw.push(rev.time[r]);
+            gw.push(rev.energy[r]);
+        }
+        gw
     }
 
     /// Copies the nodes drone 0 reached (`sc.touched`) and the reverse services between them
     /// into `lg`, with their `nl` weights: drones 1.., then `t + e / kp`, `t + smallest_c / p`
     /// (when `smallest` is not empty) and `t`, each the expression the search over the whole
-    /// network used; and the transpose of the local services.
+    /// network used (`gw`: [`Composer::region_weights`]); and the transpose of the local
+    /// services.
     fn copy_local(
         &self,
         rev: &Reverse,
         sc: &mut Scratch,
         lg: &mut LocalGraph,
         (kp, p, c, nl): (f64, f64, usize, usize),
-        smallest: &[f64],
+        (smallest, gw): (&[f64], &[f64]),
     ) {
         let n = self.n_drones;
         let with_comb2 = !smallest.is_empty();
@@ -333,14 +353,14 @@ impl Composer {
                 if y != NONE {
                     lg.from.push(y);
                     lg.pull_ptr[y as usize + 2] += 1;
-                    for i in 1..n {
-                        lg.w.push(rev.drone(i)[r]);
-                    }
-                    lg.w.push(rev.time[r] + rev.energy[r] / kp);
+                    let g = &gw[r * (n + 1)..(r + 1) * (n + 1)];
+                    let (time, energy) = (g[n - 1], g[n]);
+                    lg.w.extend_from_slice(&g[..n - 1]);
+                    lg.w.push(time + energy / kp);
                     if with_comb2 {
-                        lg.w.push(rev.time[r] + smallest[r * (n + 1) + c] / p);
+                        lg.w.push(time + smallest[r * (n + 1) + c] / p);
                     }
-                    lg.w.push(rev.time[r]);
+                    lg.w.push(time);
                 }
             }
             lg.indptr.push(lg.from.len() as u32);

@@ -127,13 +127,14 @@ fn local_regions_equal_the_whole_network_searches() {
         with_comb2 += usize::from(!smallest.is_empty());
         let mut sc = Scratch::new(c.n_nodes);
         let mut lg = LocalGraph::default();
+        let gw = c.region_weights(&rev);
         for dst in (0..c.n_nodes).filter(|&x| c.is_station(x)) {
             let sorted = |(mut e, k): Region| {
                 e[..k as usize].sort_by_key(|x| x.0);
                 e[k as usize..].sort_by_key(|x| x.0);
                 (e, k)
             };
-            let got = sorted(c.region(&rev, dst, &mut sc, &mut lg, &smallest));
+            let got = sorted(c.region(&rev, dst, &mut sc, &mut lg, (&smallest, &gw)));
             let want = sorted(region_reference(&c, &rev, dst, &smallest));
             assert_eq!(
                 got.1, want.1,
