@@ -173,6 +173,67 @@ impl Scratch {
 }
 
 impl Composer {
+    /// The target's least travel time to it from every node (s, `h_t`), and per node and drone
+    /// the least energy that drone needs to reach it (J, `target_j[x * n + i]`, INF beyond a
+    /// full battery), in one search over the `n + 1` lanes of `rev.side`: label correcting over
+    /// distance vectors in the order of the time's key ([`NodeHeap`]), as `region.rs` does
+    /// (none of these lanes is restricted, so no lane waits for another). Each value is the
+    /// least sum over paths, as each lane's own Dijkstra gives (`region_tests.rs` holds them
+    /// equal, bit for bit); one queue serves the `n + 1`, where the Dijkstras took each node
+    /// once per lane.
+    pub(super) fn target_lanes(&self, target: usize) -> (Vec<f64>, Vec<f64>) {
+        let (nn, n) = (self.n_nodes, self.n_drones);
+        let (nl, stride) = (n + 1, n + 2);
+        let rev = &self.rev;
+        let mut limit = vec![f64::INFINITY; nl];
+        for i in 0..n {
+            limit[1 + i] = self.full_j[i] * (1.0 + 1e-9);
+        }
+        let mut dv = vec![f64::INFINITY; nn * nl];
+        let mut qkey = vec![u32::MAX; nn];
+        let mut heap = NodeHeap::default();
+        dv[target * nl..(target + 1) * nl].fill(0.0);
+        qkey[target] = node_key(0.0);
+        heap.push(qkey[target], target as u32);
+        let mut d = vec![0.0; nl];
+        while let Some((k, x)) = heap.pop() {
+            let x = x as usize;
+            if qkey[x] != k {
+                continue; // superseded by an entry of lower key
+            }
+            qkey[x] = u32::MAX;
+            d.copy_from_slice(&dv[x * nl..(x + 1) * nl]);
+            for r in rev.indptr[x]..rev.indptr[x + 1] {
+                let y = rev.from[r] as usize;
+                let wr = &rev.side[r * stride..r * stride + nl];
+                let dy = &mut dv[y * nl..(y + 1) * nl];
+                let mut lower = false;
+                for l in 0..nl {
+                    let v = d[l] + wr[l];
+                    if v <= limit[l] && v < dy[l] {
+                        dy[l] = v;
+                        lower = true;
+                    }
+                }
+                if lower {
+                    let ky = node_key(dy[0]).max(k);
+                    if ky < qkey[y] {
+                        qkey[y] = ky;
+                        heap.push(ky, y as u32);
+                    }
+                }
+            }
+        }
+        let h_t = dv.chunks_exact(nl).map(|v| v[0]).collect();
+        let target_j = dv
+            .chunks_exact(nl)
+            .flat_map(|v| v[1..].iter().copied())
+            .collect();
+        (h_t, target_j)
+    }
+}
+
+impl Composer {
     /// Reverse Dijkstra over flyable services with weight `w(r)` of reverse edge `r`
     /// ([`Reverse`](super::network::Reverse)): `dist[x] = min over (z, d0)
     /// in init (d0 + path weight x -> z)`, only over nodes `allowed` and up to `limit`; the
@@ -298,7 +359,6 @@ impl Composer {
             let net = self.contracted(bound_fly);
             let (rev, smallest, vertex) = (&net.rev, &net.smallest, net.vertex.clone());
             let usable = !smallest.is_empty() || rev.svc.is_empty();
-            let gw = self.region_weights(rev);
             // a memory budget: past it the graph is dropped and the bounds are not used
             let used = AtomicUsize::new(0);
             let budget = self.options.station_graph_max_entries();
@@ -310,7 +370,7 @@ impl Composer {
                         if used.load(AtomicOrdering::Relaxed) > budget || cancel.is_cancelled() {
                             return (vec![], 0);
                         }
-                        let r = self.region(rev, s as usize, sc, lg, (smallest, &gw));
+                        let r = self.region(rev, s as usize, sc, lg, smallest);
                         used.fetch_add(r.0.len(), AtomicOrdering::Relaxed);
                         r
                     },

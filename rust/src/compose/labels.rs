@@ -373,7 +373,11 @@ fn block_masks_q(ts: &[f32], qs: &[u16], t: f32, q: &[u16]) -> (u32, u32) {
 pub(super) struct Lists {
     /// Per node: its list's index in `lists` (NONE: no list yet).
     slot: Vec<u32>,
+    /// The lists in use are `lists[..used]`, of the nodes `nodes`; the rest are empty ones kept
+    /// from an earlier search (see [`Lists::new`]).
     lists: Vec<NodeList>,
+    used: usize,
+    nodes: Vec<u32>,
     /// Scratch: the positions a new label dominates.
     doomed: Vec<u32>,
     /// The batteries' quantisation for the filter ([`quantise`]).
@@ -399,6 +403,18 @@ struct NodeList {
 }
 
 impl NodeList {
+    /// Empties the list, keeping its allocations.
+    fn clear(&mut self) {
+        self.sum.clear();
+        self.t.clear();
+        self.e.clear();
+        self.t32.clear();
+        self.q16.clear();
+        self.code.clear();
+        self.bat.clear();
+        self.id.clear();
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn push(&mut self, sum: f64, t: f64, e: f64, code: u64, bat: &[f64], id: u32, scale: f64) {
         let k = self.sum.len();
@@ -445,32 +461,102 @@ impl NodeList {
     }
 }
 
+/// Searches whose lists are kept for the thread's next search, at most: larger ones are freed.
+const POOL_MAX_NODES: usize = 1 << 16;
+const POOL_MAX_LABELS: usize = 1 << 18;
+
+thread_local! {
+    /// The emptied lists of this thread's last search (see [`Lists::new`]).
+    static POOL: std::cell::RefCell<Option<Lists>> = const { std::cell::RefCell::new(None) };
+}
+
 impl Lists {
     /// The lists of a search over `n_nodes` nodes of drones whose largest capacity is
-    /// `max_full` (J): the filter's batteries step by 1/65535 of it.
+    /// `max_full` (J): the filter's batteries step by 1/65535 of it. Empty lists come from the
+    /// thread's last search when it was small enough (`POOL_MAX_*`), allocations and all: a
+    /// search of a few hundred labels spent a sixth of its time allocating and freeing its
+    /// lists' arrays (Copenhagen). The lists hold nothing of it: each was emptied.
     pub(super) fn new(n_nodes: usize, max_full: f64) -> Lists {
         let scale = if max_full > 0.0 && max_full.is_finite() {
             65535.0 / max_full
         } else {
             0.0 // every battery 0: the filter passes every label to the exact test
         };
-        Lists {
-            slot: vec![NONE; n_nodes],
+        let mut l = POOL.with(|p| p.borrow_mut().take()).unwrap_or(Lists {
+            slot: vec![],
             lists: Vec::new(),
+            used: 0,
+            nodes: vec![],
             doomed: Vec::new(),
             scale,
+        });
+        if l.slot.len() != n_nodes {
+            l.slot = vec![NONE; n_nodes];
         }
+        l.scale = scale;
+        l
     }
 
     /// The index of `node`'s list in `lists` (made empty on first use).
     fn slot_of(&mut self, node: usize) -> usize {
         if self.slot[node] == NONE {
-            self.slot[node] = self.lists.len() as u32;
-            self.lists.push(NodeList::default());
+            self.slot[node] = self.used as u32;
+            if self.used == self.lists.len() {
+                self.lists.push(NodeList::default());
+            }
+            self.used += 1;
+            self.nodes.push(node as u32);
         }
         self.slot[node] as usize
     }
+}
 
+impl Drop for Lists {
+    /// Empties the lists and keeps them for the thread's next search, unless they are large.
+    fn drop(&mut self) {
+        let labels: usize = self.lists[..self.used].iter().map(|l| l.id.len()).sum();
+        if self.used > POOL_MAX_NODES || labels > POOL_MAX_LABELS || self.slot.is_empty() {
+            return;
+        }
+        // (the pool holds one: the later of two searches alive at once frees its own)
+        let free = POOL
+            .try_with(|p| p.try_borrow().is_ok_and(|b| b.is_none()))
+            .unwrap_or(false);
+        if !free {
+            return;
+        }
+        for l in &mut self.lists[..self.used] {
+            l.clear();
+        }
+        for &x in &self.nodes {
+            self.slot[x as usize] = NONE;
+        }
+        self.nodes.clear();
+        self.used = 0;
+        self.doomed.clear();
+        let kept = Lists {
+            slot: std::mem::take(&mut self.slot),
+            lists: std::mem::take(&mut self.lists),
+            used: 0,
+            nodes: std::mem::take(&mut self.nodes),
+            doomed: std::mem::take(&mut self.doomed),
+            scale: self.scale,
+        };
+        // (a thread being torn down has no pool left: the lists are freed then, after the
+        // borrow ends)
+        let mut kept = Some(kept);
+        let _ = POOL.try_with(|p| {
+            if let Ok(mut b) = p.try_borrow_mut() {
+                if b.is_none() {
+                    *b = kept.take();
+                }
+            }
+        });
+        drop(kept);
+    }
+}
+
+impl Lists {
     /// Puts the start label in (no dominance test: the lists are empty); `dom`: its battery's
     /// canonical form when it is not the battery itself, `code` its rotation code (see [`Step`]).
     pub(super) fn push_start(&mut self, ar: &Arena, id: u32, dom: Option<&[f64]>, code: u64) {

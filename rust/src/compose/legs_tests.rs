@@ -98,8 +98,7 @@ fn legs_are_the_exhaustive_legs() {
         }
         for _ in 0..6 {
             let target = (rnd() % c.n_nodes as u64) as usize;
-            let h_t = c.reverse_multi(&[(target, 0.0)], |r| c.rev.time[r]);
-            let [_, _, _, target_j, _] = c.target_rest(target, RouteObjective::Time, &h_t);
+            let (h_t, target_j) = c.target_lanes(target);
             for k in (0..g.station.len()).step_by(2) {
                 let s = g.station[k] as usize;
                 if s == target {
@@ -193,8 +192,7 @@ fn must_charge(c: &Composer, a: usize, b: usize) -> Option<(Vec<f64>, Vec<f64>)>
     if a == b {
         return None;
     }
-    let h_t = c.reverse_multi(&[(b, 0.0)], |r| c.rev.time[r]);
-    let [_, _, _, target_j, _] = c.target_rest(b, RouteObjective::Time, &h_t);
+    let (h_t, target_j) = c.target_lanes(b);
     let n = c.n_drones;
     (h_t[a].is_finite() && (0..n).any(|i| c.start_j[i] < target_j[a * n + i]))
         .then_some((h_t, target_j))

@@ -187,6 +187,10 @@ pub(super) struct Reverse {
     pub(super) energy: Vec<f64>,
     /// Per drone `i`, its energy (J): `drone[i * m + r]` (`m` edges).
     drone: Vec<f64>,
+    /// Per reverse edge, its weights side by side for the searches over several at once
+    /// (`Composer::target_lanes`, `region.rs`): the travel time, drones `0..n`, the swarm's
+    /// energy, `side[r * (n + 2)..(r + 1) * (n + 2)]`.
+    pub(super) side: Vec<f64>,
 }
 
 impl Reverse {
@@ -221,8 +225,16 @@ impl Reverse {
                 drone[i * m + r] = drone_j[s as usize * n + i];
             }
         }
+        let mut side = Vec::with_capacity(m * (n + 2));
+        for &s in &svc {
+            let s = s as usize;
+            side.push(time_s[s]);
+            side.extend_from_slice(&drone_j[s * n..(s + 1) * n]);
+            side.push(energy_j[s]);
+        }
         Reverse {
             indptr,
+            side,
             from: svc.iter().map(|&s| u[s as usize]).collect(),
             time: svc.iter().map(|&s| time_s[s as usize]).collect(),
             energy: svc.iter().map(|&s| energy_j[s as usize]).collect(),

@@ -232,7 +232,7 @@ impl Composer {
         dst: usize,
         sc: &mut Scratch,
         lg: &mut LocalGraph,
-        (smallest, gw): (&[f64], &[f64]),
+        smallest: &[f64],
     ) -> Region {
         let n = self.n_drones;
         // drone 0's least energy from each node to dst, cut at a full battery, over the whole
@@ -253,7 +253,7 @@ impl Composer {
         // with `smallest`, when usable); and the travel time (`tau`)
         let nd = n - 1;
         let nl = nd + 2 + usize::from(with_comb2);
-        self.copy_local(rev, sc, lg, (kp, p, c, nl), (smallest, gw));
+        self.copy_local(rev, sc, lg, (kp, p, c, nl), smallest);
         // local number of dst: the nodes are ascending
         let src = lg.nodes.partition_point(|&g| (g as usize) < dst) as u32;
         lg.limit.clear();
@@ -299,33 +299,17 @@ impl Composer {
         (out, n_st)
     }
 
-    /// Per reverse service `r` of `rev`, its weights for the regions side by side: drones
-    /// `1..n`, the travel time, the swarm's energy (`gw[r * (n + 1)..]`), so that a region's
-    /// copy reads one place per service.
-    pub(super) fn region_weights(&self, rev: &Reverse) -> Vec<f64> {
-        let n = self.n_drones;
-        let m = rev.svc.len();
-        let mut gw = Vec::with_capacity(m * (n + 1));
-        for r in 0..m {
-            gw.extend((1..n).map(|i| rev.drone(i)[r]));
-            gw.push(rev.time[r]);
-            gw.push(rev.energy[r]);
-        }
-        gw
-    }
-
     /// Copies the nodes drone 0 reached (`sc.touched`) and the reverse services between them
     /// into `lg`, with their `nl` weights: drones 1.., then `t + e / kp`, `t + smallest_c / p`
     /// (when `smallest` is not empty) and `t`, each the expression the search over the whole
-    /// network used (`gw`: [`Composer::region_weights`]); and the transpose of the local
-    /// services.
+    /// network used (read from `rev.side`); and the transpose of the local services.
     fn copy_local(
         &self,
         rev: &Reverse,
         sc: &mut Scratch,
         lg: &mut LocalGraph,
         (kp, p, c, nl): (f64, f64, usize, usize),
-        (smallest, gw): (&[f64], &[f64]),
+        smallest: &[f64],
     ) {
         let n = self.n_drones;
         let with_comb2 = !smallest.is_empty();
@@ -353,9 +337,9 @@ impl Composer {
                 if y != NONE {
                     lg.from.push(y);
                     lg.pull_ptr[y as usize + 2] += 1;
-                    let g = &gw[r * (n + 1)..(r + 1) * (n + 1)];
-                    let (time, energy) = (g[n - 1], g[n]);
-                    lg.w.extend_from_slice(&g[..n - 1]);
+                    let g = &rev.side[r * (n + 2)..(r + 1) * (n + 2)];
+                    let (time, energy) = (g[0], g[n + 1]);
+                    lg.w.extend_from_slice(&g[2..n + 1]);
                     lg.w.push(time + energy / kp);
                     if with_comb2 {
                         lg.w.push(time + smallest[r * (n + 1) + c] / p);

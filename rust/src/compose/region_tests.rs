@@ -1,5 +1,6 @@
-//! The region searches on the local graph (`region.rs`) against the same searches over the
-//! whole network, written out plainly: the same entries, bit for bit, the stations first.
+//! The searches over several lanes at once against the same searches one by one, written out
+//! plainly: the regions on the local graph (`region.rs`), the same entries bit for bit, the
+//! stations first; and the target's lanes (`Composer::target_lanes`).
 
 use super::bounds::{f32_down, makespan_lb, Scratch};
 use super::contract::Contracted;
@@ -127,14 +128,13 @@ fn local_regions_equal_the_whole_network_searches() {
         with_comb2 += usize::from(!smallest.is_empty());
         let mut sc = Scratch::new(c.n_nodes);
         let mut lg = LocalGraph::default();
-        let gw = c.region_weights(&rev);
         for dst in (0..c.n_nodes).filter(|&x| c.is_station(x)) {
             let sorted = |(mut e, k): Region| {
                 e[..k as usize].sort_by_key(|x| x.0);
                 e[k as usize..].sort_by_key(|x| x.0);
                 (e, k)
             };
-            let got = sorted(c.region(&rev, dst, &mut sc, &mut lg, (&smallest, &gw)));
+            let got = sorted(c.region(&rev, dst, &mut sc, &mut lg, &smallest));
             let want = sorted(region_reference(&c, &rev, dst, &smallest));
             assert_eq!(
                 got.1, want.1,
@@ -162,4 +162,48 @@ fn local_regions_equal_the_whole_network_searches() {
         "{regions} regions, {entries} entries"
     );
     assert!(with_comb2 >= 6, "comb2 used in {with_comb2} of 12 networks");
+}
+
+/// The target's travel times and per-drone energies from one search over their lanes equal, bit
+/// for bit, a plain Dijkstra per lane (the drones' cut at a full battery), on random multi-stop
+/// grids, both modes, at random targets.
+#[test]
+fn target_lanes_equal_one_dijkstra_per_lane() {
+    let mut rnd = xorshift(1414u64);
+    let mut cut = 0;
+    for case in 0..12 {
+        let net = multi_stop_grid(case, &mut rnd);
+        let mode = if case % 2 == 0 {
+            Mode::Adaptive
+        } else {
+            Mode::Fixed
+        };
+        let c = net.ordered(super::tests::rule(mode), None).unwrap();
+        let (nn, n) = (c.n_nodes, c.n_drones);
+        for _ in 0..8 {
+            let t = (rnd() % nn as u64) as usize;
+            let (h_t, target_j) = c.target_lanes(t);
+            let all = |_: usize| true;
+            let want_t = plain_dijkstra(nn, &c.rev, t, f64::INFINITY, &|r| c.rev.time[r], &all);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&h_t), bits(&want_t), "case {case}, target {t}: h_t");
+            for i in 0..n {
+                let lim = c.full_j[i] * (1.0 + 1e-9);
+                let want = plain_dijkstra(nn, &c.rev, t, lim, &|r| c.rev.drone(i)[r], &all);
+                let got: Vec<f64> = (0..nn).map(|x| target_j[x * n + i]).collect();
+                assert_eq!(
+                    bits(&got),
+                    bits(&want),
+                    "case {case}, target {t}, drone {i}"
+                );
+                cut += (0..nn)
+                    .filter(|&x| want_t[x].is_finite() && !want[x].is_finite())
+                    .count();
+            }
+        }
+    }
+    assert!(
+        cut > 0,
+        "no node beyond a battery: the cut is not exercised"
+    );
 }

@@ -4,7 +4,7 @@
 use std::cell::{OnceCell, RefCell};
 use std::time::Instant;
 
-use super::bounds::{makespan_lb, Scratch};
+use super::bounds::makespan_lb;
 use super::labels::{Arena, Key2, Lists, QuadHeap, Step, CHARGE, FREE, FREE_CODE, NONE};
 use super::network::Composer;
 use super::options::{Limits, RouteObjective};
@@ -60,10 +60,12 @@ type StopBounds = (Vec<f64>, RefCell<Vec<[f64; 4]>>);
 pub(super) struct TargetBounds {
     target: usize,
     objective: RouteObjective,
-    /// `h_t`, always computed first (it decides whether the target is reachable at all).
+    /// `h_t` and `target_j`, always computed first, in one search (`Composer::target_lanes`;
+    /// `h_t` decides whether the target is reachable at all).
     h_t: Vec<f64>,
-    /// `g_t`, `h_e`, `g_e`, `target_j`, `subset_j`: on the first query that can reach the target.
-    rest: OnceCell<[Vec<f64>; 5]>,
+    target_j: Vec<f64>,
+    /// `g_t`, `h_e`, `g_e`, `subset_j`: on the first query that can reach the target.
+    rest: OnceCell<[Vec<f64>; 4]>,
     /// `h_S` per station and the per-node cache of the stop-aware bounds: on the first query
     /// that uses them (one that must charge, objective `time`, with the station graph).
     stops: OnceCell<StopBounds>,
@@ -73,17 +75,19 @@ pub(super) struct TargetBounds {
 
 impl TargetBounds {
     pub(super) fn new(c: &Composer, target: usize, objective: RouteObjective) -> TargetBounds {
+        let (h_t, target_j) = c.target_lanes(target);
         TargetBounds {
             target,
             objective,
-            h_t: c.reverse_multi(&[(target, 0.0)], |r| c.rev.time[r]),
+            h_t,
+            target_j,
             rest: OnceCell::new(),
             stops: OnceCell::new(),
             no_stops: RefCell::new(vec![]),
         }
     }
 
-    fn rest(&self, c: &Composer) -> &[Vec<f64>; 5] {
+    fn rest(&self, c: &Composer) -> &[Vec<f64>; 4] {
         self.rest
             .get_or_init(|| c.target_rest(self.target, self.objective, &self.h_t))
     }
@@ -150,7 +154,8 @@ impl Composer {
         // remaining key exceeds it (the incumbent is then optimal), and at the label cap the
         // incumbent is returned, marked not proven optimal.
         let primary = |r: &Route| r.value(objective);
-        let [g_t, h_e, g_e, target_j, subset_j] = tb.rest(self);
+        let [g_t, h_e, g_e, subset_j] = tb.rest(self);
+        let target_j = &tb.target_j;
         let h = Bounds {
             h_t,
             g_t,
@@ -261,13 +266,14 @@ impl Composer {
 }
 
 impl Composer {
-    /// The target's bounds after `h_t` (see [`Bounds`]): `[g_t, h_e, g_e, target_j, subset_j]`.
+    /// The target's bounds after `h_t` and `target_j` (see [`Bounds`]): `[g_t, h_e, g_e,
+    /// subset_j]`.
     pub(super) fn target_rest(
         &self,
         target: usize,
         objective: RouteObjective,
         h_t: &[f64],
-    ) -> [Vec<f64>; 5] {
+    ) -> [Vec<f64>; 4] {
         let n = self.n_drones;
         let tgt0 = [(target, 0.0)];
         let g_t = self.reverse_multi(&self.station_init(h_t), |r| self.rev.time[r]);
@@ -279,17 +285,6 @@ impl Composer {
                 (h_e, g_e)
             }
         };
-        // cut at a full battery: beyond it the value only says "more than a battery", and
-        // `lower_bound` reads it as that (a lower bound of the true value)
-        let mut target_j = vec![f64::INFINITY; self.n_nodes * n];
-        let mut sc = Scratch::new(self.n_nodes);
-        for i in 0..n {
-            let lim = self.full_j[i] * (1.0 + 1e-9);
-            self.reverse_limited(&mut sc, &tgt0, lim, |r| self.rev.drone(i)[r], |_| true);
-            for &x in sc.touched() {
-                target_j[x as usize * n + i] = sc.dist[x as usize];
-            }
-        }
         let subset_j = match &self.rot {
             None => vec![],
             Some(rot) => {
@@ -310,7 +305,7 @@ impl Composer {
                 d
             }
         };
-        [g_t, h_e, g_e, target_j, subset_j]
+        [g_t, h_e, g_e, subset_j]
     }
 }
 
