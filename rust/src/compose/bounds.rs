@@ -173,42 +173,41 @@ impl Scratch {
 }
 
 impl Composer {
-    /// The target's least travel time to it from every node (s, `h_t`), and per node and drone
-    /// the least energy that drone needs to reach it (J, `target_j[x * n + i]`, INF beyond a
-    /// full battery), in one search over the `n + 1` lanes of `rev.side`: label correcting over
-    /// distance vectors in the order of the time's key ([`NodeHeap`]), as `region.rs` does
-    /// (none of these lanes is restricted, so no lane waits for another). Each value is the
-    /// least sum over paths, as each lane's own Dijkstra gives (`region_tests.rs` holds them
-    /// equal, bit for bit); one queue serves the `n + 1`, where the Dijkstras took each node
-    /// once per lane.
+    /// The target's least travel time to it from every node (s, `h_t`, a Dijkstra), and per
+    /// node and drone the least energy that drone needs to reach it (J, `target_j[x * n + i]`,
+    /// INF beyond a full battery), the `n` drones in one search over their lanes of `rev.side`:
+    /// label correcting over energy vectors in the order of the least lane's key
+    /// ([`NodeHeap`]), as `region.rs` does (no drone's lane waits for another's here), over the
+    /// nodes some drone reaches on a full battery. Each value is the least sum over paths, as
+    /// each drone's own Dijkstra gives (`region_tests.rs` holds them equal, bit for bit); one
+    /// queue serves the `n` drones, where the Dijkstras took each node once per drone.
     pub(super) fn target_lanes(&self, target: usize) -> (Vec<f64>, Vec<f64>) {
         let (nn, n) = (self.n_nodes, self.n_drones);
-        let (nl, stride) = (n + 1, n + 2);
         let rev = &self.rev;
-        let mut limit = vec![f64::INFINITY; nl];
-        for i in 0..n {
-            limit[1 + i] = self.full_j[i] * (1.0 + 1e-9);
-        }
-        let mut dv = vec![f64::INFINITY; nn * nl];
+        let h_t = self.reverse_multi(&[(target, 0.0)], |r| rev.time[r]);
+        let stride = n + 2; // time, drones 0..n, energy
+        let limit: Vec<f64> = self.full_j.iter().map(|f| f * (1.0 + 1e-9)).collect();
+        let key = |v: &[f64]| node_key(v.iter().fold(f64::INFINITY, |a, &b| a.min(b)));
+        let mut dv = vec![f64::INFINITY; nn * n];
         let mut qkey = vec![u32::MAX; nn];
         let mut heap = NodeHeap::default();
-        dv[target * nl..(target + 1) * nl].fill(0.0);
+        dv[target * n..(target + 1) * n].fill(0.0);
         qkey[target] = node_key(0.0);
         heap.push(qkey[target], target as u32);
-        let mut d = vec![0.0; nl];
+        let mut d = vec![0.0; n];
         while let Some((k, x)) = heap.pop() {
             let x = x as usize;
             if qkey[x] != k {
                 continue; // superseded by an entry of lower key
             }
             qkey[x] = u32::MAX;
-            d.copy_from_slice(&dv[x * nl..(x + 1) * nl]);
+            d.copy_from_slice(&dv[x * n..(x + 1) * n]);
             for r in rev.indptr[x]..rev.indptr[x + 1] {
                 let y = rev.from[r] as usize;
-                let wr = &rev.side[r * stride..r * stride + nl];
-                let dy = &mut dv[y * nl..(y + 1) * nl];
+                let wr = &rev.side[r * stride + 1..r * stride + 1 + n];
+                let dy = &mut dv[y * n..(y + 1) * n];
                 let mut lower = false;
-                for l in 0..nl {
+                for l in 0..n {
                     let v = d[l] + wr[l];
                     if v <= limit[l] && v < dy[l] {
                         dy[l] = v;
@@ -216,7 +215,7 @@ impl Composer {
                     }
                 }
                 if lower {
-                    let ky = node_key(dy[0]).max(k);
+                    let ky = key(dy).max(k);
                     if ky < qkey[y] {
                         qkey[y] = ky;
                         heap.push(ky, y as u32);
@@ -224,12 +223,7 @@ impl Composer {
                 }
             }
         }
-        let h_t = dv.chunks_exact(nl).map(|v| v[0]).collect();
-        let target_j = dv
-            .chunks_exact(nl)
-            .flat_map(|v| v[1..].iter().copied())
-            .collect();
-        (h_t, target_j)
+        (h_t, dv)
     }
 }
 

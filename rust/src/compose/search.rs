@@ -60,7 +60,7 @@ type StopBounds = (Vec<f64>, RefCell<Vec<[f64; 4]>>);
 pub(super) struct TargetBounds {
     target: usize,
     objective: RouteObjective,
-    /// `h_t` and `target_j`, always computed first, in one search (`Composer::target_lanes`;
+    /// `h_t` and `target_j`, always computed first (`Composer::target_lanes`;
     /// `h_t` decides whether the target is reachable at all).
     h_t: Vec<f64>,
     target_j: Vec<f64>,
