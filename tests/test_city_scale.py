@@ -599,7 +599,7 @@ def test_recorded_exact_leg_runs_support_the_claims() -> None:
     e2 = run2["exact"]
     assert e2["proven_optimal"] == 9963 and e2["status"]["label limit"] == 0 and e2["mean_ms"] <= 40
     assert e2["p99_ms"] <= 500 and e2["max_ms"] <= 3000 and run2["prepare_s"] > 5
-    row = (f"| exact, all 10,000 seeded requests | {e2['ms_per_request']:.1f} ms | {e2['mean_ms']:.1f} ms | "
+    row = (f"| exact legs, all 10,000 (the run before the lanes) | {e2['ms_per_request']:.1f} ms | {e2['mean_ms']:.1f} ms | "
            f"{e2['p50_ms']:.1f} ms | {e2['p99_ms']:.0f} ms | {e2['max_ms']:.0f} ms |")
     assert row in readme, row
     assert (f"{e2['ms_per_request']:.1f} ms a request in the batch (192 s in all), a mean of {e2['mean_ms']:.1f} ms"
@@ -673,3 +673,85 @@ def test_recorded_million_node_run_with_exact_legs_supports_the_claims() -> None
     assert f"at {row['peak_rss_mb_after_prepare'] / 1000:.1f} GB after it" in doc
     assert f"a mean of {ex['mean_ms']:.0f} ms, p50 {ex['p50_ms']:.0f} ms" in doc
     assert f"{row['station_legs']:,} legs" in doc and f"labels p50 {ex['labels_p50']:,.0f}" in doc
+
+
+def test_recorded_lane_runs_support_the_claims() -> None:
+    """docs/compose.md ("Lanes"), measured, not re-run here: with the searches over several lanes
+    the 10,000 Porto requests keep every delivery time, the one differing status and every label
+    count of the runs before, request by request, and Copenhagen's 10,000 their answers and labels;
+    the paired runs keep the base's statuses, delivery times and labels; every number the text,
+    its targets table and the README quote is the recorded one, and the table's verdicts follow
+    from them."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "city_scale"
+    doc = " ".join((root / "docs" / "compose.md").read_text().split())
+    readme = " ".join((root / "README.md").read_text().split())
+    new = json.loads((d / "porto_10000_lanes.json").read_text())
+    old = json.loads((d / "porto_10000_answers_q16.json").read_text())
+    before = json.loads((d / "porto_10000_exact_legs_run2.json").read_text())
+    cmp = compare_answers(new, old)
+    assert cmp["compared"] == 10_000 and not cmp["time_differs"] and cmp["status_differs"] == [5567]
+    assert new["answers"]["labels"] == before["answers"]["labels"]
+    ex = new["exact"]
+    assert ex["status"]["label limit"] == 0 and ex["status"]["time limit"] == 0 and ex["max_gap"] == 0.0
+    assert ex["proven_optimal"] == 9963 and ex["status"]["battery"] == 37
+    row = (f"| exact, all 10,000 seeded requests | {ex['ms_per_request']:.1f} ms | {ex['mean_ms']:.1f} ms | "
+           f"{ex['p50_ms']:.1f} ms | {ex['p99_ms']:.0f} ms | {ex['max_ms']:.0f} ms |")
+    assert row in readme, row
+    assert (f"{ex['ms_per_request']:.1f} ms a request in the batch, a mean of {ex['mean_ms']:.1f} ms, p50 "
+            f"{ex['p50_ms']:.1f} ms, p99 {ex['p99_ms']:.0f} ms, max {ex['max_ms']:.0f} ms") in doc
+    nx = new["networkx_dijkstra"]["mean_ms"]
+    assert f"preparation {new['prepare_s']:.2f} s; networkx's Dijkstra {nx:.1f} ms" in doc
+    assert f"{new['prepare_s']:.2f} s in the 10,000-request run" in doc
+    assert f"peak memory {new['peak_rss_mb_after_prepare']:.0f} MB" in doc
+    assert f"networkx's Dijkstra 8 % slower ({nx:.1f} ms)" in readme
+    assert round((nx / before["networkx_dijkstra"]["mean_ms"] - 1) * 100) == 8
+    # the verdicts: p99 and max held, the mean not in this run, the preparation just above 5 s
+    assert ex["p99_ms"] <= 500 and ex["max_ms"] <= 3000 and ex["mean_ms"] > 40 and new["prepare_s"] > 5
+    assert f"| Porto mean | 40 ms | {ex['mean_ms']:.1f} ms per request in this run" in doc
+    assert f"| Porto p99 | 500 ms | {ex['p99_ms']:.0f} ms | yes |" in doc
+    assert f"| Porto slowest | 3 s | {ex['max_ms']:.0f} ms | yes |" in doc
+    # every class of request slower than the run before by the range quoted
+    e_new, e_old = np.array(new["answers"]["elapsed_s"]), np.array(before["answers"]["elapsed_s"])
+    labels = np.array(new["answers"]["labels"])
+    ratios = [e_new[m].sum() / e_old[m].sum()
+              for m in ((labels < 1000), (labels >= 1000) & (labels < 10_000),
+                        (labels >= 10_000) & (labels < 100_000), labels >= 100_000)]
+    assert f"{(min(ratios) - 1) * 100:.0f}-{(max(ratios) - 1) * 100:.0f} % slower" in doc
+    dropped = json.loads((d / "porto_10000_time_lane_67ca086.json").read_text())
+    cmp = compare_answers(dropped, old)
+    assert not cmp["time_differs"] and cmp["status_differs"] == [5567]
+    assert dropped["exact"]["mean_ms"] > ex["mean_ms"]
+    assert (f"Porto's mean went to {dropped['exact']['mean_ms']:.1f} ms (networkx's Dijkstra "
+            f"{dropped['networkx_dijkstra']['mean_ms']:.1f} ms in that run)") in doc
+    c_old = json.loads((d / "copenhagen_10000_exact_q16.json").read_text())
+    c_before = json.loads((d / "copenhagen_10000_exact_legs_run2.json").read_text())
+    batch = []
+    for name in ("copenhagen_10000_lanes.json", "copenhagen_10000_lanes_run2.json"):
+        c = json.loads((d / name).read_text())
+        cmp = compare_answers(c, c_old)
+        assert cmp["compared"] == 10_000 and not cmp["time_differs"] and not cmp["status_differs"]
+        assert c["answers"]["labels"] == c_before["answers"]["labels"]
+        assert c["exact"]["proven_optimal"] == 10_000
+        batch.append(c["exact"]["batch_s"])
+    assert f"{batch[0]:.2f} s and {batch[1]:.2f} s, against {c_before['exact']['batch_s']:.2f} s" in doc
+    assert f"| Copenhagen, 10,000 requests | 2 s | {min(batch):.2f}-{max(batch):.2f} s | no |" in doc
+    assert min(batch) > 2
+    for run in ("", "_run2"):
+        base = json.loads((d / f"porto_72_paired_lanes_base{run}.json").read_text())
+        this = json.loads((d / f"porto_72_paired_lanes_new{run}.json").read_text())
+        for kind in ("light", "heavy"):
+            for field in ("index", "status", "labels"):
+                assert base[kind][field] == this[kind][field], (run, kind, field)
+            np.testing.assert_array_equal(base[kind]["total_time_s"], this[kind]["total_time_s"])
+        assert this["prepare_s"] < base["prepare_s"]
+        label = "run 1" if not run else "run 2"
+        assert (f"| `4f518bc`, {label} | {base['prepare_s']:.2f} s | {base['light']['wall_s']:.2f} s | "
+                f"{base['heavy']['wall_s']:.2f} s |") in doc
+        assert (f"| this version, {label} | {this['prepare_s']:.2f} s | {this['light']['wall_s']:.2f} s | "
+                f"{this['heavy']['wall_s']:.2f} s |") in doc

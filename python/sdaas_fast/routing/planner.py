@@ -378,8 +378,8 @@ class Planner:
 
     def prepare(self) -> int:
         """Builds the station graph that the exact search's stop-aware bounds use (otherwise
-        built by the first query that needs it; about 13 s on Porto's 6,276 stations with 2
-        cores, milliseconds on Copenhagen). Later calls are free. Returns the number of
+        built by the first query that needs it; 4-6 s on Porto's 6,276 stations with 2 cores,
+        milliseconds on Copenhagen). Later calls are free. Returns the number of
         station-to-station lower-bound legs: 0 when the graph would exceed
         ``station_graph_max_entries`` (the search then uses its other bounds: still exact, slower
         on trips with several stops)."""
