@@ -109,11 +109,7 @@ fn local_regions_equal_the_whole_network_searches() {
     let (mut regions, mut entries, mut with_comb2) = (0, 0, 0);
     for case in 0..12 {
         let net = multi_stop_grid(case, &mut rnd);
-        let mode = if case % 2 == 0 {
-            Mode::Adaptive
-        } else {
-            Mode::Fixed
-        };
+        let mode = [Mode::Adaptive, Mode::Fixed][case % 2];
         let order: Option<Vec<i64>> = (case % 3 == 2).then(|| {
             let mut o: Vec<i64> = (0..net.n as i64).collect();
             for i in (1..o.len()).rev() {
@@ -173,11 +169,7 @@ fn target_lanes_equal_one_dijkstra_per_lane() {
     let mut cut = 0;
     for case in 0..12 {
         let net = multi_stop_grid(case, &mut rnd);
-        let mode = if case % 2 == 0 {
-            Mode::Adaptive
-        } else {
-            Mode::Fixed
-        };
+        let mode = [Mode::Adaptive, Mode::Fixed][case % 2];
         let c = net.ordered(super::tests::rule(mode), None).unwrap();
         let (nn, n) = (c.n_nodes, c.n_drones);
         for _ in 0..8 {
