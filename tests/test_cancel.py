@@ -67,8 +67,12 @@ except KeyboardInterrupt:
 
 @pytest.mark.parametrize("scenario", ["route_many", "station_graph", "select", "aggregate"])
 def test_sigint_stops_a_long_call(scenario: str) -> None:
+    # the child starts with SIGINT at its default, as a terminal's process does: a parent started
+    # in the background by a shell without job control ignores SIGINT, and an ignored SIGINT is
+    # inherited, so Python would install no KeyboardInterrupt handler
     p = subprocess.Popen([sys.executable, "-c", CHILD, scenario], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+                         text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"},
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert p.stdout is not None
     try:
         line = p.stdout.readline()
