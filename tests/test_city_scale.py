@@ -713,9 +713,23 @@ def test_recorded_lane_runs_support_the_claims() -> None:
     assert round((nx / before["networkx_dijkstra"]["mean_ms"] - 1) * 100) == 8
     # the verdicts: p99 and max held, the mean not in this run, the preparation just above 5 s
     assert ex["p99_ms"] <= 500 and ex["max_ms"] <= 3000 and ex["mean_ms"] > 40 and new["prepare_s"] > 5
-    assert f"| Porto mean | 40 ms | {ex['mean_ms']:.1f} ms per request in this run" in doc
-    assert f"| Porto p99 | 500 ms | {ex['p99_ms']:.0f} ms | yes |" in doc
-    assert f"| Porto slowest | 3 s | {ex['max_ms']:.0f} ms | yes |" in doc
+    again = json.loads((d / "porto_10000_lanes_run2.json").read_text())
+    cmp = compare_answers(again, old)
+    assert not cmp["time_differs"] and cmp["status_differs"] == [5567]
+    assert again["answers"]["labels"] == before["answers"]["labels"]
+    e3, nx3 = again["exact"], again["networkx_dijkstra"]["mean_ms"]
+    assert e3["proven_optimal"] == 9963 and e3["status"]["label limit"] == 0 and e3["max_gap"] == 0.0
+    assert (f"networkx's Dijkstra {nx3:.1f} ms): the same answers and labels; {e3['ms_per_request']:.1f} ms a "
+            f"request in the batch, a mean of {e3['mean_ms']:.1f} ms, p99 {e3['p99_ms']:.0f} ms, max "
+            f"{e3['max_ms']:.0f} ms; preparation {again['prepare_s']:.2f} s, the process at "
+            f"{again['peak_rss_mb_after_prepare']:.0f} MB after it") in doc
+    assert (f"| Porto mean | 40 ms | {ex['mean_ms']:.1f} and {e3['mean_ms']:.1f} ms per request in these runs "
+            f"({ex['ms_per_request']:.1f} and {e3['ms_per_request']:.1f} ms a request in the batch), with "
+            f"networkx's Dijkstra at {nx:.1f} and {nx3:.1f} ms") in doc
+    assert ex["mean_ms"] > 40 and e3["mean_ms"] > 40 and e3["p99_ms"] <= 500 and e3["max_ms"] <= 3000
+    assert f"| Porto p99 | 500 ms | {ex['p99_ms']:.0f} and {e3['p99_ms']:.0f} ms | yes |" in doc
+    assert f"| Porto slowest | 3 s | {ex['max_ms']:.0f} and {e3['max_ms']:.0f} ms | yes |" in doc
+    assert again["prepare_s"] <= 5 and f"{new['prepare_s']:.2f} and {again['prepare_s']:.2f} s in the 10,000-request runs" in doc
     # every class of request slower than the run before by the range quoted
     e_new, e_old = np.array(new["answers"]["elapsed_s"]), np.array(before["answers"]["elapsed_s"])
     labels = np.array(new["answers"]["labels"])
