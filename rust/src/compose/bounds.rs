@@ -34,7 +34,7 @@ use super::labels::NONE;
 use super::legs::{Forward, StationOut};
 use super::network::Composer;
 use super::network::Reverse;
-use super::radix::{node_key, NodeHeap, RadixHeap};
+use super::radix::{node_key, relax_lanes, NodeHeap, RadixHeap};
 use super::region::{LocalGraph, Region};
 use crate::error::{Cancel, CoreError};
 
@@ -206,20 +206,8 @@ impl Composer {
                 let y = rev.from[r] as usize;
                 let wr = &rev.side[r * stride + 1..r * stride + 1 + n];
                 let dy = &mut dv[y * n..(y + 1) * n];
-                let mut lower = false;
-                for l in 0..n {
-                    let v = d[l] + wr[l];
-                    if v <= limit[l] && v < dy[l] {
-                        dy[l] = v;
-                        lower = true;
-                    }
-                }
-                if lower {
-                    let ky = key(dy).max(k);
-                    if ky < qkey[y] {
-                        qkey[y] = ky;
-                        heap.push(ky, y as u32);
-                    }
+                if relax_lanes(&d, wr, &limit, dy) {
+                    heap.requeue(&mut qkey[y], key(dy), k, y as u32);
                 }
             }
         }

@@ -94,6 +94,22 @@ pub(super) fn node_key(d: f64) -> u32 {
     ((d + 0.0) as f32).to_bits() // -0.0 -> +0.0
 }
 
+/// One service's relaxation in a search over lanes (`region.rs`, `Composer::target_lanes`):
+/// `dy[l] = d[l] + w[l]` where that is below `dy[l]` and within `limit[l]`; true when a lane
+/// dropped.
+#[inline]
+pub(super) fn relax_lanes(d: &[f64], w: &[f64], limit: &[f64], dy: &mut [f64]) -> bool {
+    let mut lower = false;
+    for (((&dl, &wl), &lim), dyl) in d.iter().zip(w).zip(limit).zip(dy.iter_mut()) {
+        let v = dl + wl;
+        if v <= lim && v < *dyl {
+            *dyl = v;
+            lower = true;
+        }
+    }
+    lower
+}
+
 /// The queue of the node Dijkstras (`bounds.rs`, `region.rs`): a radix heap like
 /// [`RadixHeap`], on a 32-bit key (the distance rounded to an f32, [`node_key`]) packed with
 /// the node into one u64. An entry takes half the memory, and the keys have 24 bits of
@@ -137,6 +153,17 @@ impl NodeHeap {
         let b = Self::bucket(k, self.last);
         self.buckets[b].push(((k as u64) << 32) | node as u64);
         self.mask |= 1 << b;
+    }
+
+    /// Queues `node` again at `key` (raised to `last`, the key just popped) unless its live
+    /// entry, of key `*live` (`u32::MAX`: none), is already as low; `*live` is then the new key.
+    #[inline]
+    pub(super) fn requeue(&mut self, live: &mut u32, key: u32, last: u32, node: u32) {
+        let k = key.max(last);
+        if k < *live {
+            *live = k;
+            self.push(k, node);
+        }
     }
 
     /// An entry of least key (ties in no fixed order) as `(key, node)`, or None when empty.

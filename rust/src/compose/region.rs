@@ -25,7 +25,7 @@
 use super::bounds::{f32_down, makespan_lb, Scratch};
 use super::labels::NONE;
 use super::network::{Composer, Reverse};
-use super::radix::{node_key, NodeHeap};
+use super::radix::{node_key, relax_lanes, NodeHeap};
 
 /// One region: (node, tau, cost, comb, comb2) per node in reach, the stations first, and how
 /// many stations lead.
@@ -147,20 +147,9 @@ impl LocalGraph {
                         &self.w[r * nl..(r + 1) * nl],
                         &mut self.dv[y * nl..(y + 1) * nl],
                     );
-                    let mut lower = false;
-                    for (l, ((&dl, &wl), dyl)) in d.iter().zip(wr).zip(dy.iter_mut()).enumerate() {
-                        let v = dl + wl;
-                        if v <= self.limit[l] && v < *dyl {
-                            *dyl = v;
-                            lower = true;
-                        }
-                    }
-                    if lower {
-                        let ky = node_key(self.dv[y * nl]).max(k);
-                        if ky < self.qkey[y] {
-                            self.qkey[y] = ky;
-                            self.heap.push(ky, y as u32);
-                        }
+                    if relax_lanes(&d, wr, &self.limit, dy) {
+                        let ky = node_key(dy[0]);
+                        self.heap.requeue(&mut self.qkey[y], ky, k, y as u32);
                     }
                     continue;
                 }
@@ -211,11 +200,8 @@ impl LocalGraph {
                     if self.dv[y * nl + nl - 1].is_finite() {
                         self.touched.push(y as u32); // (it was not before)
                     }
-                    let ky = node_key(self.dv[y * nl]).max(k);
-                    if ky < self.qkey[y] {
-                        self.qkey[y] = ky;
-                        self.heap.push(ky, y as u32);
-                    }
+                    let ky = node_key(self.dv[y * nl]);
+                    self.heap.requeue(&mut self.qkey[y], ky, k, y as u32);
                 }
             }
         }
