@@ -104,10 +104,10 @@ def test_epsilon_is_within_its_bound_and_proves_it() -> None:
 def test_a_time_limit_returns_the_best_known_route_with_its_bound() -> None:
     p = _planner()
     p.prepare()
-    pairs = _requests(60, 5)
+    pairs = _requests(1500, 5)  # (the Lagrangian bounds leave few requests of many labels)
     exact = p.route_many(pairs, by_index=True, full=False, progress=False)
     hard = np.argsort(-exact.labels)[:5]  # the requests with the most labels (each > 1,024 pops)
-    assert exact.labels[hard].min() > 2000
+    assert exact.labels[hard].min() > 3500
     b = p.route_many(pairs[hard], by_index=True, full=False, progress=False, time_limit_s=1e-9)
     for k in range(len(hard)):
         opt = exact.total_time_s[hard[k]]

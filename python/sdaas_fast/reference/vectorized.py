@@ -27,9 +27,11 @@ CHUNK = 262_144
 def _wind_factor(w: np.ndarray, scaling: str, ref_wind: float) -> np.ndarray:
     if scaling == "paper":
         b = np.searchsorted(np.asarray(BEAUFORT_LOWER_MPS), w, side="right")
-        return np.ldexp(1.0, (b - beaufort(ref_wind)).astype(np.int32))
-    r = w / ref_wind
-    return r * r
+        out: np.ndarray = np.ldexp(1.0, (b - beaufort(ref_wind)).astype(np.int32))
+        return out
+    r: np.ndarray = w / ref_wind
+    sq: np.ndarray = r * r
+    return sq
 
 
 def select(

@@ -172,46 +172,109 @@ impl Scratch {
     }
 }
 
+/// The bounds of one target from [`Composer::target_lanes`].
+pub(super) struct TargetLanes {
+    /// Least travel time to the target (s).
+    pub(super) h_t: Vec<f64>,
+    /// Per node and drone, the least energy that drone needs to reach the target (J,
+    /// `target_j[x * n + i]`, INF beyond a full battery).
+    pub(super) target_j: Vec<f64>,
+    /// Per node and Lagrangian lane `(i, lambda)` of `Composer::lag_lanes`, the least
+    /// `T + lambda E_i` of a path to the target (`lag[x * L + l]`; empty without `lag`).
+    pub(super) lag: Vec<f64>,
+}
+
 impl Composer {
-    /// The target's least travel time to it from every node (s, `h_t`, a Dijkstra), and per
-    /// node and drone the least energy that drone needs to reach it (J, `target_j[x * n + i]`,
-    /// INF beyond a full battery), the `n` drones in one search over their lanes of `rev.side`:
-    /// label correcting over energy vectors in the order of the least lane's key
-    /// ([`NodeHeap`]), as `region.rs` does (no drone's lane waits for another's here), over the
-    /// nodes some drone reaches on a full battery. Each value is the least sum over paths, as
-    /// each drone's own Dijkstra gives (`region_tests.rs` holds them equal, bit for bit); one
-    /// queue serves the `n` drones, where the Dijkstras took each node once per drone.
-    pub(super) fn target_lanes(&self, target: usize) -> (Vec<f64>, Vec<f64>) {
-        let (nn, n) = (self.n_nodes, self.n_drones);
-        let rev = &self.rev;
-        let h_t = self.reverse_multi(&[(target, 0.0)], |r| rev.time[r]);
-        let stride = n + 2; // time, drones 0..n, energy
+    /// The target's bounds from every node: the least travel time (`h_t`, a Dijkstra), and in
+    /// one search over their lanes of `rev.side` per drone the least energy (cut at a full
+    /// battery); with `lag`, then the Lagrangian lanes (`lagrange.rs`) in a second search over
+    /// the nodes from which every drone reaches the target on a full battery (the only ones whose
+    /// labels read them: elsewhere every completion charges). A search over lanes is label
+    /// correcting over the lane vectors in the order of the least lane's key ([`NodeHeap`]), as
+    /// `region.rs` does. Each value is the least sum over paths (through the allowed nodes), as
+    /// each lane's own Dijkstra gives (`region_tests.rs` holds them equal, bit for bit); one queue
+    /// serves all the lanes, where the Dijkstras took each node once per lane.
+    pub(super) fn target_lanes(&self, target: usize, lag: bool) -> TargetLanes {
+        let n = self.n_drones;
+        let h_t = self.reverse_multi(&[(target, 0.0)], |r| self.rev.time[r]);
         let limit: Vec<f64> = self.full_j.iter().map(|f| f * (1.0 + 1e-9)).collect();
-        let key = |v: &[f64]| node_key(v.iter().fold(f64::INFINITY, |a, &b| a.min(b)));
-        let mut dv = vec![f64::INFINITY; nn * n];
+        let target_j = self.lanes_from(
+            target,
+            (&limit, &vec![1.0; n]),
+            |side, w| w.copy_from_slice(&side[1..=n]),
+            |_| true,
+        );
+        let lanes = &self.lag_lanes;
+        let lag = if lag && !lanes.is_empty() {
+            // a lane's values over its own scale: T + lambda E is about (1 + lambda / su) T
+            let su = self.energy_unit;
+            let unit: Vec<f64> = lanes.iter().map(|&(_, l)| 1.0 / (1.0 + l / su)).collect();
+            let in_range = |y: usize| target_j[y * n..(y + 1) * n].iter().all(|v| v.is_finite());
+            self.lanes_from(
+                target,
+                (&vec![f64::INFINITY; lanes.len()], &unit),
+                |side, w| {
+                    for (wl, &(i, lam)) in w.iter_mut().zip(lanes) {
+                        *wl = side[0] + lam * side[1 + i];
+                    }
+                },
+                in_range,
+            )
+        } else {
+            vec![]
+        };
+        TargetLanes { h_t, target_j, lag }
+    }
+
+    /// One reverse search from `target` over `L = limit.len()` lanes (`d[x * L + l]`, INF where
+    /// none): `fill(side, w)` writes the lanes' weights of a reverse edge from its
+    /// `rev.side` row, lane `l` is cut at `limit[l]`, the queue's key is the least of the lanes
+    /// times their `unit`, and only the nodes `allowed` are entered.
+    fn lanes_from(
+        &self,
+        target: usize,
+        (limit, unit): (&[f64], &[f64]),
+        fill: impl Fn(&[f64], &mut [f64]),
+        allowed: impl Fn(usize) -> bool,
+    ) -> Vec<f64> {
+        let (nn, nl) = (self.n_nodes, limit.len());
+        let rev = &self.rev;
+        let stride = self.n_drones + 2; // time, drones 0..n, energy
+        let key = |v: &[f64]| {
+            node_key(
+                v.iter()
+                    .zip(unit)
+                    .fold(f64::INFINITY, |a, (&b, &u)| a.min(b * u)),
+            )
+        };
+        let mut dv = vec![f64::INFINITY; nn * nl];
         let mut qkey = vec![u32::MAX; nn];
         let mut heap = NodeHeap::default();
-        dv[target * n..(target + 1) * n].fill(0.0);
+        dv[target * nl..(target + 1) * nl].fill(0.0);
         qkey[target] = node_key(0.0);
         heap.push(qkey[target], target as u32);
-        let mut d = vec![0.0; n];
+        let mut d = vec![0.0; nl];
+        let mut w = vec![0.0; nl];
         while let Some((k, x)) = heap.pop() {
             let x = x as usize;
             if qkey[x] != k {
                 continue; // superseded by an entry of lower key
             }
             qkey[x] = u32::MAX;
-            d.copy_from_slice(&dv[x * n..(x + 1) * n]);
+            d.copy_from_slice(&dv[x * nl..(x + 1) * nl]);
             for r in rev.indptr[x]..rev.indptr[x + 1] {
                 let y = rev.from[r] as usize;
-                let wr = &rev.side[r * stride + 1..r * stride + 1 + n];
-                let dy = &mut dv[y * n..(y + 1) * n];
-                if relax_lanes(&d, wr, &limit, dy) {
+                if !allowed(y) {
+                    continue;
+                }
+                fill(&rev.side[r * stride..(r + 1) * stride], &mut w);
+                let dy = &mut dv[y * nl..(y + 1) * nl];
+                if relax_lanes(&d, &w, limit, dy) {
                     heap.requeue(&mut qkey[y], key(dy), k, y as u32);
                 }
             }
         }
-        (h_t, dv)
+        dv
     }
 }
 

@@ -308,12 +308,13 @@ impl Composer {
     /// A lower bound of the last leg `s -> target` (s): a full departure at station `s` and the
     /// least travel time of a walk with no charge on which no drone goes below its reserve,
     /// over the whole network, in A* order on `h_t` with the drones' least energies to the
-    /// target (`target_j`) as the test of a completion. Exact within [`LEG_MAX_LABELS`].
+    /// target (`target_j`) as the test of a completion, and the target's Lagrangian lanes
+    /// `lag` (`lagrange.rs`; empty: none) beside `h_t`. Exact within [`LEG_MAX_LABELS`].
     pub(super) fn last_leg_cost(
         &self,
         s: usize,
         target: usize,
-        (h_t, target_j): (&[f64], &[f64]),
+        (h_t, target_j, lag): (&[f64], &[f64], &[f64]),
         w: &mut LegWork,
     ) -> f64 {
         w.legs += 1;
@@ -324,7 +325,11 @@ impl Composer {
             if !h_t[x].is_finite() || (0..n).any(|i| b[i] + 1e-9 * full[i] < tj[i]) {
                 return None;
             }
-            Some(t + h_t[x])
+            if lag.is_empty() {
+                return Some(t + h_t[x]);
+            }
+            // the leg does not charge: no faster than the Lagrangian bound
+            Some(t + h_t[x].max(self.lagrange_bound(lag, x, b)))
         };
         let edges = Edges {
             out: |x: usize| {
@@ -357,7 +362,7 @@ impl Composer {
     pub(super) fn refined_station_bounds(
         &self,
         (source, target): (usize, usize),
-        (h_t, target_j): (&[f64], &[f64]),
+        (h_t, target_j, lag): (&[f64], &[f64], &[f64]),
         (cancel, until): (&Cancel, Option<Instant>),
     ) -> Option<(Vec<f64>, usize)> {
         let g = self.station_graph();
@@ -407,7 +412,7 @@ impl Composer {
                         let c = self.last_leg_cost(
                             g.station[k] as usize,
                             target,
-                            (h_t, target_j),
+                            (h_t, target_j, lag),
                             &mut w,
                         );
                         end[k] = end[k].max(c * (1.0 - 1e-9));

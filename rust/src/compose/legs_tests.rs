@@ -98,13 +98,20 @@ fn legs_are_the_exhaustive_legs() {
         }
         for _ in 0..6 {
             let target = (rnd() % c.n_nodes as u64) as usize;
-            let (h_t, target_j) = c.target_lanes(target);
+            let super::bounds::TargetLanes { h_t, target_j, lag } = c.target_lanes(target, true);
+            assert!(!lag.is_empty());
             for k in (0..g.station.len()).step_by(2) {
                 let s = g.station[k] as usize;
                 if s == target {
                     continue;
                 }
-                let got = c.last_leg_cost(s, target, (&h_t, &target_j), &mut w);
+                let got = c.last_leg_cost(s, target, (&h_t, &target_j, &lag), &mut w);
+                let plain = c.last_leg_cost(s, target, (&h_t, &target_j, &[]), &mut w);
+                assert_eq!(
+                    got.to_bits(),
+                    plain.to_bits(),
+                    "case {case} last leg {s}->{target}"
+                );
                 let want = exhaustive(&c, s, target, &|t, _| t);
                 assert!(
                     close(got, want),
@@ -167,14 +174,14 @@ fn exact_legs_keep_the_optimum() {
                 compared += 1;
                 multi += usize::from(r1.stops.len() >= 2);
             }
-            if let Some((h_t, target_j)) = must_charge(&with, a, b) {
+            if let Some((h_t, target_j, lag)) = must_charge(&with, a, b) {
                 let cancel = crate::error::Cancel::new();
                 if let Some((_, legs)) =
-                    with.refined_station_bounds((a, b), (&h_t, &target_j), (&cancel, None))
+                    with.refined_station_bounds((a, b), (&h_t, &target_j, &lag), (&cancel, None))
                 {
                     refined += usize::from(legs > 0);
                     let (_, one_leg) = one
-                        .refined_station_bounds((a, b), (&h_t, &target_j), (&cancel, None))
+                        .refined_station_bounds((a, b), (&h_t, &target_j, &lag), (&cancel, None))
                         .unwrap();
                     assert!(one_leg <= 1, "case {case} {a}->{b}: {one_leg} legs");
                 }
@@ -186,14 +193,15 @@ fn exact_legs_keep_the_optimum() {
     assert!(refined >= 20, "{refined}");
 }
 
-/// The target's `h_t` and per-drone least energies when request `a -> b` must charge (some
-/// drone's start battery is below its least energy to the target), else None.
-fn must_charge(c: &Composer, a: usize, b: usize) -> Option<(Vec<f64>, Vec<f64>)> {
+/// The target's `h_t`, per-drone least energies and Lagrangian lanes when request `a -> b` must
+/// charge (some drone's start battery is below its least energy to the target), else None.
+type Lanes = (Vec<f64>, Vec<f64>, Vec<f64>);
+fn must_charge(c: &Composer, a: usize, b: usize) -> Option<Lanes> {
     if a == b {
         return None;
     }
-    let (h_t, target_j) = c.target_lanes(b);
+    let super::bounds::TargetLanes { h_t, target_j, lag } = c.target_lanes(b, true);
     let n = c.n_drones;
     (h_t[a].is_finite() && (0..n).any(|i| c.start_j[i] < target_j[a * n + i]))
-        .then_some((h_t, target_j))
+        .then_some((h_t, target_j, lag))
 }

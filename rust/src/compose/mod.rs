@@ -50,7 +50,11 @@
 mod baselines;
 mod bounds;
 mod contract;
+mod key;
 mod labels;
+mod lagrange;
+#[cfg(test)]
+mod lagrange_tests;
 mod legs;
 #[cfg(test)]
 mod legs_tests;

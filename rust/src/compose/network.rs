@@ -82,6 +82,8 @@ pub struct Composer {
     pub(super) makespan_limit: usize,
     /// Per node and drone, the least energy that drone needs to reach any station (J).
     pub(super) station_j: Vec<f64>,
+    /// Per node, the least travel time to any station (s; 0 at a station).
+    pub(super) station_t: Vec<f64>,
     /// Largest charge power and pad count over the stations (for the lower bounds).
     pub(super) max_power_w: f64,
     pub(super) max_pads: usize,
@@ -96,6 +98,12 @@ pub struct Composer {
     /// internal numbering; the queries translate at the boundary (`query.rs`).
     pub(super) node_in: Vec<u32>,
     pub(super) node_of: Vec<u32>,
+    /// The lanes `(drone, lambda)` of the Lagrangian bounds (`lagrange.rs`; empty: none, as with
+    /// rotation, or off for cross-checks).
+    pub(super) lag_lanes: Vec<(usize, f64)>,
+    /// The network's travel time over its mean drone energy (s/J, `lagrange.rs`): the scale of
+    /// the energy lanes in the order of the target's search (`Composer::target_lanes`).
+    pub(super) energy_unit: f64,
     /// Per node, its parent in the pendant trees no optimal walk needs to enter (`pendant.rs`),
     /// NONE for the others; empty: no pruning (for cross-checks).
     pub(super) pendant: Vec<u32>,
@@ -551,12 +559,15 @@ impl Composer {
             stop_bounds: true,
             makespan_limit: MAKESPAN_NODE_LIMIT,
             station_j: vec![],
+            station_t: vec![],
             max_power_w: 0.0,
             max_pads: 0,
             station_graph: Default::default(),
             rot,
             node_in,
             node_of,
+            lag_lanes: Vec::new(),
+            energy_unit: 1.0,
             pendant: Vec::new(),
             chain: Vec::new(),
         };
@@ -577,6 +588,8 @@ impl Composer {
             }
         }
         c.station_j = station_j;
+        c.station_t = c.reverse_multi(&zero, |r| c.rev.time[r]);
+        (c.energy_unit, c.lag_lanes) = c.lagrange_lanes();
         for x in 0..nn {
             if c.is_station(x) {
                 c.max_power_w = c.max_power_w.max(c.power_w[x]);

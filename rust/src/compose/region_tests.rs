@@ -174,11 +174,23 @@ fn target_lanes_equal_one_dijkstra_per_lane() {
         let (nn, n) = (c.n_nodes, c.n_drones);
         for _ in 0..8 {
             let t = (rnd() % nn as u64) as usize;
-            let (h_t, target_j) = c.target_lanes(t);
+            let lanes = c.target_lanes(t, true);
+            let (h_t, target_j) = (&lanes.h_t, &lanes.target_j);
+            let nl = c.lag_lanes.len();
+            assert!(nl > 0, "case {case}: the Lagrangian lanes are on");
+            assert_eq!(lanes.lag.len(), nn * nl);
             let all = |_: usize| true;
             let want_t = plain_dijkstra(nn, &c.rev, t, f64::INFINITY, &|r| c.rev.time[r], &all);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&h_t), bits(&want_t), "case {case}, target {t}: h_t");
+            assert_eq!(bits(h_t), bits(&want_t), "case {case}, target {t}: h_t");
+            // the Lagrangian lanes: over the nodes from which every drone reaches the target
+            let in_range = |y: usize| (0..n).all(|i| target_j[y * n + i].is_finite());
+            for (l, &(i, lam)) in c.lag_lanes.iter().enumerate() {
+                let w = |r: usize| c.rev.time[r] + lam * c.rev.drone(i)[r];
+                let want = plain_dijkstra(nn, &c.rev, t, f64::INFINITY, &w, &in_range);
+                let got: Vec<f64> = (0..nn).map(|x| lanes.lag[x * nl + l]).collect();
+                assert_eq!(bits(&got), bits(&want), "case {case}, target {t}, lane {l}");
+            }
             for i in 0..n {
                 let lim = c.full_j[i] * (1.0 + 1e-9);
                 let want = plain_dijkstra(nn, &c.rev, t, lim, &|r| c.rev.drone(i)[r], &all);

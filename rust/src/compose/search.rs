@@ -4,7 +4,7 @@
 use std::cell::{OnceCell, RefCell};
 use std::time::Instant;
 
-use super::bounds::makespan_lb;
+use super::bounds::TargetLanes;
 use super::labels::{Arena, Key2, Lists, QuadHeap, Step, CHARGE, FREE, FREE_CODE, NONE};
 use super::network::Composer;
 use super::options::{Limits, RouteObjective};
@@ -24,29 +24,33 @@ const WARM_EPSILON: &[f64] = &[0.02];
 #[derive(Clone, Copy)]
 pub(super) struct Bounds<'a> {
     /// Least travel time to the target (s).
-    h_t: &'a [f64],
-    /// Least travel time to the target through some station (s).
-    g_t: &'a [f64],
+    pub(super) h_t: &'a [f64],
+    /// The least `h_t` of a station (s): a walk through a station from `x` takes at least
+    /// `g_t(x) = max(h_t(x), station_t(x) + g_min)` (`Composer::g_t`).
+    pub(super) g_min: f64,
     /// Least swarm energy to the target, and through some station (J); empty for `Time`.
-    h_e: &'a [f64],
-    g_e: &'a [f64],
+    pub(super) h_e: &'a [f64],
+    pub(super) g_e: &'a [f64],
     /// Per node and drone: the least energy that drone needs to reach the target (J), up to a
     /// full battery (INF beyond: more than a full battery).
-    target_j: &'a [f64],
+    pub(super) target_j: &'a [f64],
     /// The stop-aware bounds of `bounds.rs` (s): `h_S` per station index, and per node the four
     /// of `Composer::node_stop_bounds`, computed when first needed (NaN: not yet); `hs` is empty
     /// when not used (energy objective, no stations, or no charge needed from the start).
-    hs: &'a [f64],
-    stop: &'a RefCell<Vec<[f64; 4]>>,
+    pub(super) hs: &'a [f64],
+    pub(super) stop: &'a RefCell<Vec<[f64; 4]>>,
     /// The weight of the bound in the key (`1 + epsilon`; 1 for the exact search).
-    weight: f64,
+    pub(super) weight: f64,
+    /// The Lagrangian lanes of the target (`lagrange.rs`, `L` per node); empty when not used
+    /// (the energy objective, rotation).
+    pub(super) lag: &'a [f64],
     /// With rotation: per node and `k = 1..=n`, a lower bound of the energy any `k` drones
     /// together spend to reach the target (J), `subset_j[x * n + k - 1]`: on each service at least
     /// `t (the k least base powers + s(w) the k cheapest positions)`, whatever the assignment
     /// (`Rotation::subset_weight`). The `k` drones with the least battery must cover it, which
     /// the per-drone bounds miss when each assumes its cheapest position (`k = n` is the
     /// swarm's energy, the same under every assignment); empty without rotation.
-    subset_j: &'a [f64],
+    pub(super) subset_j: &'a [f64],
 }
 
 /// `h_S` per station, and the per-node cache of `Composer::node_stop_bounds` over it.
@@ -58,38 +62,48 @@ type StopBounds = (Vec<f64>, RefCell<Vec<[f64; 4]>>);
 /// reverse Dijkstras run once per batch, not once per request. The answers are the same as
 /// with bounds of its own per request: the values are the same.
 pub(super) struct TargetBounds {
-    target: usize,
-    objective: RouteObjective,
+    pub(super) target: usize,
+    pub(super) objective: RouteObjective,
     /// `h_t` and `target_j`, always computed first (`Composer::target_lanes`;
     /// `h_t` decides whether the target is reachable at all).
-    h_t: Vec<f64>,
-    target_j: Vec<f64>,
-    /// `g_t`, `h_e`, `g_e`, `subset_j`: on the first query that can reach the target.
-    rest: OnceCell<[Vec<f64>; 4]>,
+    pub(super) h_t: Vec<f64>,
+    pub(super) target_j: Vec<f64>,
+    /// `h_e`, `g_e`, `subset_j`: on the first query that can reach the target.
+    pub(super) rest: OnceCell<[Vec<f64>; 3]>,
+    /// The least `h_t` of a station (s; INF when none reaches the target).
+    pub(super) g_min: f64,
+    /// The Lagrangian lanes (`TargetLanes::lag`; empty unless the objective is time).
+    pub(super) lag: Vec<f64>,
     /// `h_S` per station and the per-node cache of the stop-aware bounds: on the first query
     /// that uses them (one that must charge, objective `time`, with the station graph).
-    stops: OnceCell<StopBounds>,
+    pub(super) stops: OnceCell<StopBounds>,
     /// Shared by the queries that do not use the stop-aware bounds (never read then).
-    no_stops: RefCell<Vec<[f64; 4]>>,
+    pub(super) no_stops: RefCell<Vec<[f64; 4]>>,
 }
 
 impl TargetBounds {
     pub(super) fn new(c: &Composer, target: usize, objective: RouteObjective) -> TargetBounds {
-        let (h_t, target_j) = c.target_lanes(target);
+        let lag = objective == RouteObjective::Time && !c.lag_lanes.is_empty();
+        let TargetLanes { h_t, target_j, lag } = c.target_lanes(target, lag);
+        let g_min = (0..c.n_nodes)
+            .filter(|&x| c.is_station(x))
+            .fold(f64::INFINITY, |a, x| a.min(h_t[x]));
         TargetBounds {
             target,
             objective,
             h_t,
             target_j,
             rest: OnceCell::new(),
+            g_min,
+            lag,
             stops: OnceCell::new(),
             no_stops: RefCell::new(vec![]),
         }
     }
 
-    fn rest(&self, c: &Composer) -> &[Vec<f64>; 4] {
+    pub(super) fn rest(&self, c: &Composer) -> &[Vec<f64>; 3] {
         self.rest
-            .get_or_init(|| c.target_rest(self.target, self.objective, &self.h_t))
+            .get_or_init(|| c.target_rest(self.target, self.objective))
     }
 }
 
@@ -154,11 +168,12 @@ impl Composer {
         // remaining key exceeds it (the incumbent is then optimal), and at the label cap the
         // incumbent is returned, marked not proven optimal.
         let primary = |r: &Route| r.value(objective);
-        let [g_t, h_e, g_e, subset_j] = tb.rest(self);
+        let [h_e, g_e, subset_j] = tb.rest(self);
         let target_j = &tb.target_j;
         let h = Bounds {
+            lag: &tb.lag,
             h_t,
-            g_t,
+            g_min: tb.g_min,
             h_e,
             g_e,
             target_j,
@@ -186,8 +201,12 @@ impl Composer {
                 let until = limits
                     .time_limit_s()
                     .map(|s| started + std::time::Duration::from_secs_f64(s / 4.0));
-                self.refined_station_bounds((source, target), (h.h_t, h.target_j), (cancel, until))
-                    .map(|(hs, _)| (hs, RefCell::new(vec![[f64::NAN; 4]; self.n_nodes])))
+                self.refined_station_bounds(
+                    (source, target),
+                    (h.h_t, h.target_j, h.lag),
+                    (cancel, until),
+                )
+                .map(|(hs, _)| (hs, RefCell::new(vec![[f64::NAN; 4]; self.n_nodes])))
             } else {
                 None
             };
@@ -266,17 +285,11 @@ impl Composer {
 }
 
 impl Composer {
-    /// The target's bounds after `h_t` and `target_j` (see [`Bounds`]): `[g_t, h_e, g_e,
-    /// subset_j]`.
-    pub(super) fn target_rest(
-        &self,
-        target: usize,
-        objective: RouteObjective,
-        h_t: &[f64],
-    ) -> [Vec<f64>; 4] {
+    /// The target's bounds after `h_t` and `target_j` (see [`Bounds`]): `[h_e, g_e, subset_j]`
+    /// (the first two empty for `Time`, the last without rotation).
+    pub(super) fn target_rest(&self, target: usize, objective: RouteObjective) -> [Vec<f64>; 3] {
         let n = self.n_drones;
         let tgt0 = [(target, 0.0)];
-        let g_t = self.reverse_multi(&self.station_init(h_t), |r| self.rev.time[r]);
         let (h_e, g_e) = match objective {
             RouteObjective::Time => (vec![], vec![]),
             RouteObjective::Energy => {
@@ -305,7 +318,7 @@ impl Composer {
                 d
             }
         };
-        [g_t, h_e, g_e, subset_j]
+        [h_e, g_e, subset_j]
     }
 }
 
@@ -824,149 +837,5 @@ impl Composer {
         );
         a.labels += labels;
         a
-    }
-}
-
-/// The key of a label (its lower bound), apart from the search that orders by it.
-impl Composer {
-    /// With rotation (`Bounds::subset_j`): whether some `k` drones (those with the least
-    /// battery) lack energy to reach the target from `x` with `bat` (J above the reserves), so
-    /// that every completion charges; and a lower bound of the node time over all the stops
-    /// (s): those drones must take in their deficit on at most `min(k, k_max)` pads of at most
-    /// `P_max`. `(false, 0)` without rotation.
-    #[inline]
-    fn subset_deficit(&self, h: &Bounds, x: usize, bat: &[f64]) -> (bool, f64) {
-        if h.subset_j.is_empty() {
-            return (false, 0.0);
-        }
-        let n = self.n_drones;
-        let mut b = [0.0f64; 16];
-        let mut bv: Vec<f64>;
-        let b: &mut [f64] = if n <= 16 {
-            b[..n].copy_from_slice(bat);
-            &mut b[..n]
-        } else {
-            bv = bat.to_vec();
-            &mut bv[..]
-        };
-        b.sort_unstable_by(f64::total_cmp);
-        // loose enough that the sums' rounding never cuts a feasible label
-        let slack = 1e-9 * self.full_j.iter().sum::<f64>();
-        let (mut short, mut lb, mut have) = (false, 0.0f64, 0.0);
-        for k in 1..=n {
-            have += b[k - 1];
-            let need = h.subset_j[x * n + k - 1];
-            if have + slack < need {
-                short = true;
-                if self.max_pads > 0 && need.is_finite() {
-                    let pads = k.min(self.max_pads) as f64;
-                    lb = lb.max((need - have - slack) / (pads * self.max_power_w));
-                }
-            }
-        }
-        (short, lb)
-    }
-
-    /// The A* key of a label: a lower bound on the (primary, secondary) cost of any completion
-    /// to the target, or None when no completion exists (see docs/compose.md, "Bounds").
-    ///
-    /// If some drone cannot reach the target even on its own least-energy path
-    /// (`battery_i < target_j[x][i]`), every completion charges: it must first reach a station
-    /// (None if some drone cannot: `battery_i < station_j[x][i]`), arrives there with at most
-    /// `battery_i - station_j[x][i]`, so each charge job is at least
-    /// `J_i = (full_i - battery_i + station_j[x][i]) / P_max` and the node time at least
-    /// `max(max_i J_i, sum_i J_i / k_max)`; and the travel is at least `g_t(x)`, the least travel
-    /// time to the target through some station. Otherwise the bound is the least travel time
-    /// `h_t(x)`. Energy: `g_e` / `h_e` likewise (charging costs no energy).
-    #[inline]
-    pub(super) fn lower_bound(
-        &self,
-        h: &Bounds,
-        objective: RouteObjective,
-        x: usize,
-        t: f64,
-        e: f64,
-        bat: &[f64],
-    ) -> Option<(f64, f64)> {
-        let n = self.n_drones;
-        let tj = &h.target_j[x * n..(x + 1) * n];
-        let eps = |i: usize| 1e-9 * self.full_j[i];
-        let (short, subset_lb) = self.subset_deficit(h, x, bat);
-        let needs = short || (0..n).any(|i| bat[i] + eps(i) < tj[i]);
-        let (bt, be) = if needs {
-            let sj = &self.station_j[x * n..(x + 1) * n];
-            if (0..n).any(|i| bat[i] + eps(i) < sj[i]) || !h.g_t[x].is_finite() {
-                return None;
-            }
-            // (1) the first charge: each job at least J_i (see above)
-            let mut jobs = [0.0f64; 16];
-            let mut jvec: Vec<f64>;
-            let jb: &mut [f64] = if n <= 16 {
-                &mut jobs[..n]
-            } else {
-                jvec = vec![0.0; n];
-                &mut jvec[..]
-            };
-            // (2) all charges together: drone i must take in at least its deficit
-            //     d_i = target_j - battery_i over the stops, at most P_max per pad, so the node
-            //     times sum to at least max(max_i d_i, sum_i d_i / k_max) / P_max (each stop's
-            //     makespan is >= its largest job and >= the sum of its jobs / its pads)
-            let mut dmax = 0.0f64;
-            let mut dsum = 0.0;
-            for i in 0..n {
-                jb[i] = ((self.full_j[i] - bat[i] + sj[i] - eps(i)).max(0.0)) / self.max_power_w;
-                // target_j is cut at a full battery (INF beyond): then at least that
-                let ti = tj[i].min(self.full_j[i] * (1.0 + 1e-9));
-                let d = ((ti - bat[i] - eps(i)).max(0.0)) / self.max_power_w;
-                dmax = dmax.max(d);
-                dsum += d;
-            }
-            let k = self.max_pads as f64;
-            let first = makespan_lb(jb, self.max_pads);
-            let mut bt = h.g_t[x] + first.max(dmax.max(dsum / k)).max(subset_lb);
-            // (3) the stop-aware bounds: a first stop S' in reach, then at least h_S(S'); at a
-            //     station, at least h_S of a full departure there (bounds.rs)
-            if !h.hs.is_empty() {
-                let [hn, hr, hc, hc2] = {
-                    let mut cache = h.stop.borrow_mut();
-                    if cache[x][0].is_nan() {
-                        cache[x] = self.node_stop_bounds(h.hs, x);
-                    }
-                    cache[x]
-                };
-                if !hn.is_finite() {
-                    return None;
-                }
-                // the label's own deficits (jb is free again: reuse it)
-                for i in 0..n {
-                    jb[i] = (self.full_j[i] - bat[i]).max(0.0);
-                }
-                let deficit: f64 = jb.iter().sum();
-                let kp = self.max_pads as f64 * self.max_power_w;
-                bt = bt
-                    .max(hn)
-                    .max(hr + first)
-                    .max(hc + deficit / kp * (1.0 - 1e-10));
-                if hc2.is_finite() {
-                    // the ceil(n / k_max) smallest deficits
-                    jb.sort_unstable_by(f64::total_cmp);
-                    let c = n.div_ceil(self.max_pads.max(1));
-                    let small: f64 = jb[..c].iter().sum();
-                    bt = bt.max(hc2 + small / self.max_power_w * (1.0 - 1e-10));
-                }
-                if self.is_station(x) {
-                    bt = bt.max(self.station_hs(h.hs, x));
-                }
-            }
-            let ge = if h.g_e.is_empty() { 0.0 } else { h.g_e[x] };
-            (bt, ge)
-        } else {
-            (h.h_t[x], if h.h_e.is_empty() { 0.0 } else { h.h_e[x] })
-        };
-        let w = h.weight;
-        Some(match objective {
-            RouteObjective::Time => (t + w * bt, e),
-            RouteObjective::Energy => (e + w * be, t + bt),
-        })
     }
 }
