@@ -34,7 +34,7 @@ use super::labels::NONE;
 use super::legs::{Forward, StationOut};
 use super::network::Composer;
 use super::network::Reverse;
-use super::radix::{node_key, relax_lanes, NodeHeap, RadixHeap};
+use super::radix::{node_key, relax_lanes, BinaryNodeHeap, NodeHeap, RadixHeap};
 use super::region::{LocalGraph, Region};
 use crate::error::{Cancel, CoreError};
 
@@ -190,7 +190,7 @@ impl Composer {
     /// battery); with `lag`, then the Lagrangian lanes (`lagrange.rs`) in a second search over
     /// the nodes from which every drone reaches the target on a full battery (the only ones whose
     /// labels read them: elsewhere every completion charges). A search over lanes is label
-    /// correcting over the lane vectors in the order of the least lane's key ([`NodeHeap`]), as
+    /// correcting over the lane vectors in the order of the least lane's key ([`BinaryNodeHeap`], the 32-bit keys of a `NodeHeap`), as
     /// `region.rs` does. Each value is the least sum over paths (through the allowed nodes), as
     /// each lane's own Dijkstra gives (`region_tests.rs` holds them equal, bit for bit); one queue
     /// serves all the lanes, where the Dijkstras took each node once per lane.
@@ -249,7 +249,7 @@ impl Composer {
         };
         let mut dv = vec![f64::INFINITY; nn * nl];
         let mut qkey = vec![u32::MAX; nn];
-        let mut heap = NodeHeap::default();
+        let mut heap = BinaryNodeHeap::default();
         dv[target * nl..(target + 1) * nl].fill(0.0);
         qkey[target] = node_key(0.0);
         heap.push(qkey[target], target as u32);

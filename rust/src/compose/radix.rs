@@ -130,6 +130,41 @@ pub(super) struct NodeHeap {
     buckets: [Vec<u64>; 33],
 }
 
+/// The queue of the searches over lanes of one target (`Composer::target_lanes`): the entries
+/// of a [`NodeHeap`] (a 32-bit key packed with the node) in a binary heap. On a city's few
+/// thousand nodes it pops faster than the radix heap, whose buckets are redistributed at every
+/// new least key.
+#[derive(Default)]
+pub(super) struct BinaryNodeHeap {
+    heap: std::collections::BinaryHeap<std::cmp::Reverse<u64>>,
+}
+
+impl BinaryNodeHeap {
+    /// Adds `node` with key `k`.
+    #[inline]
+    pub(super) fn push(&mut self, k: u32, node: u32) {
+        self.heap
+            .push(std::cmp::Reverse(((k as u64) << 32) | node as u64));
+    }
+
+    /// As [`NodeHeap::requeue`].
+    #[inline]
+    pub(super) fn requeue(&mut self, live: &mut u32, key: u32, last: u32, node: u32) {
+        let k = key.max(last);
+        if k < *live {
+            *live = k;
+            self.push(k, node);
+        }
+    }
+
+    /// An entry of least key as `(key, node)`, or None when empty.
+    #[inline]
+    pub(super) fn pop(&mut self) -> Option<(u32, u32)> {
+        let e = self.heap.pop()?.0;
+        Some(((e >> 32) as u32, e as u32))
+    }
+}
+
 impl Default for NodeHeap {
     fn default() -> Self {
         NodeHeap {
