@@ -769,3 +769,58 @@ def test_recorded_lane_runs_support_the_claims() -> None:
                 f"{base['heavy']['wall_s']:.2f} s |") in doc
         assert (f"| this version, {label} | {this['prepare_s']:.2f} s | {this['light']['wall_s']:.2f} s | "
                 f"{this['heavy']['wall_s']:.2f} s |") in doc
+
+
+def test_recorded_lagrange_runs_support_the_claims() -> None:
+    """docs/compose.md ("Lagrangian bounds"), measured, not re-run here: with the Lagrangian
+    bounds the 10,000 Porto requests keep every delivery time and the one differing status, with
+    fewer labels; Copenhagen's 10,000 keep every answer; every number the text, its targets table
+    and the README quote is the recorded one, and the verdicts follow from them."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "city_scale"
+    doc = " ".join((root / "docs" / "compose.md").read_text().split())
+    readme = " ".join((root / "README.md").read_text().split())
+    new = json.loads((d / "porto_10000_lagrange.json").read_text())
+    old = json.loads((d / "porto_10000_answers_q16.json").read_text())
+    lanes = json.loads((d / "porto_10000_lanes_run2.json").read_text())
+    cmp = compare_answers(new, old)
+    assert cmp["compared"] == 10_000 and not cmp["time_differs"] and cmp["status_differs"] == [5567]
+    ex = new["exact"]
+    assert ex["status"]["label limit"] == 0 and ex["status"]["time limit"] == 0 and ex["max_gap"] == 0.0
+    assert ex["proven_optimal"] == 9963 and ex["status"]["battery"] == 37
+    labels, before = sum(new["answers"]["labels"]), sum(lanes["answers"]["labels"])
+    assert (labels, before) == (53_125_508, 65_212_517) and f"{labels:,}" in doc and f"{before:,}" in doc
+    assert round((1 - labels / before) * 100) == 19 and "19 % fewer labels" in readme
+    row = (f"| exact with the Lagrangian bounds, all 10,000 seeded requests | {ex['ms_per_request']:.1f} ms | "
+           f"{ex['mean_ms']:.1f} ms | {ex['p50_ms']:.1f} ms | {ex['p99_ms']:.0f} ms | {ex['max_ms']:.0f} ms |")
+    assert row in readme, row
+    nx = new["networkx_dijkstra"]["mean_ms"]
+    assert (f"mean {ex['mean_ms']:.1f} ms, p99 {ex['p99_ms']:.0f} ms, max {ex['max_ms']:.0f} ms, "
+            f"{ex['ms_per_request']:.1f} ms a request in the batch, with networkx at {nx:.1f} ms") in doc
+    assert f"Preparation took {new['prepare_s']:.2f} s, with {new['peak_rss_mb_after_prepare']:.0f} MB peak" in doc
+    assert f"| Porto mean | 40 ms | {ex['mean_ms']:.1f} ms (networkx's Dijkstra {nx:.1f} ms in the same run) | yes |" in doc
+    assert f"| Porto p99 | 500 ms | {ex['p99_ms']:.0f} ms | yes |" in doc
+    assert f"| Porto slowest | 3 s | {ex['max_ms']:.0f} ms | yes |" in doc
+    assert f"| Porto preparation | 5 s | {new['prepare_s']:.2f} s in this run" in doc
+    # the verdicts: mean, p99 and max held; the preparation not in this run
+    assert ex["mean_ms"] <= 40 and ex["p99_ms"] <= 500 and ex["max_ms"] <= 3000 and new["prepare_s"] > 5
+    # Copenhagen: two runs, every answer the same, the 2 s target not met
+    ref = json.loads((d / "copenhagen_10000_exact_q16.json").read_text())
+    runs = [json.loads((d / f"copenhagen_10000_lagrange{s}.json").read_text()) for s in ("", "_run2")]
+    for r in runs:
+        c = compare_answers(r, ref)
+        assert c["compared"] == 10_000 and not c["time_differs"] and not c["status_differs"]
+        assert r["exact"]["proven_optimal"] == 10_000 and sum(r["answers"]["labels"]) == 2_189_170
+        assert r["exact"]["batch_s"] > 2
+    old_labels = sum(json.loads((d / "copenhagen_10000_lanes_run2.json").read_text())["answers"]["labels"])
+    assert old_labels == 10_463_795 and "10,463,795 labels became 2,189,170" in doc
+    b = [f"{r['exact']['batch_s']:.2f}" for r in runs]
+    n = [f"{r['networkx_dijkstra']['mean_ms']:.2f}" for r in runs]
+    assert f"2 s | {b[0]} and {b[1]} s (4.12-4.48 s before)" in doc
+    assert f"take {b[0]} and {b[1]} s in all" in readme and f"{n[0]} and {n[1]} ms a request" in readme
+    assert f"{b[0]} and {b[1]} s in all, a mean of" in doc and f"Dijkstra took {n[0]} and {n[1]} ms" in doc

@@ -190,8 +190,8 @@ impl Composer {
     /// battery); with `lag`, then the Lagrangian lanes (`lagrange.rs`) in a second search over
     /// the nodes from which every drone reaches the target on a full battery (the only ones whose
     /// labels read them: elsewhere every completion charges). A search over lanes is label
-    /// correcting over the lane vectors in the order of the least lane's key ([`BinaryNodeHeap`], the 32-bit keys of a `NodeHeap`), as
-    /// `region.rs` does. Each value is the least sum over paths (through the allowed nodes), as
+    /// correcting over the lane vectors in the order of the least lane's key
+    /// ([`BinaryNodeHeap`], on the 32-bit keys of a `NodeHeap`), as `region.rs` does. Each value is the least sum over paths (through the allowed nodes), as
     /// each lane's own Dijkstra gives (`region_tests.rs` holds them equal, bit for bit); one queue
     /// serves all the lanes, where the Dijkstras took each node once per lane.
     pub(super) fn target_lanes(&self, target: usize, lag: bool) -> TargetLanes {
