@@ -130,6 +130,17 @@ pub(super) struct NodeHeap {
     buckets: [Vec<u64>; 33],
 }
 
+/// The key to queue a node again at: `key` raised to `last` (the key just popped), if that is
+/// below its live entry's key `*live` (`u32::MAX`: none), which it then becomes.
+#[inline]
+fn lowered(live: &mut u32, key: u32, last: u32) -> Option<u32> {
+    let k = key.max(last);
+    (k < *live).then(|| {
+        *live = k;
+        k
+    })
+}
+
 /// The queue of the searches over lanes of one target (`Composer::target_lanes`): the entries
 /// of a [`NodeHeap`] (a 32-bit key packed with the node) in a binary heap. On a city's few
 /// thousand nodes it pops faster than the radix heap, whose buckets are redistributed at every
@@ -150,9 +161,7 @@ impl BinaryNodeHeap {
     /// As [`NodeHeap::requeue`].
     #[inline]
     pub(super) fn requeue(&mut self, live: &mut u32, key: u32, last: u32, node: u32) {
-        let k = key.max(last);
-        if k < *live {
-            *live = k;
+        if let Some(k) = lowered(live, key, last) {
             self.push(k, node);
         }
     }
@@ -194,9 +203,7 @@ impl NodeHeap {
     /// entry, of key `*live` (`u32::MAX`: none), is already as low; `*live` is then the new key.
     #[inline]
     pub(super) fn requeue(&mut self, live: &mut u32, key: u32, last: u32, node: u32) {
-        let k = key.max(last);
-        if k < *live {
-            *live = k;
+        if let Some(k) = lowered(live, key, last) {
             self.push(k, node);
         }
     }
