@@ -34,7 +34,7 @@ use super::labels::NONE;
 use super::legs::{Forward, StationOut};
 use super::network::Composer;
 use super::network::Reverse;
-use super::radix::{node_key, relax_lanes, BinaryNodeHeap, NodeHeap, RadixHeap};
+use super::radix::{node_key, relax_lanes, BinaryNodeHeap, NodeHeap, NodeQueue, RadixHeap};
 use super::region::{LocalGraph, Region};
 use crate::error::{Cancel, CoreError};
 

@@ -130,15 +130,36 @@ pub(super) struct NodeHeap {
     buckets: [Vec<u64>; 33],
 }
 
-/// The key to queue a node again at: `key` raised to `last` (the key just popped), if that is
-/// below its live entry's key `*live` (`u32::MAX`: none), which it then becomes.
-#[inline]
-fn lowered(live: &mut u32, key: u32, last: u32) -> Option<u32> {
-    let k = key.max(last);
-    (k < *live).then(|| {
-        *live = k;
-        k
-    })
+/// A queue of nodes by 32-bit key, as the label-correcting searches over lanes use it
+/// ([`NodeHeap`], [`BinaryNodeHeap`]).
+pub(super) trait NodeQueue {
+    /// Adds `node` with key `k`.
+    fn push(&mut self, k: u32, node: u32);
+
+    /// Queues `node` again at `key` (raised to `last`, the key just popped) unless its live
+    /// entry, of key `*live` (`u32::MAX`: none), is already as low; `*live` is then the new key.
+    #[inline]
+    fn requeue(&mut self, live: &mut u32, key: u32, last: u32, node: u32) {
+        let k = key.max(last);
+        if k < *live {
+            *live = k;
+            self.push(k, node);
+        }
+    }
+}
+
+impl NodeQueue for NodeHeap {
+    #[inline]
+    fn push(&mut self, k: u32, node: u32) {
+        NodeHeap::push(self, k, node)
+    }
+}
+
+impl NodeQueue for BinaryNodeHeap {
+    #[inline]
+    fn push(&mut self, k: u32, node: u32) {
+        BinaryNodeHeap::push(self, k, node)
+    }
 }
 
 /// The queue of the searches over lanes of one target (`Composer::target_lanes`): the entries
@@ -156,14 +177,6 @@ impl BinaryNodeHeap {
     pub(super) fn push(&mut self, k: u32, node: u32) {
         self.heap
             .push(std::cmp::Reverse(((k as u64) << 32) | node as u64));
-    }
-
-    /// As [`NodeHeap::requeue`].
-    #[inline]
-    pub(super) fn requeue(&mut self, live: &mut u32, key: u32, last: u32, node: u32) {
-        if let Some(k) = lowered(live, key, last) {
-            self.push(k, node);
-        }
     }
 
     /// An entry of least key as `(key, node)`, or None when empty.
@@ -197,15 +210,6 @@ impl NodeHeap {
         let b = Self::bucket(k, self.last);
         self.buckets[b].push(((k as u64) << 32) | node as u64);
         self.mask |= 1 << b;
-    }
-
-    /// Queues `node` again at `key` (raised to `last`, the key just popped) unless its live
-    /// entry, of key `*live` (`u32::MAX`: none), is already as low; `*live` is then the new key.
-    #[inline]
-    pub(super) fn requeue(&mut self, live: &mut u32, key: u32, last: u32, node: u32) {
-        if let Some(k) = lowered(live, key, last) {
-            self.push(k, node);
-        }
     }
 
     /// An entry of least key (ties in no fixed order) as `(key, node)`, or None when empty.

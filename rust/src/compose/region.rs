@@ -25,7 +25,7 @@
 use super::bounds::{f32_down, makespan_lb, Scratch};
 use super::labels::NONE;
 use super::network::{Composer, Reverse};
-use super::radix::{node_key, relax_lanes, NodeHeap};
+use super::radix::{node_key, relax_lanes, NodeHeap, NodeQueue};
 
 /// One region: (node, tau, cost, comb, comb2) per node in reach, the stations first, and how
 /// many stations lead.
