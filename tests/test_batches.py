@@ -70,12 +70,34 @@ def test_progress_bar_after_a_second(planner: Planner, monkeypatch: pytest.Monke
     assert calls == [(3000, True)]
     if took > 2.0:  # the bar appears only after 1 s
         assert "routes:" in err
-    planner.route_many(pairs[:600], by_index=True, full=False, progress=False)  # 3 chunks, no bar
+    planner.route_many(pairs[:600], by_index=True, full=False, progress=False)  # no bar
     assert calls[-1] == (600, False) and capsys.readouterr().err == ""
-    planner.route_many(pairs[:10], by_index=True, full=False)  # one chunk: no bar at all
-    assert len(calls) == 2
+    planner.route_many(pairs[:10], by_index=True, full=False)  # a bar, never shown: done in < 1 s
+    assert calls[-1] == (10, True) and capsys.readouterr().err == ""
     with pytest.raises(TypeError, match="progress: expected True or False"):
         planner.route_many(pairs[:100], by_index=True, progress="yes")  # type: ignore[arg-type]
+
+
+def test_progress_from_inside_one_core_call(planner: Planner) -> None:
+    """Without chunk_size the batch is one core call, which reports its answered requests as it
+    goes; the counts sum to the batch, the answers are the chunked run's, and an exception the
+    callable raises stops the batch and comes out of route_many."""
+    pairs = random_requests(planner.skyway.n_nodes, 2000, seed=2)
+    seen: list[int] = []
+    whole = planner.route_many(pairs, by_index=True, full=False, progress=seen.append)
+    assert sum(seen) == 2000 and min(seen) > 0
+    chunked = planner.route_many(pairs, by_index=True, full=False, progress=False, chunk_size=300)
+    for name in ("status", "total_time_s", "labels", "optimal", "lower_bound"):
+        np.testing.assert_array_equal(getattr(whole, name), getattr(chunked, name))
+
+    class Stop(Exception):
+        pass
+
+    def stop(k: int) -> None:
+        raise Stop(k)
+
+    with pytest.raises(Stop):
+        planner.route_many(pairs, by_index=True, full=False, progress=stop)
 
 
 def test_one_batch_type_iterable_and_indexable(planner: Planner) -> None:

@@ -7,6 +7,7 @@ InputError naming the argument, never a bare OverflowError). Long calls (``Compo
 0.1 s of Ctrl-C and raise ``KeyboardInterrupt``, keeping nothing of their work.
 """
 
+from collections.abc import Callable
 from typing import Any, Final, final
 
 import numpy as np
@@ -304,8 +305,10 @@ class Composer:
         threads: int | None = None,
         epsilon: float = 0.0,
         time_limit_s: float | None = None,
+        progress: Callable[[int], object] | None = None,
     ) -> RouteBatchArrays:
-        """Many routes in parallel (rayon, GIL released)."""
+        """Many routes in parallel (rayon, GIL released). ``progress``: called with the number of
+        requests answered since its last call, about every 50 ms and once at the end."""
 
 def charge_schedule(
     jobs: npt.NDArray[np.float64], pads: int

@@ -410,15 +410,21 @@ class Planner:
                             chunk_size: int | None = None,
                             limits: tuple[float, float | None] = (0.0, None)) -> dict[str, Any]:
         n = int(src.shape[0])
-        # few, large chunks: each chunk end waits for its slowest request (the other threads idle),
-        # so 20 steps of the bar cost little even with Porto's heavy tail
-        size = chunk_size or max(256, -(-n // 20))
         tick = progress if callable(progress) else None
-        if n <= size:
-            one = dict(self._core.route_many(src, tgt, objective, method, full, threads, *limits))
-            if tick is not None:
-                tick(n)
-            return one
+        if chunk_size is None or n <= chunk_size:
+            # one core call: the progress comes from inside it (the watcher thread reads the
+            # count of answered requests about every 50 ms). Chunks cost: each chunk's end waits
+            # for its slowest request while the other threads idle, and a target's bounds are
+            # computed again in each chunk that has its requests (Copenhagen's 10,000 requests
+            # took 20 % longer in 20 chunks)
+            bar = None if tick is not None else _bar(n, bool(progress))
+            update = tick if tick is not None else (bar.update if bar is not None else None)
+            try:
+                return dict(self._core.route_many(src, tgt, objective, method, full, threads, *limits, update))
+            finally:
+                if bar is not None:
+                    bar.close()
+        size = chunk_size
         bar = None if tick is not None else _bar(n, bool(progress))
         parts: list[dict[str, Any]] = []
         # the exact method shares the bounds of a target among the requests of a core call that
@@ -476,9 +482,10 @@ class Planner:
         ``threads`` (nor on the chunks). ``pairs`` are (source, target) node ids or places, or
         node indices with ``by_index``. With ``full`` the batch also holds every :class:`Route`
         (``batch[k]``, ``for route in batch``). ``progress``: a tqdm bar on stderr for a batch
-        that takes more than 1 s, or a callable given the number of requests of each finished
-        chunk (locally the requests run in chunks of ``max(256, n / 20)``, or
-        ``chunk_size``, each one GIL-free core call; Ctrl-C stops between and inside chunks).
+        that takes more than 1 s, or a callable given the number of requests answered since its
+        last call (locally the batch is one GIL-free core call, which reports about every 50 ms,
+        or with ``chunk_size`` one call per chunk of that many requests, reported as each chunk
+        ends; Ctrl-C stops between and inside chunks).
 
         On a Dask cluster (``client``, a ``distributed.Client``; the ``distributed`` extra) the
         requests are cut into chunks of ``chunk_size`` (default: about 4 chunks per worker

@@ -201,24 +201,23 @@ impl Composer {
         let target_j = self.lanes_from(
             target,
             (&limit, &vec![1.0; n]),
-            |side, w| w.copy_from_slice(&side[1..=n]),
-            |_| true,
+            (&self.rev.side, n + 2, 1),
+            None,
         );
         let lanes = &self.lag_lanes;
         let lag = if lag && !lanes.is_empty() {
             // a lane's values over its own scale: T + lambda E is about (1 + lambda / su) T
             let su = self.energy_unit;
             let unit: Vec<f64> = lanes.iter().map(|&(_, l)| 1.0 / (1.0 + l / su)).collect();
-            let in_range = |y: usize| target_j[y * n..(y + 1) * n].iter().all(|v| v.is_finite());
+            let in_range: Vec<bool> = target_j
+                .chunks_exact(n)
+                .map(|v| v.iter().all(|v| v.is_finite()))
+                .collect();
             self.lanes_from(
                 target,
                 (&vec![f64::INFINITY; lanes.len()], &unit),
-                |side, w| {
-                    for (wl, &(i, lam)) in w.iter_mut().zip(lanes) {
-                        *wl = side[0] + lam * side[1 + i];
-                    }
-                },
-                in_range,
+                (&self.lag_w, lanes.len(), 0),
+                Some(&in_range),
             )
         } else {
             vec![]
@@ -226,20 +225,48 @@ impl Composer {
         TargetLanes { h_t, target_j, lag }
     }
 
+    /// The weights `T + lambda E_i` of the Lagrangian lanes per reverse edge (`w[r * L + l]`,
+    /// `L = lanes.len()`), from its `rev.side` row.
+    pub(super) fn lag_weights(&self, lanes: &[(usize, f64)]) -> Vec<f64> {
+        let stride = self.n_drones + 2; // time, drones 0..n, energy
+        self.rev
+            .side
+            .chunks_exact(stride)
+            .flat_map(|side| lanes.iter().map(|&(i, lam)| side[0] + lam * side[1 + i]))
+            .collect()
+    }
+
     /// One reverse search from `target` over `L = limit.len()` lanes (`d[x * L + l]`, INF where
-    /// none): `fill(side, w)` writes the lanes' weights of a reverse edge from its
-    /// `rev.side` row, lane `l` is cut at `limit[l]`, the queue's key is the least of the lanes
-    /// times their `unit`, and only the nodes `allowed` are entered.
+    /// none): lane `l` of reverse edge `r` weighs `w[r * stride + off + l]` and is cut at
+    /// `limit[l]`, the queue's key is the least of the lanes times their `unit`, and only the
+    /// nodes `allowed` (None: all) are entered. Compiled apart for 5 and 8 lanes (the paper's
+    /// swarm, and its Lagrangian lanes), where the loops over the lanes unroll.
     fn lanes_from(
         &self,
         target: usize,
         (limit, unit): (&[f64], &[f64]),
-        fill: impl Fn(&[f64], &mut [f64]),
-        allowed: impl Fn(usize) -> bool,
+        w: (&[f64], usize, usize),
+        allowed: Option<&[bool]>,
     ) -> Vec<f64> {
-        let (nn, nl) = (self.n_nodes, limit.len());
+        match limit.len() {
+            5 => self.lanes_n::<5>(target, (limit, unit), w, allowed),
+            8 => self.lanes_n::<8>(target, (limit, unit), w, allowed),
+            _ => self.lanes_n::<0>(target, (limit, unit), w, allowed),
+        }
+    }
+
+    /// [`Composer::lanes_from`] with `N` lanes (0: `limit.len()`, known at run time only).
+    fn lanes_n<const N: usize>(
+        &self,
+        target: usize,
+        (limit, unit): (&[f64], &[f64]),
+        (w, stride, off): (&[f64], usize, usize),
+        allowed: Option<&[bool]>,
+    ) -> Vec<f64> {
+        let nn = self.n_nodes;
+        let nl = if N > 0 { N } else { limit.len() };
+        let (limit, unit) = (&limit[..nl], &unit[..nl]);
         let rev = &self.rev;
-        let stride = self.n_drones + 2; // time, drones 0..n, energy
         let key = |v: &[f64]| {
             node_key(
                 v.iter()
@@ -254,7 +281,6 @@ impl Composer {
         qkey[target] = node_key(0.0);
         heap.push(qkey[target], target as u32);
         let mut d = vec![0.0; nl];
-        let mut w = vec![0.0; nl];
         while let Some((k, x)) = heap.pop() {
             let x = x as usize;
             if qkey[x] != k {
@@ -264,12 +290,12 @@ impl Composer {
             d.copy_from_slice(&dv[x * nl..(x + 1) * nl]);
             for r in rev.indptr[x]..rev.indptr[x + 1] {
                 let y = rev.from[r] as usize;
-                if !allowed(y) {
+                if allowed.is_some_and(|a| !a[y]) {
                     continue;
                 }
-                fill(&rev.side[r * stride..(r + 1) * stride], &mut w);
+                let wr = &w[r * stride + off..r * stride + off + nl];
                 let dy = &mut dv[y * nl..(y + 1) * nl];
-                if relax_lanes(&d, &w, limit, dy) {
+                if relax_lanes(&d, wr, limit, dy) {
                     heap.requeue(&mut qkey[y], key(dy), k, y as u32);
                 }
             }

@@ -1,6 +1,7 @@
 //! The public queries of a [`Composer`]: one route, or many in parallel.
 
 use std::cell::OnceCell;
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 
 use rayon::prelude::*;
 
@@ -213,6 +214,27 @@ impl Composer {
         limits: &Limits,
         cancel: &Cancel,
     ) -> Result<Vec<Route>, CoreError> {
+        self.route_many_counted(
+            pairs,
+            objective,
+            method,
+            limits,
+            cancel,
+            &AtomicUsize::new(0),
+        )
+    }
+
+    /// [`Composer::route_many_limited`], adding 1 to `done` as each request is answered (a
+    /// caller's progress bar reads it meanwhile, from another thread).
+    pub fn route_many_counted(
+        &self,
+        pairs: &[(usize, usize)],
+        objective: RouteObjective,
+        method: Method,
+        limits: &Limits,
+        cancel: &Cancel,
+        done: &AtomicUsize,
+    ) -> Result<Vec<Route>, CoreError> {
         for (k, &(s, t)) in pairs.iter().enumerate() {
             if s >= self.n_nodes || t >= self.n_nodes {
                 return Err(CoreError::BadPair {
@@ -242,7 +264,9 @@ impl Composer {
                     if cancel.is_cancelled() {
                         Route::failed(Status::LabelLimit, 0)
                     } else {
-                        self.outside(self.run(s, t, objective, method, limits, cancel))
+                        let r = self.outside(self.run(s, t, objective, method, limits, cancel));
+                        done.fetch_add(1, AtomicOrdering::Relaxed);
+                        r
                     }
                 })
                 .collect();
@@ -284,6 +308,7 @@ impl Composer {
                             self.exact_search_limited(s, tb, limits, cancel)
                         };
                         r.elapsed_s = started.elapsed().as_secs_f64();
+                        done.fetch_add(1, AtomicOrdering::Relaxed);
                         self.outside(r)
                     })
                     .collect()

@@ -2,13 +2,15 @@
 //! construction, network and stations in `Composer::new`, queries in `route`/`pairs`); this file
 //! converts arrays, releases the GIL around construction and searches, and builds the dicts.
 
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
+
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::errors::{slice, Int, OrRaise};
 use super::model::PyEnergyModel;
-use super::{run_cancellable, thread_pool};
+use super::{run_cancellable, run_watched, thread_pool};
 use crate::compose::{
     self, Composer, Limits, Method, Network, Options, Route, RouteObjective, Stations,
 };
@@ -317,7 +319,11 @@ impl PyComposer {
     /// Many routes in parallel (rayon, GIL released). Returns a dict of per-request arrays
     /// (status, total_time_s, total_energy_j, travel_time_s, node_time_s, n_stops, n_hops,
     /// labels, optimal) and, when `full`, `routes`: a list of route dicts.
-    #[pyo3(signature = (sources, targets, objective="time", method="exact", full=true, threads=None, epsilon=0.0, time_limit_s=None))]
+    ///
+    /// `progress`: a callable given the number of requests answered since its last call, about
+    /// every 50 ms while the batch runs and once at its end (the counts sum to the batch size);
+    /// an exception it raises stops the batch and is raised here.
+    #[pyo3(signature = (sources, targets, objective="time", method="exact", full=true, threads=None, epsilon=0.0, time_limit_s=None, progress=None))]
     #[allow(clippy::too_many_arguments)]
     fn route_many<'py>(
         &self,
@@ -330,6 +336,7 @@ impl PyComposer {
         threads: Option<Int>,
         epsilon: f64,
         time_limit_s: Option<f64>,
+        progress: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let threads = threads_arg(threads.map(|t| t.0)).or_raise(py)?;
         let limits = Limits::new(epsilon, time_limit_s).or_raise(py)?;
@@ -346,10 +353,26 @@ impl PyComposer {
             Some(k) => Some(thread_pool(py, k)?),
             None => None,
         };
-        let res = run_cancellable(py, pool.as_deref(), |cancel| {
-            c.route_many_limited(&pairs, o, m, &limits, cancel)
-        })?
+        let done = AtomicUsize::new(0);
+        let mut told = 0;
+        let mut tell = |_: Python<'_>| -> PyResult<()> {
+            let now = done.load(AtomicOrdering::Relaxed);
+            if let Some(f) = &progress {
+                if now > told {
+                    f.call1((now - told,))?;
+                    told = now;
+                }
+            }
+            Ok(())
+        };
+        let res = run_watched(
+            py,
+            pool.as_deref(),
+            |cancel| c.route_many_counted(&pairs, o, m, &limits, cancel, &done),
+            &mut tell,
+        )?
         .or_raise(py)?;
+        tell(py)?;
         let out = PyDict::new(py);
         out.set_item("status", column(py, &res, |r| r.status as u8))?;
         out.set_item("total_time_s", column(py, &res, |r| r.total_time_s))?;

@@ -88,12 +88,29 @@ where
     T: Send,
     F: FnOnce(&Cancel) -> Result<T, CoreError> + Send,
 {
+    run_watched(py, pool, work, |_| Ok(()))
+}
+
+/// [`run_cancellable`] that also calls `tick` (with the GIL) after each look at the signals,
+/// about every [`SIGNAL_SLICE`] while the work runs: a progress bar's update. An error from
+/// `tick` stops the work as a signal does, and is returned once the work has stopped.
+pub(crate) fn run_watched<T, F>(
+    py: Python<'_>,
+    pool: Option<&rayon::ThreadPool>,
+    work: F,
+    tick: impl FnMut(Python<'_>) -> PyResult<()>,
+) -> PyResult<Result<T, CoreError>>
+where
+    T: Send,
+    F: FnOnce(&Cancel) -> Result<T, CoreError> + Send,
+{
     let cancel = Cancel::new();
     let slot: Mutex<Option<Outcome<T>>> = Mutex::new(None);
     let ready = Condvar::new();
+    let w = (&cancel, &slot, &ready);
     let interrupt = match pool {
-        Some(p) => p.in_place_scope(|s| watch(py, s, work, &cancel, &slot, &ready)),
-        None => rayon::in_place_scope(|s| watch(py, s, work, &cancel, &slot, &ready)),
+        Some(p) => p.in_place_scope(|s| watch(py, s, work, w, tick)),
+        None => rayon::in_place_scope(|s| watch(py, s, work, w, tick)),
     };
     let outcome = slot
         .into_inner()
@@ -111,13 +128,17 @@ where
 
 /// Spawns `work` into the scope and waits for it in slices, checking signals between them (the
 /// first signal error cancels the work and is returned once the work has stopped).
+#[allow(clippy::type_complexity)]
 fn watch<'scope, T, F>(
     py: Python<'_>,
     s: &rayon::Scope<'scope>,
     work: F,
-    cancel: &'scope Cancel,
-    slot: &'scope Mutex<Option<Outcome<T>>>,
-    ready: &'scope Condvar,
+    (cancel, slot, ready): (
+        &'scope Cancel,
+        &'scope Mutex<Option<Outcome<T>>>,
+        &'scope Condvar,
+    ),
+    mut tick: impl FnMut(Python<'_>) -> PyResult<()>,
 ) -> Option<PyErr>
 where
     T: Send + 'scope,
@@ -141,7 +162,7 @@ where
             return interrupt;
         }
         if interrupt.is_none() {
-            if let Err(e) = py.check_signals() {
+            if let Err(e) = py.check_signals().and_then(|_| tick(py)) {
                 cancel.cancel();
                 interrupt = Some(e);
             }
