@@ -102,10 +102,10 @@ pub(super) fn relax_lanes(d: &[f64], w: &[f64], limit: &[f64], dy: &mut [f64]) -
     let mut lower = false;
     for (((&dl, &wl), &lim), dyl) in d.iter().zip(w).zip(limit).zip(dy.iter_mut()) {
         let v = dl + wl;
-        if v <= lim && v < *dyl {
-            *dyl = v;
-            lower = true;
-        }
+        // branch free: which lanes drop is not predictable
+        let take = (v <= lim) & (v < *dyl);
+        *dyl = if take { v } else { *dyl };
+        lower |= take;
     }
     lower
 }
@@ -162,10 +162,11 @@ impl NodeQueue for BinaryNodeHeap {
     }
 }
 
-/// The queue of the searches over lanes of one target (`Composer::target_lanes`): the entries
-/// of a [`NodeHeap`] (a 32-bit key packed with the node) in a binary heap. On a city's few
-/// thousand nodes it pops faster than the radix heap, whose buckets are redistributed at every
-/// new least key.
+/// The queue of the searches over lanes (a target's, `Composer::target_lanes`, and a station
+/// region's, `region.rs`): the entries of a [`NodeHeap`] (a 32-bit key packed with the node) in
+/// a binary heap. On the few thousand nodes of such a search it pops faster than the radix heap,
+/// whose buckets are redistributed at every new least key (Porto's preparation on one thread:
+/// 7.12 s against 7.37 s, three runs each, alternating).
 #[derive(Default)]
 pub(super) struct BinaryNodeHeap {
     heap: std::collections::BinaryHeap<std::cmp::Reverse<u64>>,
@@ -177,6 +178,11 @@ impl BinaryNodeHeap {
     pub(super) fn push(&mut self, k: u32, node: u32) {
         self.heap
             .push(std::cmp::Reverse(((k as u64) << 32) | node as u64));
+    }
+
+    /// Empties the heap (keeps its memory).
+    pub(super) fn clear(&mut self) {
+        self.heap.clear();
     }
 
     /// An entry of least key as `(key, node)`, or None when empty.

@@ -25,7 +25,7 @@
 use super::bounds::{f32_down, makespan_lb, Scratch};
 use super::labels::NONE;
 use super::network::{Composer, Reverse};
-use super::radix::{node_key, relax_lanes, NodeHeap, NodeQueue};
+use super::radix::{node_key, relax_lanes, BinaryNodeHeap, NodeQueue};
 
 /// One region: (node, tau, cost, comb, comb2) per node in reach, the stations first, and how
 /// many stations lead.
@@ -58,7 +58,7 @@ pub(super) struct LocalGraph {
     blocked: Vec<bool>,
     /// The nodes in reach (finite `tau`), in the order reached.
     touched: Vec<u32>,
-    heap: NodeHeap,
+    heap: BinaryNodeHeap,
 }
 
 impl LocalGraph {
@@ -106,7 +106,7 @@ impl LocalGraph {
 
     /// The `nl` lanes from local node `src` in one search (see the module), `nd` of them the
     /// drones after the first: label correcting over distance vectors, in the order of the
-    /// first lane's key ([`NodeHeap`]; a node whose lanes drop after it was taken is queued
+    /// first lane's key ([`BinaryNodeHeap`]; a node whose lanes drop after it was taken is queued
     /// again, at no less than the last key taken). Lane `l < nd` is set only at nodes where
     /// lanes `0..l` are finite, and the others only where all `nd` are; a node's first finite
     /// value in a lane may allow the next, which then takes its value from all the node's
