@@ -24,7 +24,7 @@
 //! `min_S' (leg bound (x, S') + h_S(S'))` over the stations in reach of `x`.
 
 use std::cell::RefCell;
-use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
+use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering as AtomicOrdering};
 use std::sync::{Mutex, OnceLock};
 
 use rayon::prelude::*;
@@ -116,7 +116,33 @@ pub(crate) struct StationGraph {
     pub(super) forward: OnceLock<Forward>,
     /// The station graph by start station, built on first use (`legs.rs`).
     pub(super) out: OnceLock<StationOut>,
+    /// Per station-to-station entry, the leg's exact bound once a request searched it
+    /// (`legs.rs`; the f32's bits, [`LEG_UNSEARCHED`] before), shared by every request: a leg
+    /// leaves and reaches a station on full batteries, so its cost depends on its two stations
+    /// alone.
+    pub(super) leg_cache: LegCache,
 }
+
+/// [`StationGraph::leg_cache`]: allocated by the first request that searches a leg.
+#[derive(Debug, Default)]
+pub(super) struct LegCache(pub(super) OnceLock<Vec<AtomicU32>>);
+
+impl Clone for LegCache {
+    fn clone(&self) -> Self {
+        let c = LegCache::default();
+        if let Some(v) = self.0.get() {
+            let copy = v
+                .iter()
+                .map(|a| AtomicU32::new(a.load(AtomicOrdering::Relaxed)));
+            let _ = c.0.set(copy.collect());
+        }
+        c
+    }
+}
+
+/// A [`StationGraph::leg_cache`] entry no request has searched yet (a NaN's bits, which no
+/// bound is).
+pub(super) const LEG_UNSEARCHED: u32 = u32::MAX;
 
 impl StationGraph {
     /// Whether node `x` has entries of its own (a vertex of the contracted network).
@@ -512,6 +538,7 @@ impl Composer {
                 net: (enabled && self.rot.is_none()).then_some(net),
                 forward: OnceLock::new(),
                 out: OnceLock::new(),
+                leg_cache: LegCache::default(),
             };
             g.smallest_ok = usable;
             Ok(g)

@@ -23,10 +23,11 @@
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
+use std::sync::atomic::{AtomicU32, Ordering as AtomicOrdering};
 use std::time::Instant;
 
 use super::bounds::f32_down;
-use super::bounds::StationGraph;
+use super::bounds::{StationGraph, LEG_UNSEARCHED};
 use super::contract::Contracted;
 use super::labels::NONE;
 use super::network::{csr, Composer};
@@ -369,6 +370,11 @@ impl Composer {
         let net = g.net.as_ref()?;
         let fwd = g.forward.get_or_init(|| Forward::new(net, self.n_nodes));
         let out = g.out.get_or_init(|| StationOut::new(g));
+        let cache = g.leg_cache.0.get_or_init(|| {
+            (0..g.n_legs)
+                .map(|_| AtomicU32::new(LEG_UNSEARCHED))
+                .collect()
+        });
         // where the source's bounds come from: the first legs of its vertices (itself, or
         // those its flights reach), and the stations among them
         let mut starts: Vec<(f64, u32)> = vec![];
@@ -422,13 +428,26 @@ impl Composer {
                 if !cost.searched(j) {
                     searched = true;
                     let j = j as usize;
-                    let from = g.station[g.st_from[j] as usize] as usize;
-                    let to = g.station[k as usize] as usize;
-                    let c = self.leg_cost((net, fwd), from, to, &mut w);
-                    let c = if c.is_finite() {
-                        f32_down(c * (1.0 - 1e-9))
-                    } else {
-                        f32::INFINITY
+                    // a leg another request searched has the cost this search would find (it
+                    // depends on its two stations alone): it is read, and counted as searched,
+                    // so that every route, label and bound is the same as without the cache
+                    let c = match cache[j].load(AtomicOrdering::Relaxed) {
+                        LEG_UNSEARCHED => {
+                            let from = g.station[g.st_from[j] as usize] as usize;
+                            let to = g.station[k as usize] as usize;
+                            let c = self.leg_cost((net, fwd), from, to, &mut w);
+                            let c = if c.is_finite() {
+                                f32_down(c * (1.0 - 1e-9))
+                            } else {
+                                f32::INFINITY
+                            };
+                            cache[j].store(c.to_bits(), AtomicOrdering::Relaxed);
+                            c
+                        }
+                        bits => {
+                            w.legs += 1;
+                            f32::from_bits(bits)
+                        }
                     };
                     cost.set(j, c);
                 }

@@ -205,3 +205,73 @@ fn must_charge(c: &Composer, a: usize, b: usize) -> Option<Lanes> {
     (h_t[a].is_finite() && (0..n).any(|i| c.start_j[i] < target_j[a * n + i]))
         .then_some((h_t, target_j, lag))
 }
+
+/// The shared cache of searched legs (`StationGraph::leg_cache`) changes nothing: on random
+/// multi-stop grids, each request answered by a composer that answered every request before it
+/// (its cache warm) gives the same route, labels, lower bound, leg count and `h_S`, bit for bit,
+/// as on a fresh composer (its cache cold). And the cache is read: with its stored legs set to
+/// 0 s (still lower bounds), the same requests' `h_S` change.
+#[test]
+fn the_leg_cache_changes_no_route() {
+    use std::sync::atomic::Ordering::Relaxed;
+    let mut rnd = xorshift(2718u64);
+    let (mut compared, mut refined, mut changed) = (0, 0, 0);
+    let bits = |h: &[f64]| h.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let cancel = crate::error::Cancel::new();
+    for case in 0..4 {
+        let net = multi_stop_grid(case, &mut rnd);
+        let n = net.n;
+        let base = net.composer(Mode::Adaptive);
+        let warm = base.clone();
+        let mut charging = vec![];
+        for _ in 0..40 {
+            let (a, b) = ((rnd() % n as u64) as usize, (rnd() % n as u64) as usize);
+            let cold = base.clone();
+            let rw = warm
+                .route(a, b, RouteObjective::Time, Method::Exact)
+                .unwrap();
+            let rc = cold
+                .route(a, b, RouteObjective::Time, Method::Exact)
+                .unwrap();
+            assert_eq!(rw.status, rc.status, "case {case} {a}->{b}");
+            assert_eq!(rw.services, rc.services, "case {case} {a}->{b}");
+            assert_eq!(rw.labels, rc.labels, "case {case} {a}->{b}");
+            assert_eq!(rw.total_time_s.to_bits(), rc.total_time_s.to_bits());
+            assert_eq!(rw.lower_bound.to_bits(), rc.lower_bound.to_bits());
+            compared += usize::from(rw.status == Status::Ok);
+            if let Some(l) = must_charge(&base, a, b) {
+                let lanes = (&l.0[..], &l.1[..], &l.2[..]);
+                let w = warm.refined_station_bounds((a, b), lanes, (&cancel, None));
+                let c = base
+                    .clone()
+                    .refined_station_bounds((a, b), lanes, (&cancel, None));
+                if let (Some((hw, lw)), Some((hc, lc))) = (w, c) {
+                    assert_eq!(lw, lc, "case {case} {a}->{b}: legs");
+                    assert_eq!(bits(&hw), bits(&hc), "case {case} {a}->{b}: h_S");
+                    refined += usize::from(lc > 0);
+                    charging.push((a, b, l, hc));
+                }
+            }
+        }
+        let Some(cache) = warm.station_graph().leg_cache.0.get() else {
+            continue;
+        };
+        for c in cache {
+            if c.load(Relaxed) != super::bounds::LEG_UNSEARCHED {
+                c.store(0f32.to_bits(), Relaxed);
+            }
+        }
+        for (a, b, l, hc) in &charging {
+            let lanes = (&l.0[..], &l.1[..], &l.2[..]);
+            let (hw, _) = warm
+                .refined_station_bounds((*a, *b), lanes, (&cancel, None))
+                .unwrap();
+            changed += usize::from(bits(&hw) != bits(hc));
+        }
+    }
+    assert!(compared >= 60, "{compared}");
+    assert!(
+        refined >= 10 && changed >= 5,
+        "{refined} refined, {changed} changed"
+    );
+}
