@@ -34,7 +34,7 @@ use super::labels::NONE;
 use super::legs::{Forward, StationOut};
 use super::network::Composer;
 use super::network::Reverse;
-use super::radix::{node_key, relax_lanes, BinaryNodeHeap, NodeHeap, NodeQueue, RadixHeap};
+use super::radix::{node_key, relax_lanes, BinaryNodeHeap, NodeQueue, RadixHeap};
 use super::region::{LocalGraph, Region};
 use crate::error::{Cancel, CoreError};
 
@@ -168,7 +168,7 @@ pub(super) fn f32_down(x: f64) -> f32 {
 pub(super) struct Scratch {
     pub(super) dist: Vec<f64>,
     touched: Vec<u32>,
-    heap: NodeHeap,
+    heap: BinaryNodeHeap,
     /// Per node: its number in a region's local graph (`region.rs`), NONE outside; allocated
     /// on first use and reset by its user.
     pub(super) local: Vec<u32>,
@@ -179,7 +179,7 @@ impl Scratch {
         Scratch {
             dist: vec![f64::INFINITY; n],
             touched: vec![],
-            heap: NodeHeap::default(),
+            heap: BinaryNodeHeap::default(),
             local: vec![],
         }
     }
@@ -217,7 +217,7 @@ impl Composer {
     /// the nodes from which every drone reaches the target on a full battery (the only ones whose
     /// labels read them: elsewhere every completion charges). A search over lanes is label
     /// correcting over the lane vectors in the order of the least lane's key
-    /// ([`BinaryNodeHeap`], on the 32-bit keys of a `NodeHeap`), as `region.rs` does. Each value is the least sum over paths (through the allowed nodes), as
+    /// ([`BinaryNodeHeap`], on packed 32-bit keys), as `region.rs` does. Each value is the least sum over paths (through the allowed nodes), as
     /// each lane's own Dijkstra gives (`region_tests.rs` holds them equal, bit for bit); one queue
     /// serves all the lanes, where the Dijkstras took each node once per lane.
     pub(super) fn target_lanes(&self, target: usize, lag: bool) -> TargetLanes {
@@ -366,7 +366,7 @@ impl Composer {
                 sc.heap.push(node_key(d0), z as u32);
             }
         }
-        // label correcting in near-Dijkstra order (see `NodeHeap`): relax from the current
+        // label correcting in near-Dijkstra order (see `BinaryNodeHeap`): relax from the current
         // distance, skip the entries a drop superseded
         while let Some((k, x)) = sc.heap.pop() {
             let x = x as usize;

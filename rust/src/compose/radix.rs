@@ -1,5 +1,6 @@
-//! Radix heaps: the priority queues of the Dijkstras over the station graph (`RadixHeap`) and
-//! over the network's nodes (`NodeHeap`: `bounds.rs`, `region.rs`).
+//! The priority queues of the Dijkstras: a radix heap over the station graph (`RadixHeap`), and
+//! a binary heap of packed 32-bit keys over the network's nodes (`BinaryNodeHeap`: `bounds.rs`,
+//! `region.rs`).
 //!
 //! A Dijkstra pops its keys in order and pushes no key below the last one popped, so a
 //! *monotone* queue is enough (Ahuja, Mehlhorn, Orlin and Tarjan, *Faster algorithms for the
@@ -86,7 +87,7 @@ impl RadixHeap {
     }
 }
 
-/// The key of distance `d` (`>= 0`, not NaN) in a [`NodeHeap`]: `d` rounded to the nearest
+/// The key of distance `d` (`>= 0`, not NaN) in a [`BinaryNodeHeap`]: `d` rounded to the nearest
 /// f32, whose bit pattern orders as the numbers do. Rounding is monotone, so `a <= b` gives
 /// `key(a) <= key(b)`.
 #[inline]
@@ -110,28 +111,8 @@ pub(super) fn relax_lanes(d: &[f64], w: &[f64], limit: &[f64], dy: &mut [f64]) -
     lower
 }
 
-/// The queue of the node Dijkstras (`bounds.rs`, `region.rs`): a radix heap like
-/// [`RadixHeap`], on a 32-bit key (the distance rounded to an f32, [`node_key`]) packed with
-/// the node into one u64. An entry takes half the memory, and the keys have 24 bits of
-/// mantissa to sort on where a 64-bit key has 53, so an entry moves fewer times.
-///
-/// Keys of nearby distances may be equal, so the distances pop only *nearly* in order: the
-/// search that uses it reads each popped node's distance from its own array, skips an entry
-/// whose key is above that distance's (a later push superseded it), and relaxes from the
-/// current distance, pushing again every node whose distance drops. That is label correcting,
-/// and when the queue is empty every distance is the least sum over paths, the value a Dijkstra
-/// gives: every drop is relaxed from after it happened. Each key pushed is at least the last
-/// popped (a relaxation adds a weight `>= 0` to a distance whose key is the last popped), as
-/// the radix heap needs.
-pub(super) struct NodeHeap {
-    last: u32,
-    /// Bit `i` set: `buckets[i]` is not empty.
-    mask: u64,
-    buckets: [Vec<u64>; 33],
-}
-
 /// A queue of nodes by 32-bit key, as the label-correcting searches over lanes use it
-/// ([`NodeHeap`], [`BinaryNodeHeap`]).
+/// ([`BinaryNodeHeap`]).
 pub(super) trait NodeQueue {
     /// Adds `node` with key `k`.
     fn push(&mut self, k: u32, node: u32);
@@ -148,13 +129,6 @@ pub(super) trait NodeQueue {
     }
 }
 
-impl NodeQueue for NodeHeap {
-    #[inline]
-    fn push(&mut self, k: u32, node: u32) {
-        NodeHeap::push(self, k, node)
-    }
-}
-
 impl NodeQueue for BinaryNodeHeap {
     #[inline]
     fn push(&mut self, k: u32, node: u32) {
@@ -162,11 +136,22 @@ impl NodeQueue for BinaryNodeHeap {
     }
 }
 
-/// The queue of the searches over lanes (a target's, `Composer::target_lanes`, and a station
-/// region's, `region.rs`): the entries of a [`NodeHeap`] (a 32-bit key packed with the node) in
-/// a binary heap. On the few thousand nodes of such a search it pops faster than the radix heap,
-/// whose buckets are redistributed at every new least key (Porto's preparation on one thread:
-/// 7.12 s against 7.37 s, three runs each, alternating).
+/// The queue of the node searches (`bounds.rs`: a target's bounds and the first search of a
+/// station's region; `region.rs`: the region's lanes): a binary heap of entries packing a
+/// 32-bit key (the distance rounded to an f32, [`node_key`]) with the node into one u64.
+///
+/// Keys of nearby distances may be equal, so the distances pop only *nearly* in order: the
+/// search that uses it reads each popped node's distance from its own array, skips an entry
+/// whose key is above that distance's (a later push superseded it), and relaxes from the
+/// current distance, pushing again every node whose distance drops. That is label correcting,
+/// and when the queue is empty every distance is the least sum over paths, the value a Dijkstra
+/// gives: every drop is relaxed from after it happened.
+///
+/// On the few thousand nodes of such a search it pops faster than the 32-bit radix heap it
+/// replaced, whose buckets were redistributed at every new least key: Copenhagen's 10,000
+/// requests on one thread 5.9-6.2 s against 6.2-7.6 s, Porto's preparation on one thread
+/// 7.9-9.4 s against 8.3-11.1 s (three alternating runs each, the machine in a slow spell; the
+/// region's lanes alone, earlier: 7.12 s against 7.37 s).
 #[derive(Default)]
 pub(super) struct BinaryNodeHeap {
     heap: std::collections::BinaryHeap<std::cmp::Reverse<u64>>,
@@ -193,75 +178,9 @@ impl BinaryNodeHeap {
     }
 }
 
-impl Default for NodeHeap {
-    fn default() -> Self {
-        NodeHeap {
-            last: 0,
-            mask: 0,
-            buckets: std::array::from_fn(|_| Vec::new()),
-        }
-    }
-}
-
-impl NodeHeap {
-    #[inline]
-    fn bucket(k: u32, last: u32) -> usize {
-        (32 - (k ^ last).leading_zeros()) as usize
-    }
-
-    /// Adds `node` with key `k` (at least the last key popped).
-    #[inline]
-    pub(super) fn push(&mut self, k: u32, node: u32) {
-        debug_assert!(k >= self.last, "node heap: key {k} after {}", self.last);
-        let b = Self::bucket(k, self.last);
-        self.buckets[b].push(((k as u64) << 32) | node as u64);
-        self.mask |= 1 << b;
-    }
-
-    /// An entry of least key (ties in no fixed order) as `(key, node)`, or None when empty.
-    #[inline]
-    pub(super) fn pop(&mut self) -> Option<(u32, u32)> {
-        if self.mask & 1 == 0 {
-            if self.mask == 0 {
-                return None;
-            }
-            let i = self.mask.trailing_zeros() as usize;
-            let mut moved = std::mem::take(&mut self.buckets[i]);
-            self.mask &= !(1 << i);
-            let least = (moved.iter().min().expect("a set bit: not empty") >> 32) as u32;
-            self.last = least;
-            for &e in &moved {
-                let b = Self::bucket((e >> 32) as u32, least);
-                self.buckets[b].push(e);
-                self.mask |= 1 << b;
-            }
-            moved.clear();
-            self.buckets[i] = moved; // keep its allocation
-        }
-        let b0 = &mut self.buckets[0];
-        let e = b0.pop().expect("bit 0 set: not empty");
-        if b0.is_empty() {
-            self.mask &= !1;
-        }
-        Some(((e >> 32) as u32, e as u32))
-    }
-
-    /// Empties the queue (keeping its allocations), ready for a new search from key 0.
-    pub(super) fn clear(&mut self) {
-        let mut m = self.mask;
-        while m != 0 {
-            let i = m.trailing_zeros() as usize;
-            self.buckets[i].clear();
-            m &= m - 1;
-        }
-        self.mask = 0;
-        self.last = 0;
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    use super::{node_key, NodeHeap, RadixHeap};
+    use super::{node_key, BinaryNodeHeap, RadixHeap};
     use crate::compose::tests::xorshift;
 
     /// A Dijkstra-like run (each push at least the last pop, many equal keys, zeros and -0.0)
@@ -310,11 +229,12 @@ mod tests {
     }
 
     /// The node heap pops its keys in order, every pushed node once, under the same Dijkstra-like
-    /// run (pushes at least the last pop, many equal keys, zeros and -0.0).
+    /// run (pushes at least the last pop, many equal keys, zeros and -0.0), and again after a
+    /// `clear`.
     #[test]
     fn node_heap_pops_keys_in_order() {
         let mut rnd = xorshift(7);
-        let mut h = NodeHeap::default();
+        let mut h = BinaryNodeHeap::default();
         for round in 0..20 {
             h.clear();
             let (mut last, mut pushed, mut popped) = (0u32, vec![], vec![]);
