@@ -78,10 +78,11 @@ def test_progress_bar_after_a_second(planner: Planner, monkeypatch: pytest.Monke
         planner.route_many(pairs[:100], by_index=True, progress="yes")  # type: ignore[arg-type]
 
 
-def test_progress_from_inside_one_core_call(planner: Planner) -> None:
-    """Without chunk_size the batch is one core call, which reports its answered requests as it
-    goes; the counts sum to the batch, the answers are the chunked run's, and an exception the
-    callable raises stops the batch and comes out of route_many."""
+def test_progress_from_inside_one_core_call(planner: Planner, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without chunk_size the batch is one core call (up to LOCAL_CHUNK requests), which reports
+    its answered requests as it goes; the counts sum to the batch, the answers are the chunked
+    run's, a batch over LOCAL_CHUNK runs in chunks that report from inside too, and an exception
+    the callable raises stops the batch and comes out of route_many."""
     pairs = random_requests(planner.skyway.n_nodes, 2000, seed=2)
     seen: list[int] = []
     whole = planner.route_many(pairs, by_index=True, full=False, progress=seen.append)
@@ -89,6 +90,14 @@ def test_progress_from_inside_one_core_call(planner: Planner) -> None:
     chunked = planner.route_many(pairs, by_index=True, full=False, progress=False, chunk_size=300)
     for name in ("status", "total_time_s", "labels", "optimal", "lower_bound"):
         np.testing.assert_array_equal(getattr(whole, name), getattr(chunked, name))
+    monkeypatch.setattr(planner_mod, "LOCAL_CHUNK", 700)
+    seen.clear()
+    parts = planner.route_many(pairs, by_index=True, full=True, progress=seen.append)
+    assert sum(seen) == 2000 and min(seen) > 0
+    for name in ("status", "total_time_s", "labels", "optimal", "lower_bound"):
+        np.testing.assert_array_equal(getattr(whole, name), getattr(parts, name))
+    assert parts.routes is not None
+    np.testing.assert_array_equal([r.total_time_s for r in parts.routes], whole.total_time_s)
 
     class Stop(Exception):
         pass

@@ -27,6 +27,11 @@ DEFAULT_STATION_GRAPH_MAX_ENTRIES = 100_000_000
 """Memory budget of the station graph behind the exact search's stop-aware bounds, in (station,
 node in reach) entries of about 20 bytes (so about 2 GB); Porto needs far less. Over it the
 graph is not kept and the search runs with its other bounds (still exact, slower)."""
+LOCAL_CHUNK = 16_384
+"""Requests of one core call of a local ``Planner.route_many`` without ``chunk_size``: a batch up
+to this size is one call, a larger one runs in chunks of it. A call holds its routes in Rust until
+it ends, so the chunks bound that memory; each chunk's end waits for its slowest request, which
+this size makes rare."""
 
 RouteObjective = Literal["time", "energy"]
 """Route objective: least delivery time, or least flight energy."""

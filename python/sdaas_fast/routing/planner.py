@@ -56,6 +56,7 @@ from .defaults import (
     DEFAULT_MAX_LABELS,
     DEFAULT_ROTATION_MAX_LABELS,
     DEFAULT_STATION_GRAPH_MAX_ENTRIES,
+    LOCAL_CHUNK,
     METHODS,
     REASONS,
     ROUTE_OBJECTIVES,
@@ -411,21 +412,26 @@ class Planner:
                             limits: tuple[float, float | None] = (0.0, None)) -> dict[str, Any]:
         n = int(src.shape[0])
         tick = progress if callable(progress) else None
-        if chunk_size is None or n <= chunk_size:
-            # one core call: the progress comes from inside it (the watcher thread reads the
-            # count of answered requests about every 50 ms). Chunks cost: each chunk's end waits
-            # for its slowest request while the other threads idle, and a target's bounds are
-            # computed again in each chunk that has its requests (Copenhagen's 10,000 requests
-            # took 20 % longer in 20 chunks)
-            bar = None if tick is not None else _bar(n, bool(progress))
-            update = tick if tick is not None else (bar.update if bar is not None else None)
+        # Without chunk_size, batches up to LOCAL_CHUNK requests are one core call, larger ones
+        # chunks of it, and the progress comes from inside each call (the watcher thread reads
+        # the count of answered requests about every 50 ms). Small chunks cost: each chunk's end
+        # waits for its slowest request while the other threads idle, and a target's bounds are
+        # computed again in each chunk that has its requests (Copenhagen's 10,000 requests took
+        # 20 % longer in 20 chunks than in one call)
+        inside = chunk_size is None
+        size = LOCAL_CHUNK if chunk_size is None else chunk_size
+        bar = None if tick is not None else _bar(n, bool(progress))
+        update = tick if tick is not None else (bar.update if bar is not None else None)
+        if n <= size:
             try:
-                return dict(self._core.route_many(src, tgt, objective, method, full, threads, *limits, update))
+                one = dict(self._core.route_many(src, tgt, objective, method, full, threads, *limits,
+                                                 update if inside else None))
             finally:
                 if bar is not None:
                     bar.close()
-        size = chunk_size
-        bar = None if tick is not None else _bar(n, bool(progress))
+            if not inside and update is not None:
+                update(n)
+            return one
         parts: list[dict[str, Any]] = []
         # the exact method shares the bounds of a target among the requests of a core call that
         # go to it (rust/src/compose/search.rs, TargetBounds): the chunks are cut from the
@@ -437,11 +443,10 @@ class Planner:
             for a in range(0, n, size):
                 b = min(a + size, n)
                 parts.append(dict(self._core.route_many(np.ascontiguousarray(src[a:b]), np.ascontiguousarray(tgt[a:b]),
-                                                        objective, method, full, threads, *limits)))
-                if bar is not None:
-                    bar.update(b - a)
-                if tick is not None:
-                    tick(b - a)
+                                                        objective, method, full, threads, *limits,
+                                                        update if inside else None)))
+                if not inside and update is not None:
+                    update(b - a)
         finally:
             if bar is not None:
                 bar.close()
@@ -483,9 +488,10 @@ class Planner:
         node indices with ``by_index``. With ``full`` the batch also holds every :class:`Route`
         (``batch[k]``, ``for route in batch``). ``progress``: a tqdm bar on stderr for a batch
         that takes more than 1 s, or a callable given the number of requests answered since its
-        last call (locally the batch is one GIL-free core call, which reports about every 50 ms,
-        or with ``chunk_size`` one call per chunk of that many requests, reported as each chunk
-        ends; Ctrl-C stops between and inside chunks).
+        last call. Locally a batch of up to 16,384 requests (``routing.defaults.LOCAL_CHUNK``) is
+        one GIL-free core call, a larger one chunks of that size, and each call reports about
+        every 50 ms; with ``chunk_size`` the chunks are of that many requests, reported as each
+        chunk ends. Ctrl-C stops between and inside chunks.
 
         On a Dask cluster (``client``, a ``distributed.Client``; the ``distributed`` extra) the
         requests are cut into chunks of ``chunk_size`` (default: about 4 chunks per worker
