@@ -220,15 +220,31 @@ impl Composer {
     /// ([`BinaryNodeHeap`], on packed 32-bit keys), as `region.rs` does. Each value is the least sum over paths (through the allowed nodes), as
     /// each lane's own Dijkstra gives (`region_tests.rs` holds them equal, bit for bit); one queue
     /// serves all the lanes, where the Dijkstras took each node once per lane.
-    pub(super) fn target_lanes(&self, target: usize, lag: bool) -> TargetLanes {
+    ///
+    /// The searches leave out the pendant trees (`pendant.rs`) but for the target's chain of
+    /// parents: no least path from another node to the target enters one. Their nodes keep INF,
+    /// except the chains of parents of `sources` (the requests that will read them, whose
+    /// labels stand there), whose values are then derived down from the first node searched,
+    /// each the least over its services to its parent, as the search over every node gives.
+    /// Not with rotation, whose searches enter the trees.
+    pub(super) fn target_lanes(&self, target: usize, lag: bool, sources: &[usize]) -> TargetLanes {
         let n = self.n_drones;
-        let h_t = self.reverse_multi(&[(target, 0.0)], |r| self.rev.time[r]);
+        let enter = self.target_nodes(target);
+        let h_t = match &enter {
+            None => self.reverse_multi(&[(target, 0.0)], |r| self.rev.time[r]),
+            Some(e) => {
+                let mut sc = Scratch::new(self.n_nodes);
+                let w = |r: usize| self.rev.time[r];
+                self.reverse_limited(&mut sc, &[(target, 0.0)], f64::INFINITY, w, |y| e[y]);
+                sc.dist
+            }
+        };
         let limit: Vec<f64> = self.full_j.iter().map(|f| f * (1.0 + 1e-9)).collect();
         let target_j = self.lanes_from(
             target,
             (&limit, &vec![1.0; n]),
             (&self.rev.side, n + 2, 1),
-            None,
+            enter.as_deref(),
         );
         let lanes = &self.lag_lanes;
         let lag = if lag && !lanes.is_empty() {
@@ -248,7 +264,98 @@ impl Composer {
         } else {
             vec![]
         };
-        TargetLanes { h_t, target_j, lag }
+        let mut out = TargetLanes { h_t, target_j, lag };
+        if let Some(e) = &enter {
+            self.derive_pendant(&mut out, e, sources, &limit);
+        }
+        out
+    }
+
+    /// The nodes the target's searches enter (None: all): every node but those of the pendant
+    /// trees off the target's chain of parents; None with rotation or without pruning.
+    fn target_nodes(&self, target: usize) -> Option<Vec<bool>> {
+        if self.pendant.is_empty() || self.rot.is_some() {
+            return None;
+        }
+        let mut e: Vec<bool> = self.pendant.iter().map(|&p| p == NONE).collect();
+        let mut x = target;
+        loop {
+            e[x] = true;
+            match self.pendant[x] {
+                NONE => break,
+                p => x = p as usize,
+            }
+        }
+        Some(e)
+    }
+
+    /// The values of [`Composer::target_lanes`] on the chains of parents of `sources` inside
+    /// pendant trees the searches left out (`enter`): down from the first node searched, each
+    /// node's from its parent's over the services between (the least, lane by lane, within each
+    /// lane's limit; the Lagrangian lanes only where every drone's energy is finite), as the
+    /// search over every node sets them (its other services lead into its own subtree, which
+    /// holds no node of the target's chain).
+    fn derive_pendant(
+        &self,
+        lanes: &mut TargetLanes,
+        enter: &[bool],
+        sources: &[usize],
+        limit: &[f64],
+    ) {
+        let n = self.n_drones;
+        let nl = self.lag_lanes.len();
+        let with_lag = !lanes.lag.is_empty();
+        let stride = n + 2;
+        let rev = &self.rev;
+        let mut chain = vec![];
+        let mut done = vec![];
+        for &s in sources {
+            chain.clear();
+            let mut x = s;
+            while !enter[x] && !done.contains(&x) {
+                chain.push(x);
+                x = self.pendant[x] as usize;
+            }
+            // from the top: each node's parent holds its final values
+            for &x in chain.iter().rev() {
+                let p = self.pendant[x] as usize;
+                for r in rev.indptr[p]..rev.indptr[p + 1] {
+                    if rev.from[r] as usize != x {
+                        continue;
+                    }
+                    let v = lanes.h_t[p] + rev.time[r];
+                    if v < lanes.h_t[x] {
+                        lanes.h_t[x] = v;
+                    }
+                    let side = &rev.side[r * stride + 1..r * stride + 1 + n];
+                    let (dp, dx) = (p * n, x * n);
+                    for i in 0..n {
+                        let v = lanes.target_j[dp + i] + side[i];
+                        if v <= limit[i] && v < lanes.target_j[dx + i] {
+                            lanes.target_j[dx + i] = v;
+                        }
+                    }
+                }
+                if with_lag
+                    && lanes.target_j[x * n..(x + 1) * n]
+                        .iter()
+                        .all(|v| v.is_finite())
+                {
+                    for r in rev.indptr[p]..rev.indptr[p + 1] {
+                        if rev.from[r] as usize != x {
+                            continue;
+                        }
+                        for l in 0..nl {
+                            let v = lanes.lag[p * nl + l] + self.lag_w[r * nl + l];
+                            if v < lanes.lag[x * nl + l] {
+                                lanes.lag[x * nl + l] = v;
+                            }
+                        }
+                    }
+                }
+                done.push(x);
+            }
+        }
     }
 
     /// The weights `T + lambda E_i` of the Lagrangian lanes per reverse edge (`w[r * L + l]`,

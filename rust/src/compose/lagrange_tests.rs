@@ -89,7 +89,8 @@ fn keys_with_the_lanes_are_admissible() {
         let nd = c.n_drones;
         for _ in 0..6 {
             let t = (rnd() % net.n as u64) as usize;
-            let tb = TargetBounds::new(&c, t, RouteObjective::Time);
+            let all: Vec<usize> = (0..net.n).collect();
+            let tb = TargetBounds::new(&c, t, RouteObjective::Time, &all);
             for _ in 0..8 {
                 let x = (rnd() % net.n as u64) as usize;
                 if x == t {

@@ -98,7 +98,8 @@ fn legs_are_the_exhaustive_legs() {
         }
         for _ in 0..6 {
             let target = (rnd() % c.n_nodes as u64) as usize;
-            let super::bounds::TargetLanes { h_t, target_j, lag } = c.target_lanes(target, true);
+            let super::bounds::TargetLanes { h_t, target_j, lag } =
+                c.target_lanes(target, true, &[]);
             assert!(!lag.is_empty());
             for k in (0..g.station.len()).step_by(2) {
                 let s = g.station[k] as usize;
@@ -200,7 +201,7 @@ fn must_charge(c: &Composer, a: usize, b: usize) -> Option<Lanes> {
     if a == b {
         return None;
     }
-    let super::bounds::TargetLanes { h_t, target_j, lag } = c.target_lanes(b, true);
+    let super::bounds::TargetLanes { h_t, target_j, lag } = c.target_lanes(b, true, &[a]);
     let n = c.n_drones;
     (h_t[a].is_finite() && (0..n).any(|i| c.start_j[i] < target_j[a * n + i]))
         .then_some((h_t, target_j, lag))

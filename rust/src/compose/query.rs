@@ -304,7 +304,10 @@ impl Composer {
                         let mut r = if s == t {
                             self.exact(s, t, objective, limits, cancel)
                         } else {
-                            let tb = shared.get_or_init(|| TargetBounds::new(self, t, objective));
+                            let tb = shared.get_or_init(|| {
+                                let sources: Vec<usize> = g.iter().map(|&k| pairs[k].0).collect();
+                                TargetBounds::new(self, t, objective, &sources)
+                            });
                             self.exact_search_limited(s, tb, limits, cancel)
                         };
                         r.elapsed_s = started.elapsed().as_secs_f64();

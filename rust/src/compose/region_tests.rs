@@ -4,6 +4,7 @@
 
 use super::bounds::{f32_down, makespan_lb, Scratch};
 use super::contract::Contracted;
+use super::labels::NONE;
 use super::network::{Composer, Reverse};
 use super::region::{LocalGraph, Region};
 use super::tests::{multi_stop_grid, xorshift};
@@ -162,11 +163,12 @@ fn local_regions_equal_the_whole_network_searches() {
 
 /// The target's travel times and per-drone energies from one search over their lanes equal, bit
 /// for bit, a plain Dijkstra per lane (the drones' cut at a full battery), on random multi-stop
-/// grids, both modes, at random targets.
+/// grids, both modes, at random targets; with every node a source, so the values derived inside
+/// the pendant trees too.
 #[test]
 fn target_lanes_equal_one_dijkstra_per_lane() {
     let mut rnd = xorshift(1414u64);
-    let mut cut = 0;
+    let (mut cut, mut derived) = (0, 0);
     for case in 0..12 {
         let net = multi_stop_grid(case, &mut rnd);
         let mode = [Mode::Adaptive, Mode::Fixed][case % 2];
@@ -174,7 +176,10 @@ fn target_lanes_equal_one_dijkstra_per_lane() {
         let (nn, n) = (c.n_nodes, c.n_drones);
         for _ in 0..8 {
             let t = (rnd() % nn as u64) as usize;
-            let lanes = c.target_lanes(t, true);
+            // every node a source: the values in the pendant trees are derived everywhere
+            let all_nodes: Vec<usize> = (0..nn).collect();
+            derived += c.pendant.iter().filter(|&&p| p != NONE).count();
+            let lanes = c.target_lanes(t, true, &all_nodes);
             let (h_t, target_j) = (&lanes.h_t, &lanes.target_j);
             let nl = c.lag_lanes.len();
             assert!(nl > 0, "case {case}: the Lagrangian lanes are on");
@@ -209,5 +214,9 @@ fn target_lanes_equal_one_dijkstra_per_lane() {
     assert!(
         cut > 0,
         "no node beyond a battery: the cut is not exercised"
+    );
+    assert!(
+        derived > 0,
+        "no pendant tree: the derived values are not exercised"
     );
 }

@@ -82,9 +82,16 @@ pub(super) struct TargetBounds {
 }
 
 impl TargetBounds {
-    pub(super) fn new(c: &Composer, target: usize, objective: RouteObjective) -> TargetBounds {
+    /// The bounds of `target` for the requests from `sources` (the target's searches derive the
+    /// values inside the pendant trees only on their chains: `Composer::target_lanes`).
+    pub(super) fn new(
+        c: &Composer,
+        target: usize,
+        objective: RouteObjective,
+        sources: &[usize],
+    ) -> TargetBounds {
         let lag = objective == RouteObjective::Time && !c.lag_lanes.is_empty();
-        let TargetLanes { h_t, target_j, lag } = c.target_lanes(target, lag);
+        let TargetLanes { h_t, target_j, lag } = c.target_lanes(target, lag, sources);
         let g_min = (0..c.n_nodes)
             .filter(|&x| c.is_station(x))
             .fold(f64::INFINITY, |a, x| a.min(h_t[x]));
@@ -126,7 +133,7 @@ impl Composer {
             r.lower_bound = 0.0;
             return r;
         }
-        let tb = TargetBounds::new(self, target, objective);
+        let tb = TargetBounds::new(self, target, objective, &[source]);
         self.exact_search_limited(source, &tb, limits, cancel)
     }
 
@@ -139,7 +146,7 @@ impl Composer {
         objective: RouteObjective,
         cancel: &Cancel,
     ) -> Route {
-        let tb = TargetBounds::new(self, target, objective);
+        let tb = TargetBounds::new(self, target, objective, &[source]);
         self.exact_search_limited(source, &tb, &Limits::default(), cancel)
     }
 
