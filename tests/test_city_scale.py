@@ -829,9 +829,9 @@ def test_recorded_lagrange_runs_support_the_claims() -> None:
 def test_recorded_leg_cache_runs_support_the_claims() -> None:
     """docs/compose.md ("The leg cache"), measured, not re-run here: with the leg cache and one
     core call per batch, Porto's 10,000 keep every delivery time, the one differing status and
-    every label count of the Lagrangian run; Copenhagen's 10,000 keep every answer and label;
-    the README's row, the text and the targets table quote the recorded numbers, and the
-    verdicts follow from them."""
+    every label count of the Lagrangian run (with the pendant trees left out, all but request
+    9394's); Copenhagen's 10,000 keep every answer and label; the README's row, the text and the
+    targets table quote the recorded numbers, and the verdicts follow from them."""
     import json
     from pathlib import Path
 
@@ -844,18 +844,20 @@ def test_recorded_leg_cache_runs_support_the_claims() -> None:
     old = json.loads((d / "porto_10000_answers_q16.json").read_text())
     lag = json.loads((d / "porto_10000_lagrange.json").read_text())
     runs = {name: json.loads((d / f"porto_10000_{name}.json").read_text())
-            for name in ("onecall", "leg_cache", "binary_heap")}
+            for name in ("onecall", "leg_cache", "binary_heap", "pendant")}
     for name, run in runs.items():
         cmp = compare_answers(run, old)
         assert cmp["compared"] == 10_000 and not cmp["time_differs"] and cmp["status_differs"] == [5567], name
-        assert run["answers"]["labels"] == lag["answers"]["labels"], name
+        changed = [k for k, (a, b) in enumerate(zip(run["answers"]["labels"], lag["answers"]["labels"])) if a != b]
+        assert changed == ([9394] if name == "pendant" else []), name
         ex = run["exact"]
         assert ex["proven_optimal"] == 9963 and ex["status"]["battery"] == 37 and ex["status"]["label limit"] == 0
         nx = run["networkx_dijkstra"]["mean_ms"]
         assert (f"mean {ex['mean_ms']:.1f} ms, p99 {ex['p99_ms']:.0f} ms, max {ex['max_ms']:.0f} ms, "
                 f"{ex['ms_per_request']:.1f} ms a request in the batch, with networkx at {nx:.1f} ms; "
                 f"preparation {run['prepare_s']:.2f} s") in doc, name
-    new = runs["binary_heap"]
+    new = runs["pendant"]
+    assert new["answers"]["labels"][9394] - lag["answers"]["labels"][9394] == 134 and "134 more" in doc
     ex, nx = new["exact"], new["networkx_dijkstra"]["mean_ms"]
     row = (f"| exact with the leg cache and one call per batch, all 10,000 seeded requests | {ex['ms_per_request']:.1f} ms | "
            f"{ex['mean_ms']:.1f} ms | {ex['p50_ms']:.1f} ms | {ex['p99_ms']:.0f} ms | {ex['max_ms']:.0f} ms |")
@@ -864,17 +866,18 @@ def test_recorded_leg_cache_runs_support_the_claims() -> None:
     assert f"| Porto p99 | 500 ms | {ex['p99_ms']:.0f} ms | yes |" in doc
     assert f"| Porto slowest | 3 s | {ex['max_ms']:.0f} ms | yes |" in doc
     assert f"| Porto preparation | 5 s | {new['prepare_s']:.2f} s in this run" in doc
-    # the verdicts: mean, p99 and max held; the preparation not, in any of the three runs
-    assert ex["mean_ms"] <= 40 and ex["p99_ms"] <= 500 and ex["max_ms"] <= 3000
-    assert all(r["prepare_s"] > 5 for r in runs.values())
+    assert f"the preparation took {new['prepare_s']:.2f} s: every Porto target of issue 12 held in that run" in readme
+    # the verdicts: in the last run every Porto target held; the preparation did not in the three before
+    assert ex["mean_ms"] <= 40 and ex["p99_ms"] <= 500 and ex["max_ms"] <= 3000 and new["prepare_s"] <= 5
+    assert all(runs[k]["prepare_s"] > 5 for k in ("onecall", "leg_cache", "binary_heap"))
     # Copenhagen: every answer and label the same, the 2 s target not met
     ref = json.loads((d / "copenhagen_10000_exact_q16.json").read_text())
     cph = [json.loads((d / f"copenhagen_10000_{s}.json").read_text())
-           for s in ("onecall", "binary_heap", "binary_heap_run2")]
+           for s in ("onecall", "binary_heap", "binary_heap_run2", "pendant", "pendant_run2")]
     for r in cph:
         c = compare_answers(r, ref)
         assert c["compared"] == 10_000 and not c["time_differs"] and not c["status_differs"]
         assert r["exact"]["proven_optimal"] == 10_000 and sum(r["answers"]["labels"]) == 2_189_170
         assert r["exact"]["batch_s"] > 2
-    a, b = cph[1]["exact"]["batch_s"], cph[2]["exact"]["batch_s"]
-    assert f"| Copenhagen, 10,000 requests | 2 s | {a:.2f} and {b:.2f} s, in a slow spell" in doc
+    a, b = cph[3]["exact"]["batch_s"], cph[4]["exact"]["batch_s"]
+    assert f"| Copenhagen, 10,000 requests | 2 s | {a:.2f} and {b:.2f} s (networkx" in doc
