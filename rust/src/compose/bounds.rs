@@ -265,8 +265,8 @@ impl Composer {
             vec![]
         };
         let mut out = TargetLanes { h_t, target_j, lag };
-        if let Some(e) = &enter {
-            self.derive_pendant(&mut out, e, sources, &limit);
+        if let Some(mut e) = enter {
+            self.derive_pendant(&mut out, &mut e, sources, &limit);
         }
         out
     }
@@ -294,11 +294,12 @@ impl Composer {
     /// node's from its parent's over the services between (the least, lane by lane, within each
     /// lane's limit; the Lagrangian lanes only where every drone's energy is finite), as the
     /// search over every node sets them (its other services lead into its own subtree, which
-    /// holds no node of the target's chain).
+    /// holds no node of the target's chain). A node derived is marked in `enter` (its values are
+    /// then final), so each is derived once however many sources share its chain.
     fn derive_pendant(
         &self,
         lanes: &mut TargetLanes,
-        enter: &[bool],
+        enter: &mut [bool],
         sources: &[usize],
         limit: &[f64],
     ) {
@@ -308,11 +309,10 @@ impl Composer {
         let stride = n + 2;
         let rev = &self.rev;
         let mut chain = vec![];
-        let mut done = vec![];
         for &s in sources {
             chain.clear();
             let mut x = s;
-            while !enter[x] && !done.contains(&x) {
+            while !enter[x] {
                 chain.push(x);
                 x = self.pendant[x] as usize;
             }
@@ -353,7 +353,7 @@ impl Composer {
                         }
                     }
                 }
-                done.push(x);
+                enter[x] = true;
             }
         }
     }
