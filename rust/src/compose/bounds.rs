@@ -211,11 +211,13 @@ pub(super) struct TargetLanes {
 }
 
 impl Composer {
-    /// The target's bounds from every node: the least travel time (`h_t`, a Dijkstra), and in
-    /// one search over their lanes of `rev.side` per drone the least energy (cut at a full
-    /// battery); with `lag`, then the Lagrangian lanes (`lagrange.rs`) in a second search over
-    /// the nodes from which every drone reaches the target on a full battery (the only ones whose
-    /// labels read them: elsewhere every completion charges). A search over lanes is label
+    /// The target's bounds from every node: in one search over their lanes of `rev.side` per
+    /// drone the least energy (cut at a full battery); then the least travel time (`h_t`), in a
+    /// second search with `lag` whose other lanes are the Lagrangian ones (`lagrange.rs`), taken
+    /// only at the nodes from which every drone reaches the target on a full battery (the only
+    /// ones whose labels read them: elsewhere every completion charges), else in a Dijkstra of
+    /// its own. The travel time shares the Lagrangian lanes' queue (each node's is the same as
+    /// its own Dijkstra's, bit for bit), which saves that Dijkstra's queue. A search over lanes is label
     /// correcting over the lane vectors in the order of the least lane's key
     /// ([`BinaryNodeHeap`], on packed 32-bit keys), as `region.rs` does. Each value is the least sum over paths (through the allowed nodes), as
     /// each lane's own Dijkstra gives (`region_tests.rs` holds them equal, bit for bit); one queue
@@ -230,39 +232,51 @@ impl Composer {
     pub(super) fn target_lanes(&self, target: usize, lag: bool, sources: &[usize]) -> TargetLanes {
         let n = self.n_drones;
         let enter = self.target_nodes(target);
-        let h_t = match &enter {
-            None => self.reverse_multi(&[(target, 0.0)], |r| self.rev.time[r]),
-            Some(e) => {
-                let mut sc = Scratch::new(self.n_nodes);
-                let w = |r: usize| self.rev.time[r];
-                self.reverse_limited(&mut sc, &[(target, 0.0)], f64::INFINITY, w, |y| e[y]);
-                sc.dist
-            }
-        };
         let limit: Vec<f64> = self.full_j.iter().map(|f| f * (1.0 + 1e-9)).collect();
         let target_j = self.lanes_from(
             target,
             (&limit, &vec![1.0; n]),
             (&self.rev.side, n + 2, 1),
-            enter.as_deref(),
+            (enter.as_deref(), None),
         );
         let lanes = &self.lag_lanes;
-        let lag = if lag && !lanes.is_empty() {
-            // a lane's values over its own scale: T + lambda E is about (1 + lambda / su) T
+        let (h_t, lag) = if lag && !lanes.is_empty() {
+            // one search: the travel time (lane 0) over the nodes entered, and the Lagrangian
+            // lanes only over those in range; a lane's values over its own scale: T + lambda E
+            // is about (1 + lambda / su) T
             let su = self.energy_unit;
-            let unit: Vec<f64> = lanes.iter().map(|&(_, l)| 1.0 / (1.0 + l / su)).collect();
+            let nl = lanes.len();
+            let unit: Vec<f64> = std::iter::once(1.0)
+                .chain(lanes.iter().map(|&(_, l)| 1.0 / (1.0 + l / su)))
+                .collect();
             let in_range: Vec<bool> = target_j
                 .chunks_exact(n)
                 .map(|v| v.iter().all(|v| v.is_finite()))
                 .collect();
-            self.lanes_from(
+            let both = self.lanes_from(
                 target,
-                (&vec![f64::INFINITY; lanes.len()], &unit),
-                (&self.lag_w, lanes.len(), 0),
-                Some(&in_range),
-            )
+                (&vec![f64::INFINITY; nl + 1], &unit),
+                (&self.lag_w, nl + 1, 0),
+                (enter.as_deref(), Some(&in_range)),
+            );
+            let mut h_t = Vec::with_capacity(self.n_nodes);
+            let mut lag = Vec::with_capacity(self.n_nodes * nl);
+            for v in both.chunks_exact(nl + 1) {
+                h_t.push(v[0]);
+                lag.extend_from_slice(&v[1..]);
+            }
+            (h_t, lag)
         } else {
-            vec![]
+            let h_t = match &enter {
+                None => self.reverse_multi(&[(target, 0.0)], |r| self.rev.time[r]),
+                Some(e) => {
+                    let mut sc = Scratch::new(self.n_nodes);
+                    let w = |r: usize| self.rev.time[r];
+                    self.reverse_limited(&mut sc, &[(target, 0.0)], f64::INFINITY, w, |y| e[y]);
+                    sc.dist
+                }
+            };
+            (h_t, vec![])
         };
         let mut out = TargetLanes { h_t, target_j, lag };
         if let Some(mut e) = enter {
@@ -346,7 +360,7 @@ impl Composer {
                             continue;
                         }
                         for l in 0..nl {
-                            let v = lanes.lag[p * nl + l] + self.lag_w[r * nl + l];
+                            let v = lanes.lag[p * nl + l] + self.lag_w[r * (nl + 1) + 1 + l];
                             if v < lanes.lag[x * nl + l] {
                                 lanes.lag[x * nl + l] = v;
                             }
@@ -358,33 +372,38 @@ impl Composer {
         }
     }
 
-    /// The weights `T + lambda E_i` of the Lagrangian lanes per reverse edge (`w[r * L + l]`,
-    /// `L = lanes.len()`), from its `rev.side` row.
+    /// Per reverse edge, its travel time and then the weights `T + lambda E_i` of the
+    /// Lagrangian lanes (`w[r * (L + 1)]` and `w[r * (L + 1) + 1 + l]`, `L = lanes.len()`), from
+    /// its `rev.side` row: the lanes of the target's second search.
     pub(super) fn lag_weights(&self, lanes: &[(usize, f64)]) -> Vec<f64> {
         let stride = self.n_drones + 2; // time, drones 0..n, energy
         self.rev
             .side
             .chunks_exact(stride)
-            .flat_map(|side| lanes.iter().map(|&(i, lam)| side[0] + lam * side[1 + i]))
+            .flat_map(|side| {
+                std::iter::once(side[0])
+                    .chain(lanes.iter().map(|&(i, lam)| side[0] + lam * side[1 + i]))
+            })
             .collect()
     }
 
     /// One reverse search from `target` over `L = limit.len()` lanes (`d[x * L + l]`, INF where
     /// none): lane `l` of reverse edge `r` weighs `w[r * stride + off + l]` and is cut at
     /// `limit[l]`, the queue's key is the least of the lanes times their `unit`, and only the
-    /// nodes `allowed` (None: all) are entered. Compiled apart for 5 and 8 lanes (the paper's
-    /// swarm, and its Lagrangian lanes), where the loops over the lanes unroll.
+    /// nodes `allowed` (None: all) are entered; at a node off `inner` (None: none) only lane 0
+    /// takes a value. Compiled apart for 5 and 9 lanes (the paper's swarm, and the travel time
+    /// with its Lagrangian lanes), where the loops over the lanes unroll.
     fn lanes_from(
         &self,
         target: usize,
         (limit, unit): (&[f64], &[f64]),
         w: (&[f64], usize, usize),
-        allowed: Option<&[bool]>,
+        (allowed, inner): (Option<&[bool]>, Option<&[bool]>),
     ) -> Vec<f64> {
         match limit.len() {
-            5 => self.lanes_n::<5>(target, (limit, unit), w, allowed),
-            8 => self.lanes_n::<8>(target, (limit, unit), w, allowed),
-            _ => self.lanes_n::<0>(target, (limit, unit), w, allowed),
+            5 => self.lanes_n::<5>(target, (limit, unit), w, (allowed, inner)),
+            9 => self.lanes_n::<9>(target, (limit, unit), w, (allowed, inner)),
+            _ => self.lanes_n::<0>(target, (limit, unit), w, (allowed, inner)),
         }
     }
 
@@ -394,11 +413,15 @@ impl Composer {
         target: usize,
         (limit, unit): (&[f64], &[f64]),
         (w, stride, off): (&[f64], usize, usize),
-        allowed: Option<&[bool]>,
+        (allowed, inner): (Option<&[bool]>, Option<&[bool]>),
     ) -> Vec<f64> {
         let nn = self.n_nodes;
         let nl = if N > 0 { N } else { limit.len() };
         let (limit, unit) = (&limit[..nl], &unit[..nl]);
+        // off the `inner` nodes only lane 0 takes a value (the others' limit is below zero)
+        let outer: Vec<f64> = (0..nl)
+            .map(|l| if l == 0 { limit[0] } else { -1.0 })
+            .collect();
         let rev = &self.rev;
         let key = |v: &[f64]| {
             node_key(
@@ -428,7 +451,11 @@ impl Composer {
                 }
                 let wr = &w[r * stride + off..r * stride + off + nl];
                 let dy = &mut dv[y * nl..(y + 1) * nl];
-                if relax_lanes(&d, wr, limit, dy) {
+                let lim = match inner {
+                    Some(i) if !i[y] => &outer[..],
+                    _ => limit,
+                };
+                if relax_lanes(&d, wr, lim, dy) {
                     heap.requeue(&mut qkey[y], key(dy), k, y as u32);
                 }
             }
