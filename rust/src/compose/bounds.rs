@@ -38,6 +38,14 @@ use super::radix::{node_key, relax_lanes, BinaryNodeHeap, NodeQueue, RadixHeap};
 use super::region::{LocalGraph, Region};
 use crate::error::{Cancel, CoreError};
 
+/// The travel time shares the Lagrangian lanes' search when at least this fraction
+/// (`NUM / DENOM`) of the nodes the target's searches enter are in range of every drone
+/// ([`Composer::target_lanes`]). Measured: on Copenhagen 95 % of them are in range on average
+/// (every target at least half), where sharing is about 5 % faster; on Porto 4.7 % (none half),
+/// where it is about 18 % slower.
+const SHARED_SEARCH_NUM: usize = 1;
+const SHARED_SEARCH_DENOM: usize = 2;
+
 /// A lower bound on the optimal makespan of `jobs` (s) on `pads` identical pads, cheap enough to
 /// evaluate per label: the largest job; the total over the pads; the `k`-th plus `(k+1)`-th
 /// largest (two of the `k+1` largest share a pad); and the sum of the `ceil(m / k)` smallest of
@@ -230,6 +238,19 @@ impl Composer {
     /// each the least over its services to its parent, as the search over every node gives.
     /// Not with rotation, whose searches enter the trees.
     pub(super) fn target_lanes(&self, target: usize, lag: bool, sources: &[usize]) -> TargetLanes {
+        self.target_lanes_with(target, lag, sources, None)
+    }
+
+    /// [`Composer::target_lanes`] with the travel time's search `shared` with the Lagrangian
+    /// lanes or not (None: by the share of the nodes in range, `SHARED_SEARCH_NUM`); the values
+    /// are the same either way, bit for bit.
+    pub(super) fn target_lanes_with(
+        &self,
+        target: usize,
+        lag: bool,
+        sources: &[usize],
+        shared: Option<bool>,
+    ) -> TargetLanes {
         let n = self.n_drones;
         let enter = self.target_nodes(target);
         let limit: Vec<f64> = self.full_j.iter().map(|f| f * (1.0 + 1e-9)).collect();
@@ -240,49 +261,83 @@ impl Composer {
             (enter.as_deref(), None),
         );
         let lanes = &self.lag_lanes;
-        let (h_t, lag) = if lag && !lanes.is_empty() {
-            // one search: the travel time (lane 0) over the nodes entered, and the Lagrangian
-            // lanes only over those in range; a lane's values over its own scale: T + lambda E
-            // is about (1 + lambda / su) T
-            let su = self.energy_unit;
-            let nl = lanes.len();
-            let unit: Vec<f64> = std::iter::once(1.0)
-                .chain(lanes.iter().map(|&(_, l)| 1.0 / (1.0 + l / su)))
-                .collect();
-            let in_range: Vec<bool> = target_j
+        let in_range: Option<Vec<bool>> = (lag && !lanes.is_empty()).then(|| {
+            target_j
                 .chunks_exact(n)
                 .map(|v| v.iter().all(|v| v.is_finite()))
-                .collect();
-            let both = self.lanes_from(
-                target,
-                (&vec![f64::INFINITY; nl + 1], &unit),
-                (&self.lag_w, nl + 1, 0),
-                (enter.as_deref(), Some(&in_range)),
-            );
-            let mut h_t = Vec::with_capacity(self.n_nodes);
-            let mut lag = Vec::with_capacity(self.n_nodes * nl);
-            for v in both.chunks_exact(nl + 1) {
-                h_t.push(v[0]);
-                lag.extend_from_slice(&v[1..]);
-            }
-            (h_t, lag)
-        } else {
-            let h_t = match &enter {
-                None => self.reverse_multi(&[(target, 0.0)], |r| self.rev.time[r]),
-                Some(e) => {
-                    let mut sc = Scratch::new(self.n_nodes);
-                    let w = |r: usize| self.rev.time[r];
-                    self.reverse_limited(&mut sc, &[(target, 0.0)], f64::INFINITY, w, |y| e[y]);
-                    sc.dist
+                .collect()
+        });
+        // share one search when the Lagrangian lanes cover most of the nodes it enters (a
+        // small city: every node); on a large one (Porto: a few per cent) the travel time's own
+        // Dijkstra is cheaper than carrying the other lanes over every node
+        let shared = in_range.is_some()
+            && shared.unwrap_or_else(|| {
+                let r = in_range.as_deref().unwrap_or(&[]);
+                let inside = r.iter().filter(|&&b| b).count();
+                let entered = enter
+                    .as_ref()
+                    .map_or(self.n_nodes, |e| e.iter().filter(|&&b| b).count());
+                inside * SHARED_SEARCH_DENOM >= entered * SHARED_SEARCH_NUM
+            });
+        let su = self.energy_unit;
+        // a lane's values over its own scale: T + lambda E is about (1 + lambda / su) T
+        let lag_unit = lanes.iter().map(|&(_, l)| 1.0 / (1.0 + l / su));
+        let nl = lanes.len();
+        let (h_t, lag) = match &in_range {
+            Some(in_range) if shared => {
+                // one search: the travel time (lane 0) over the nodes entered, and the
+                // Lagrangian lanes only over those in range
+                let unit: Vec<f64> = std::iter::once(1.0).chain(lag_unit).collect();
+                let both = self.lanes_from(
+                    target,
+                    (&vec![f64::INFINITY; nl + 1], &unit),
+                    (&self.lag_w, nl + 1, 0),
+                    (enter.as_deref(), Some(in_range)),
+                );
+                let mut h_t = Vec::with_capacity(self.n_nodes);
+                let mut lag = Vec::with_capacity(self.n_nodes * nl);
+                for v in both.chunks_exact(nl + 1) {
+                    h_t.push(v[0]);
+                    lag.extend_from_slice(&v[1..]);
                 }
-            };
-            (h_t, vec![])
+                (h_t, lag)
+            }
+            _ => {
+                let h_t = self.target_time(target, enter.as_deref());
+                let lag = match &in_range {
+                    Some(in_range) => {
+                        let unit: Vec<f64> = lag_unit.collect();
+                        self.lanes_from(
+                            target,
+                            (&vec![f64::INFINITY; nl], &unit),
+                            (&self.lag_w, nl + 1, 1),
+                            (Some(in_range), None),
+                        )
+                    }
+                    None => vec![],
+                };
+                (h_t, lag)
+            }
         };
         let mut out = TargetLanes { h_t, target_j, lag };
         if let Some(mut e) = enter {
             self.derive_pendant(&mut out, &mut e, sources, &limit);
         }
         out
+    }
+
+    /// Least travel time from every node to `target` (s) over the nodes `enter` (None: all): one
+    /// Dijkstra.
+    fn target_time(&self, target: usize, enter: Option<&[bool]>) -> Vec<f64> {
+        match enter {
+            None => self.reverse_multi(&[(target, 0.0)], |r| self.rev.time[r]),
+            Some(e) => {
+                let mut sc = Scratch::new(self.n_nodes);
+                let w = |r: usize| self.rev.time[r];
+                self.reverse_limited(&mut sc, &[(target, 0.0)], f64::INFINITY, w, |y| e[y]);
+                sc.dist
+            }
+        }
     }
 
     /// The nodes the target's searches enter (None: all): every node but those of the pendant
@@ -391,8 +446,8 @@ impl Composer {
     /// none): lane `l` of reverse edge `r` weighs `w[r * stride + off + l]` and is cut at
     /// `limit[l]`, the queue's key is the least of the lanes times their `unit`, and only the
     /// nodes `allowed` (None: all) are entered; at a node off `inner` (None: none) only lane 0
-    /// takes a value. Compiled apart for 5 and 9 lanes (the paper's swarm, and the travel time
-    /// with its Lagrangian lanes), where the loops over the lanes unroll.
+    /// takes a value. Compiled apart for 5, 8 and 9 lanes (the paper's swarm, its Lagrangian
+    /// lanes, and those with the travel time), where the loops over the lanes unroll.
     fn lanes_from(
         &self,
         target: usize,
@@ -402,6 +457,7 @@ impl Composer {
     ) -> Vec<f64> {
         match limit.len() {
             5 => self.lanes_n::<5>(target, (limit, unit), w, (allowed, inner)),
+            8 => self.lanes_n::<8>(target, (limit, unit), w, (allowed, inner)),
             9 => self.lanes_n::<9>(target, (limit, unit), w, (allowed, inner)),
             _ => self.lanes_n::<0>(target, (limit, unit), w, (allowed, inner)),
         }

@@ -179,35 +179,46 @@ fn target_lanes_equal_one_dijkstra_per_lane() {
             // every node a source: the values in the pendant trees are derived everywhere
             let all_nodes: Vec<usize> = (0..nn).collect();
             derived += c.pendant.iter().filter(|&&p| p != NONE).count();
-            let lanes = c.target_lanes(t, true, &all_nodes);
-            let (h_t, target_j) = (&lanes.h_t, &lanes.target_j);
-            let nl = c.lag_lanes.len();
-            assert!(nl > 0, "case {case}: the Lagrangian lanes are on");
-            assert_eq!(lanes.lag.len(), nn * nl);
-            let all = |_: usize| true;
-            let want_t = plain_dijkstra(nn, &c.rev, t, f64::INFINITY, &|r| c.rev.time[r], &all);
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(h_t), bits(&want_t), "case {case}, target {t}: h_t");
-            // the Lagrangian lanes: over the nodes from which every drone reaches the target
-            let in_range = |y: usize| (0..n).all(|i| target_j[y * n + i].is_finite());
-            for (l, &(i, lam)) in c.lag_lanes.iter().enumerate() {
-                let w = |r: usize| c.rev.time[r] + lam * c.rev.drone(i)[r];
-                let want = plain_dijkstra(nn, &c.rev, t, f64::INFINITY, &w, &in_range);
-                let got: Vec<f64> = (0..nn).map(|x| lanes.lag[x * nl + l]).collect();
-                assert_eq!(bits(&got), bits(&want), "case {case}, target {t}, lane {l}");
-            }
-            for i in 0..n {
-                let lim = c.full_j[i] * (1.0 + 1e-9);
-                let want = plain_dijkstra(nn, &c.rev, t, lim, &|r| c.rev.drone(i)[r], &all);
-                let got: Vec<f64> = (0..nn).map(|x| target_j[x * n + i]).collect();
+            // the travel time in the Lagrangian lanes' search, in its own, and as chosen
+            for shared in [Some(true), Some(false), None] {
+                let lanes = c.target_lanes_with(t, true, &all_nodes, shared);
+                let (h_t, target_j) = (&lanes.h_t, &lanes.target_j);
+                let nl = c.lag_lanes.len();
+                assert!(nl > 0, "case {case}: the Lagrangian lanes are on");
+                assert_eq!(lanes.lag.len(), nn * nl);
+                let all = |_: usize| true;
+                let want_t = plain_dijkstra(nn, &c.rev, t, f64::INFINITY, &|r| c.rev.time[r], &all);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(
-                    bits(&got),
-                    bits(&want),
-                    "case {case}, target {t}, drone {i}"
+                    bits(h_t),
+                    bits(&want_t),
+                    "case {case}, target {t}, {shared:?}: h_t"
                 );
-                cut += (0..nn)
-                    .filter(|&x| want_t[x].is_finite() && !want[x].is_finite())
-                    .count();
+                // the Lagrangian lanes: over the nodes from which every drone reaches the target
+                let in_range = |y: usize| (0..n).all(|i| target_j[y * n + i].is_finite());
+                for (l, &(i, lam)) in c.lag_lanes.iter().enumerate() {
+                    let w = |r: usize| c.rev.time[r] + lam * c.rev.drone(i)[r];
+                    let want = plain_dijkstra(nn, &c.rev, t, f64::INFINITY, &w, &in_range);
+                    let got: Vec<f64> = (0..nn).map(|x| lanes.lag[x * nl + l]).collect();
+                    assert_eq!(
+                        bits(&got),
+                        bits(&want),
+                        "case {case}, target {t}, {shared:?}, lane {l}"
+                    );
+                }
+                for i in 0..n {
+                    let lim = c.full_j[i] * (1.0 + 1e-9);
+                    let want = plain_dijkstra(nn, &c.rev, t, lim, &|r| c.rev.drone(i)[r], &all);
+                    let got: Vec<f64> = (0..nn).map(|x| target_j[x * n + i]).collect();
+                    assert_eq!(
+                        bits(&got),
+                        bits(&want),
+                        "case {case}, target {t}, drone {i}"
+                    );
+                    cut += (0..nn)
+                        .filter(|&x| want_t[x].is_finite() && !want[x].is_finite())
+                        .count();
+                }
             }
         }
     }
