@@ -291,7 +291,11 @@ impl Composer {
                 let both = self.lanes_from(
                     target,
                     (&vec![f64::INFINITY; nl + 1], &unit),
-                    (&self.lag_w, nl + 1, 0),
+                    (
+                        self.lag_tw.get_or_init(|| self.lag_weights(lanes, true)),
+                        nl + 1,
+                        0,
+                    ),
                     (enter.as_deref(), Some(in_range)),
                 );
                 let mut h_t = Vec::with_capacity(self.n_nodes);
@@ -310,7 +314,7 @@ impl Composer {
                         self.lanes_from(
                             target,
                             (&vec![f64::INFINITY; nl], &unit),
-                            (&self.lag_w, nl + 1, 1),
+                            (&self.lag_w, nl, 0),
                             (Some(in_range), None),
                         )
                     }
@@ -415,7 +419,7 @@ impl Composer {
                             continue;
                         }
                         for l in 0..nl {
-                            let v = lanes.lag[p * nl + l] + self.lag_w[r * (nl + 1) + 1 + l];
+                            let v = lanes.lag[p * nl + l] + self.lag_w[r * nl + l];
                             if v < lanes.lag[x * nl + l] {
                                 lanes.lag[x * nl + l] = v;
                             }
@@ -427,16 +431,18 @@ impl Composer {
         }
     }
 
-    /// Per reverse edge, its travel time and then the weights `T + lambda E_i` of the
-    /// Lagrangian lanes (`w[r * (L + 1)]` and `w[r * (L + 1) + 1 + l]`, `L = lanes.len()`), from
-    /// its `rev.side` row: the lanes of the target's second search.
-    pub(super) fn lag_weights(&self, lanes: &[(usize, f64)]) -> Vec<f64> {
+    /// Per reverse edge, the weights `T + lambda E_i` of the Lagrangian lanes
+    /// (`w[r * L + l]`, `L = lanes.len()`), from its `rev.side` row: the target's Lagrangian
+    /// search; with `time`, each edge's travel time first (`w[r * (L + 1)]`, the lanes after
+    /// it), for the search that shares the travel time's.
+    pub(super) fn lag_weights(&self, lanes: &[(usize, f64)], time: bool) -> Vec<f64> {
         let stride = self.n_drones + 2; // time, drones 0..n, energy
         self.rev
             .side
             .chunks_exact(stride)
             .flat_map(|side| {
-                std::iter::once(side[0])
+                let t = time.then_some(side[0]);
+                t.into_iter()
                     .chain(lanes.iter().map(|&(i, lam)| side[0] + lam * side[1 + i]))
             })
             .collect()

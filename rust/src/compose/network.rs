@@ -104,8 +104,13 @@ pub struct Composer {
     /// The network's travel time over its mean drone energy (s/J, `lagrange.rs`): the scale of
     /// the energy lanes in the order of the target's search (`Composer::target_lanes`).
     pub(super) energy_unit: f64,
-    /// Per reverse edge, the weights of the Lagrangian lanes (`Composer::lag_weights`).
+    /// Per reverse edge, the weights of the Lagrangian lanes (`Composer::lag_weights`,
+    /// `lag_w[r * L + l]`).
     pub(super) lag_w: Vec<f64>,
+    /// The same with each edge's travel time first (`[r * (L + 1)]`, then the lanes): the
+    /// weights of a target's search that shares the travel time's (`Composer::target_lanes`),
+    /// built by the first such search (small cities; none on Porto).
+    pub(super) lag_tw: std::sync::OnceLock<Vec<f64>>,
     /// Per node, its parent in the pendant trees no optimal walk needs to enter (`pendant.rs`),
     /// NONE for the others; empty: no pruning (for cross-checks).
     pub(super) pendant: Vec<u32>,
@@ -571,6 +576,7 @@ impl Composer {
             lag_lanes: Vec::new(),
             energy_unit: 1.0,
             lag_w: Vec::new(),
+            lag_tw: std::sync::OnceLock::new(),
             pendant: Vec::new(),
             chain: Vec::new(),
         };
@@ -593,7 +599,7 @@ impl Composer {
         c.station_j = station_j;
         c.station_t = c.reverse_multi(&zero, |r| c.rev.time[r]);
         (c.energy_unit, c.lag_lanes) = c.lagrange_lanes();
-        c.lag_w = c.lag_weights(&c.lag_lanes);
+        c.lag_w = c.lag_weights(&c.lag_lanes, false);
         for x in 0..nn {
             if c.is_station(x) {
                 c.max_power_w = c.max_power_w.max(c.power_w[x]);
