@@ -881,3 +881,76 @@ def test_recorded_leg_cache_runs_support_the_claims() -> None:
         assert r["exact"]["batch_s"] > 2
     a, b = cph[3]["exact"]["batch_s"], cph[4]["exact"]["batch_s"]
     assert f"| Copenhagen, 10,000 requests | 2 s | {a:.2f} and {b:.2f} s (networkx" in doc
+
+
+def test_recorded_shared_search_runs_support_the_claims() -> None:
+    """docs/compose.md ("The target's travel time in the Lagrangian lanes' search"), measured,
+    not re-run here: Porto's 10,000 keep every delivery time, the one differing status and every
+    label of the pendant run; Copenhagen's 10,000 keep every answer and label; the targets table,
+    the README and the changelog quote the recorded numbers, and the verdicts follow from them."""
+    import json
+    from pathlib import Path
+
+    from sdaas_fast.experiments.city_scale import compare_answers
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "city_scale"
+
+    def flat(p: Path) -> str:
+        return " ".join(p.read_text().split())
+
+    doc, readme, changes = flat(root / "docs" / "compose.md"), flat(root / "README.md"), flat(root / "CHANGELOG.md")
+    old = json.loads((d / "porto_10000_answers_q16.json").read_text())
+    pendant = json.loads((d / "porto_10000_pendant.json").read_text())
+    porto = {name: json.loads((d / f"porto_10000_{name}.json").read_text())
+             for name in ("shared_queue", "shared", "shared_run2")}
+    for name, run in porto.items():
+        cmp = compare_answers(run, old)
+        assert cmp["compared"] == 10_000 and not cmp["time_differs"] and cmp["status_differs"] == [5567], name
+        assert run["answers"]["labels"] == pendant["answers"]["labels"], name
+        ex = run["exact"]
+        assert ex["proven_optimal"] == 9963 and ex["status"]["battery"] == 37 and ex["status"]["label limit"] == 0
+        assert ex["mean_ms"] <= 40 and ex["p99_ms"] <= 500 and ex["max_ms"] <= 3000, name
+    q, a, b = porto["shared_queue"], porto["shared"], porto["shared_run2"]
+    # the targets table quotes the runs
+    def nx(r: dict) -> str:
+        return f"{r['networkx_dijkstra']['mean_ms']:.1f}"
+    assert (f"| Porto mean | 40 ms | {q['exact']['mean_ms']:.1f} ms at `54be26a` (networkx's Dijkstra {nx(q)} ms in "
+            f"the same run); {a['exact']['mean_ms']:.1f} and {b['exact']['mean_ms']:.1f} ms at `6be82cd` "
+            f"({nx(a)} and {nx(b)} ms) | yes |") in doc
+    assert (f"| Porto p99 | 500 ms | {q['exact']['p99_ms']:.0f} ms; {a['exact']['p99_ms']:.0f} and "
+            f"{b['exact']['p99_ms']:.0f} ms | yes |") in doc
+    assert (f"| Porto slowest | 3 s | {q['exact']['max_ms']:.0f} ms; {a['exact']['max_ms']:.0f} and "
+            f"{b['exact']['max_ms']:.0f} ms | yes |") in doc
+    assert (f"| Porto preparation | 5 s | {q['prepare_s']:.2f} s at `54be26a`, peak memory "
+            f"{q['peak_rss_mb_after_prepare']:.0f} MB after it and {q['exact']['peak_rss_mb']:.0f} MB over the run; "
+            f"{a['prepare_s']:.2f} and {b['prepare_s']:.2f} s at `6be82cd`") in doc
+    # the verdict on the preparation: held at 54be26a, not in the slow spell
+    assert q["prepare_s"] <= 5 and a["prepare_s"] > 5 and b["prepare_s"] > 5
+    ex = a["exact"]
+    row = (f"| exact with the target's shared search, all 10,000 seeded requests (a slower spell) | "
+           f"{ex['ms_per_request']:.1f} ms | {ex['mean_ms']:.1f} ms | {ex['p50_ms']:.1f} ms | {ex['p99_ms']:.0f} ms | "
+           f"{ex['max_ms']:.0f} ms |")
+    assert row in readme, row
+    assert (f"took {a['prepare_s']:.2f} and {b['prepare_s']:.2f} s against {q['prepare_s']:.2f} s at `54be26a`"
+            in readme)
+    # Copenhagen: every answer and label the same, under 2 s at both commits, the build before over it
+    ref = json.loads((d / "copenhagen_10000_exact_q16.json").read_text())
+    cph = {s: json.loads((d / f"copenhagen_10000_{s}.json").read_text())
+           for s in ("shared_queue", "shared_queue_run2", "shared", "shared_run2", "base_8dd1510",
+                     "base_8dd1510_run2")}
+    for s, r in cph.items():
+        c = compare_answers(r, ref)
+        assert c["compared"] == 10_000 and not c["time_differs"] and not c["status_differs"], s
+        assert r["exact"]["proven_optimal"] == 10_000 and sum(r["answers"]["labels"]) == 2_189_170, s
+        assert (r["exact"]["batch_s"] <= 2) == (not s.startswith("base")), s
+    t = {s: f"{r['exact']['batch_s']:.2f}" for s, r in cph.items()}
+    assert (f"| Copenhagen, 10,000 requests | 2 s | {t['shared_queue']} and {t['shared_queue_run2']} s at `54be26a`; "
+            f"{t['shared']} and {t['shared_run2']} s at `6be82cd`") in doc
+    assert f"`8dd1510` in the same session {t['base_8dd1510']} and {t['base_8dd1510_run2']} s" in doc
+    assert f"Copenhagen's 10,000 take {t['shared']} and {t['shared_run2']} s in all" in readme
+    assert f"Copenhagen's 10,000: {t['shared']} and {t['shared_run2']} s ({t['shared_queue']} and" in changes
+    # the A/B files: the same labels and answers in every round of both builds
+    for f in sorted(d.glob("*_ab_*.json")) + sorted(d.glob("*_paired_8dd1510*.json")) + sorted(d.glob("*_paired_d8e9482*.json")):
+        r = json.loads(f.read_text())
+        assert r["rounds_agree"] and r["labels"] == (2_189_170 if r["network"].startswith("copenhagen") else 10_815_439), f
