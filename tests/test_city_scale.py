@@ -903,7 +903,7 @@ def test_recorded_shared_search_runs_support_the_claims() -> None:
     old = json.loads((d / "porto_10000_answers_q16.json").read_text())
     pendant = json.loads((d / "porto_10000_pendant.json").read_text())
     porto = {name: json.loads((d / f"porto_10000_{name}.json").read_text())
-             for name in ("shared_queue", "shared", "shared_run2")}
+             for name in ("shared_queue", "shared", "shared_run2", "shared_run3")}
     for name, run in porto.items():
         cmp = compare_answers(run, old)
         assert cmp["compared"] == 10_000 and not cmp["time_differs"] and cmp["status_differs"] == [5567], name
@@ -926,14 +926,19 @@ def test_recorded_shared_search_runs_support_the_claims() -> None:
             f"{q['peak_rss_mb_after_prepare']:.0f} MB after it and {q['exact']['peak_rss_mb']:.0f} MB over the run; "
             f"{a['prepare_s']:.2f} and {b['prepare_s']:.2f} s at `6be82cd`") in doc
     # the verdict on the preparation: held at 54be26a, not in the slow spell
-    assert q["prepare_s"] <= 5 and a["prepare_s"] > 5 and b["prepare_s"] > 5
+    c = porto["shared_run3"]
+    assert q["prepare_s"] <= 5 and a["prepare_s"] > 5 and b["prepare_s"] > 5 and c["prepare_s"] > 5
+    assert (f"networkx's Dijkstra {nx(c)} ms a request): mean {c['exact']['mean_ms']:.1f} ms, p99 "
+            f"{c['exact']['p99_ms']:.0f} ms, max {c['exact']['max_ms']:.0f} ms, every answer the same, and the "
+            f"preparation {c['prepare_s']:.2f} s") in doc
+    assert f"({c['prepare_s']:.2f} s in a third run)" in readme
     ex = a["exact"]
     row = (f"| exact with the target's shared search, all 10,000 seeded requests (a slower spell) | "
            f"{ex['ms_per_request']:.1f} ms | {ex['mean_ms']:.1f} ms | {ex['p50_ms']:.1f} ms | {ex['p99_ms']:.0f} ms | "
            f"{ex['max_ms']:.0f} ms |")
     assert row in readme, row
-    assert (f"took {a['prepare_s']:.2f} and {b['prepare_s']:.2f} s against {q['prepare_s']:.2f} s at `54be26a`"
-            in readme)
+    assert (f"took {a['prepare_s']:.2f} and {b['prepare_s']:.2f} s ({porto['shared_run3']['prepare_s']:.2f} s in a "
+            f"third run) against {q['prepare_s']:.2f} s at `54be26a`") in readme
     # Copenhagen: every answer and label the same, under 2 s at both commits, the build before over it
     ref = json.loads((d / "copenhagen_10000_exact_q16.json").read_text())
     cph = {s: json.loads((d / f"copenhagen_10000_{s}.json").read_text())
