@@ -41,8 +41,8 @@ use crate::error::{Cancel, CoreError};
 /// The travel time shares the Lagrangian lanes' search when at least this fraction
 /// (`NUM / DENOM`) of the nodes the target's searches enter are in range of every drone
 /// ([`Composer::target_lanes`]). Measured: on Copenhagen 95 % of them are in range on average
-/// (every target at least half), where sharing is about 5 % faster; on Porto 4.7 % (none half),
-/// where it is about 18 % slower.
+/// (every target at least half), where sharing is 0-7 % faster; on Porto 4.7 % (none half),
+/// where sharing made the batch about 18 % slower.
 const SHARED_SEARCH_NUM: usize = 1;
 const SHARED_SEARCH_DENOM: usize = 2;
 
@@ -220,12 +220,13 @@ pub(super) struct TargetLanes {
 
 impl Composer {
     /// The target's bounds from every node: in one search over their lanes of `rev.side` per
-    /// drone the least energy (cut at a full battery); then the least travel time (`h_t`), in a
-    /// second search with `lag` whose other lanes are the Lagrangian ones (`lagrange.rs`), taken
-    /// only at the nodes from which every drone reaches the target on a full battery (the only
-    /// ones whose labels read them: elsewhere every completion charges), else in a Dijkstra of
-    /// its own. The travel time shares the Lagrangian lanes' queue (each node's is the same as
-    /// its own Dijkstra's, bit for bit), which saves that Dijkstra's queue. A search over lanes is label
+    /// drone the least energy (cut at a full battery); the least travel time (`h_t`); and with
+    /// `lag` the Lagrangian lanes (`lagrange.rs`), taken only at the nodes from which every
+    /// drone reaches the target on a full battery (the only ones whose labels read them:
+    /// elsewhere every completion charges). When most of the nodes entered are in range
+    /// (`SHARED_SEARCH_NUM`), the travel time is lane 0 of the Lagrangian search, which saves
+    /// its Dijkstra's queue (each node's value is the same as that Dijkstra's, bit for bit);
+    /// otherwise it is a Dijkstra of its own, beside the Lagrangian search. A search over lanes is label
     /// correcting over the lane vectors in the order of the least lane's key
     /// ([`BinaryNodeHeap`], on packed 32-bit keys), as `region.rs` does. Each value is the least sum over paths (through the allowed nodes), as
     /// each lane's own Dijkstra gives (`region_tests.rs` holds them equal, bit for bit); one queue
@@ -270,15 +271,17 @@ impl Composer {
         // share one search when the Lagrangian lanes cover most of the nodes it enters (a
         // small city: every node); on a large one (Porto: a few per cent) the travel time's own
         // Dijkstra is cheaper than carrying the other lanes over every node
-        let shared = in_range.is_some()
-            && shared.unwrap_or_else(|| {
-                let r = in_range.as_deref().unwrap_or(&[]);
+        let shared = match (&in_range, shared) {
+            (None, _) => false,
+            (Some(_), Some(s)) => s,
+            (Some(r), None) => {
                 let inside = r.iter().filter(|&&b| b).count();
                 let entered = enter
                     .as_ref()
                     .map_or(self.n_nodes, |e| e.iter().filter(|&&b| b).count());
                 inside * SHARED_SEARCH_DENOM >= entered * SHARED_SEARCH_NUM
-            });
+            }
+        };
         let su = self.energy_unit;
         // a lane's values over its own scale: T + lambda E is about (1 + lambda / su) T
         let lag_unit = lanes.iter().map(|&(_, l)| 1.0 / (1.0 + l / su));
